@@ -1,0 +1,75 @@
+"""Exploration: spike-pair co-activity accumulated per candidate synapse in a hash table.
+
+Every spike pairs with the spikes of other cells in the preceding `window_steps` (and earlier
+in the same step's list), adding exp(-|t_i - t_j| / tau) to the unordered pair (i, j). Only pairs
+that actually fired together get an entry, so memory follows co-activity, never N^2.
+Amounts are fixed point, so the table's contents do not depend on thread order.
+"""
+
+import warp as wp
+
+from .events import event_cell, step_event_range
+from .fixed_point import to_fixed
+from .neuron import SpikeLog
+
+wp.set_module_options({"enable_backward": False})
+
+EMPTY = wp.constant(wp.int64(-1))
+
+
+@wp.struct
+class PairTable:
+    keys: wp.array(dtype=wp.int64)  # [capacity] lo * cell_count + hi, or -1 when empty
+    values: wp.array(dtype=wp.int64)  # [capacity] fixed-point co-activity
+    mask: wp.int64  # capacity - 1 (capacity is a power of two)
+    cell_count: int
+    overflow: wp.array(dtype=wp.int32)  # [1] insertions that found no free slot
+
+
+@wp.func
+def slot_of(key: wp.int64, mask: wp.int64):
+    h = wp.uint64(key) * wp.uint64(11400714819323198485)  # Fibonacci hashing
+    return wp.int64(h >> wp.uint64(29)) & mask
+
+
+@wp.func
+def pair_table_add(t: PairTable, key: wp.int64, amount: wp.int64):
+    h = slot_of(key, t.mask)
+    probes = wp.int64(0)
+    while probes <= t.mask:
+        old = wp.atomic_cas(t.keys, int(h), EMPTY, key)
+        if old == EMPTY or old == key:
+            wp.atomic_add(t.values, int(h), amount)
+            return
+        h = (h + wp.int64(1)) & t.mask
+        probes += wp.int64(1)
+    wp.atomic_add(t.overflow, 0, 1)
+
+
+@wp.kernel
+def accumulate_coactivity(
+    clock: wp.array(dtype=wp.int32),
+    log: SpikeLog,
+    table: PairTable,
+    window_steps: int,
+    step_ms: float,
+    tau_ms: float,
+):
+    k = wp.tid()
+    step = clock[0]
+    first, count = step_event_range(log, step, step)
+    if k >= count:
+        return
+    me = first + wp.int64(k)
+    i = event_cell(log, me)
+    oldest = wp.max(step - window_steps, 0)
+    e = log.step_start[oldest % log.ring_steps]
+    while e < me:
+        j = event_cell(log, e)
+        if j != i:
+            lag = float(step - log.step[int(e % wp.int64(log.capacity))]) * step_ms
+            lo = wp.min(i, j)
+            hi = wp.max(i, j)
+            key = wp.int64(lo) * wp.int64(table.cell_count) + wp.int64(hi)
+            pair_table_add(table, key, to_fixed(wp.exp(-lag / tau_ms)))
+        e += wp.int64(1)

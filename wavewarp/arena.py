@@ -1,0 +1,122 @@
+"""Free space: the union of `free` polygons minus `obstacles`, and its rasterisation.
+
+Polygon tests are exact (even-odd ray casting); the raster serves everything that needs a
+walk through space: wall contact for the agent, bounces of the exploring animal, connected
+regions and the geodesic reference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+
+def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Even-odd test of each point (P x 2) against one polygon (K x 2, open or closed)."""
+    x, y = points[:, 0:1], points[:, 1:2]
+    a = polygon
+    b = np.roll(polygon, -1, axis=0)
+    ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    straddles = (ay > y) != (by > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_cross = ax + (y - ay) * (bx - ax) / (by - ay)
+    crossings = straddles & (x < x_cross)
+    return (np.count_nonzero(crossings, axis=1) % 2) == 1
+
+
+@dataclass(frozen=True)
+class Raster:
+    """Free space on a grid: mask[iy, ix] is True where the cell centre is free."""
+
+    mask: np.ndarray
+    origin: np.ndarray  # lower-left corner of cell (0, 0), arena units
+    cell: float  # cell size, arena units
+
+    def centers(self) -> np.ndarray:
+        ny, nx = self.mask.shape
+        xs = self.origin[0] + (np.arange(nx) + 0.5) * self.cell
+        ys = self.origin[1] + (np.arange(ny) + 0.5) * self.cell
+        gx, gy = np.meshgrid(xs, ys)
+        return np.stack([gx, gy], axis=-1)
+
+    def index(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        g = np.floor((np.asarray(points, dtype=float) - self.origin) / self.cell).astype(np.int64)
+        return g[..., 1], g[..., 0]
+
+    def is_free(self, points: np.ndarray) -> np.ndarray:
+        iy, ix = self.index(points)
+        ny, nx = self.mask.shape
+        inside = (ix >= 0) & (iy >= 0) & (ix < nx) & (iy < ny)
+        out = np.zeros(inside.shape, dtype=bool)
+        out[inside] = self.mask[iy[inside], ix[inside]]
+        return out
+
+
+@dataclass(frozen=True)
+class Arena:
+    """Free space of a scenario, in arena units."""
+
+    free: tuple[np.ndarray, ...]
+    obstacles: tuple[np.ndarray, ...] = field(default_factory=tuple)
+
+    @staticmethod
+    def from_lists(free: list, obstacles: list | None = None) -> "Arena":
+        def clean(poly):
+            p = np.asarray(poly, dtype=float)
+            if len(p) > 3 and np.allclose(p[0], p[-1]):
+                p = p[:-1]
+            return p
+
+        return Arena(tuple(clean(p) for p in free), tuple(clean(p) for p in (obstacles or [])))
+
+    @cached_property
+    def bounds(self) -> tuple[float, float, float, float]:
+        pts = np.concatenate(self.free)
+        return float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()), float(pts[:, 1].max())
+
+    @property
+    def size(self) -> float:
+        """Largest dimension of the bounding box."""
+        x0, y0, x1, y1 = self.bounds
+        return max(x1 - x0, y1 - y0)
+
+    def contains(self, points) -> np.ndarray:
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        inside = np.zeros(len(pts), dtype=bool)
+        for poly in self.free:
+            inside |= points_in_polygon(pts, poly)
+        for poly in self.obstacles:
+            inside &= ~points_in_polygon(pts, poly)
+        return inside
+
+    def raster(self, cell: float) -> Raster:
+        x0, y0, x1, y1 = self.bounds
+        nx = max(1, int(np.ceil((x1 - x0) / cell)))
+        ny = max(1, int(np.ceil((y1 - y0) / cell)))
+        origin = np.array([x0, y0])
+        r = Raster(np.zeros((ny, nx), dtype=bool), origin, cell)
+        centers = r.centers().reshape(-1, 2)
+        mask = np.zeros(len(centers), dtype=bool)
+        for start in range(0, len(centers), 1 << 16):
+            mask[start : start + (1 << 16)] = self.contains(centers[start : start + (1 << 16)])
+        return Raster(mask.reshape(ny, nx), origin, cell)
+
+    @cached_property
+    def fine_raster(self) -> Raster:
+        """About 600 cells along the longest side: area, regions and bounces."""
+        return self.raster(self.size / 600.0)
+
+    @cached_property
+    def area(self) -> float:
+        r = self.fine_raster
+        return float(r.mask.sum()) * r.cell**2
+
+    def segment_is_free(self, a, b, raster: Raster | None = None) -> bool:
+        """True when the straight segment a-b stays in free space (sampled on the raster)."""
+        r = raster or self.fine_raster
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        n = int(np.ceil(np.linalg.norm(b - a) / (0.5 * r.cell))) + 2
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        return bool(r.is_free(a + t * (b - a)).all())

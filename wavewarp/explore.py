@@ -1,0 +1,156 @@
+"""Phase 1, exploration (d = +1): the animal wanders, co-active cells become partners.
+
+The recurrent synapses are silent while the animal explores (the paper's network starts fully
+connected with every connection silent), so cells fire from their receptive fields, noise and
+inhibition alone. Each spike pair (i, j) adds exp(-|t_i - t_j| / tau_e) to the pair's potential;
+afterwards every cell receives equal synapses from its m partners of largest potential.
+
+`knn_connectivity` is the named shortcut: the m nearest neighbours in line of sight.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+from scipy.spatial import cKDTree
+
+from . import kernels as K
+from .arena import Arena
+from .cells import PlaceCells
+from .network import PhaseSettings, Sheet, next_power_of_two
+from .params import ModelParameters
+from .wander import wander
+
+
+@dataclass
+class Exploration:
+    pre: np.ndarray
+    """[N, m] int32 inputs of each cell (-1: empty slot)."""
+    potential: np.ndarray
+    """[N, m] float co-activity potential of each chosen input (1.0 for kNN)."""
+    path: np.ndarray | None
+    """[S, 2] the animal's positions per step, or None for kNN."""
+    spike_count: int
+    pair_count: int
+    duration_ms: float
+
+
+def exploration_duration(arena: Arena, cells: PlaceCells, params: ModelParameters) -> float:
+    """Model time for the animal's footprint to sweep the free area `coverage` times, ms."""
+    e = params.explore
+    footprint = 4.0 * params.cells.field_sigma * cells.spacing
+    path_length = e.coverage * arena.area / footprint
+    return path_length / (e.speed * cells.spacing)
+
+
+def explore(
+    sheet: Sheet,
+    arena: Arena,
+    cells: PlaceCells,
+    params: ModelParameters,
+    rng: np.random.Generator,
+    progress: Callable[[int, int], None] | None = None,
+) -> Exploration:
+    e = params.explore
+    dt = params.neuron.dt
+    duration = exploration_duration(arena, cells, params)
+    start = cells.positions[rng.integers(cells.count)]
+    coarse = 1.0  # ms between path points; the path is interpolated to every step
+    path_coarse = wander(
+        arena, start, e.speed * cells.spacing, e.persistence * arena.size, duration, coarse, rng
+    )
+    steps = int(duration / dt)
+    t_coarse = (np.arange(len(path_coarse)) + 1) * coarse
+    t = np.arange(steps) * dt
+    path = np.stack([np.interp(t, t_coarse, path_coarse[:, k]) for k in range(2)], axis=1)
+
+    with wp.ScopedDevice(sheet.device):
+        path_dev = wp.array(path.astype(np.float32), dtype=wp.vec2)
+        table = K.PairTable()
+        capacity = next_power_of_two(max(1 << 16, cells.count * 256))
+        table.keys = wp.full(capacity, -1, dtype=wp.int64)
+        table.values = wp.zeros(capacity, dtype=wp.int64)
+        table.mask = capacity - 1
+        table.cell_count = cells.count
+        table.overflow = wp.zeros(1, dtype=wp.int32)
+
+    sheet.reset()
+    phase = PhaseSettings(
+        name="explore",
+        polarity=1.0,
+        noise=e.noise,
+        inhibition=e.inhibition,
+        transmit=False,
+        bump_amplitude=e.drive,
+        bump_sigma=params.cells.field_sigma,
+        bump_follows_clock=True,
+    )
+    sheet.begin_phase(phase, bump_center=path_dev)
+    window_steps = int(e.pair_window * e.pair_tau / dt)
+    pair_cmd = wp.launch(
+        K.accumulate_coactivity,
+        dim=1,
+        inputs=[sheet.clock, sheet.log, table, window_steps, dt, e.pair_tau],
+        device=sheet.device,
+        record_cmd=True,
+    )
+
+    def on_spikes(count: int) -> None:
+        pair_cmd.set_dim(count)
+        pair_cmd.launch()
+
+    sheet.spike_hooks.append(on_spikes)
+    spikes = 0
+    report = max(1, steps // 100)
+    for k in range(steps):
+        spikes += sheet.step()
+        if progress is not None and (k % report == 0 or k == steps - 1):
+            progress(k + 1, steps)
+    if int(table.overflow.numpy()[0]):
+        raise RuntimeError("exploration pair table overflowed; lower the cell count or the coverage")
+    keys = table.keys.numpy()
+    used = keys >= 0
+    keys = keys[used]
+    values = table.values.numpy()[used].astype(np.float64) / 2.0**32
+    lo, hi = np.divmod(keys, cells.count)
+    pre, potential = strongest_partners(lo, hi, values, cells.count, params.synapse.inputs_per_cell)
+    return Exploration(pre, potential, path, spikes, int(used.sum()), duration)
+
+
+def strongest_partners(a: np.ndarray, b: np.ndarray, value: np.ndarray, n: int, m: int):
+    """For symmetric pair potentials (a, b, value), each cell's m partners of largest value
+    (ties by lower index), as [n, m] index and value arrays padded with -1 / 0."""
+    post = np.concatenate([a, b])
+    pre = np.concatenate([b, a])
+    val = np.concatenate([value, value])
+    order = np.lexsort((pre, -val, post))
+    post, pre, val = post[order], pre[order], val[order]
+    first = np.searchsorted(post, np.arange(n))
+    rank = np.arange(len(post)) - first[post]
+    keep = rank < m
+    out_pre = np.full((n, m), -1, dtype=np.int32)
+    out_val = np.zeros((n, m), dtype=np.float64)
+    out_pre[post[keep], rank[keep]] = pre[keep]
+    out_val[post[keep], rank[keep]] = val[keep]
+    return out_pre, out_val
+
+
+def knn_connectivity(arena: Arena, cells: PlaceCells, m: int) -> Exploration:
+    """Shortcut: each cell's m nearest neighbours with a straight line of sight in free space."""
+    tree = cKDTree(cells.positions)
+    k = min(cells.count, 3 * m + 1)
+    dist, idx = tree.query(cells.positions, k=k)
+    raster = arena.fine_raster
+    pre = np.full((cells.count, m), -1, dtype=np.int32)
+    for j in range(cells.count):
+        chosen = 0
+        for i in idx[j, 1:]:
+            if arena.segment_is_free(cells.positions[j], cells.positions[i], raster):
+                pre[j, chosen] = i
+                chosen += 1
+                if chosen == m:
+                    break
+    return Exploration(pre, (pre >= 0).astype(np.float64), None, 0, 0, 0.0)

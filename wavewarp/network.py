@@ -1,0 +1,317 @@
+"""The sheet on a device: fixed data (cells, synapses), changing state, and the step loop.
+
+One step, in order (the schedule every phase shares):
+  1. integrate_neurons   every cell (Eq. 1-3, 6); spikes are appended to the spike log
+  2. deliver_spikes      outgoing synapses of this step's spikes (Eq. 3 bookkeeping)
+  3. stdp_on_pre/post    synapses of this step's spikes, when the polarity d != 0 (Eq. 7-8)
+  4. phase hooks         e.g. exploration pairs, the agent's move (Eq. 10-11)
+  5. expire_spikes       inputs whose active window closes now
+  6. decay_weights       every synapse, only when a != 0
+  7. end_step            global inhibition (Eq. 4-6), clock
+Kernels after the first handle only the spikes of the step, so a quiet sheet costs one launch
+over the cells. The host reads the spike count once per step to size those launches.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from . import kernels as K
+from .params import ModelParameters
+
+NEVER = -(1 << 30)
+
+
+@dataclass(frozen=True)
+class PhaseSettings:
+    """What a phase switches: plasticity polarity, noise, inhibition gate, synaptic gain, drive."""
+
+    name: str
+    polarity: float = 0.0
+    noise: bool = False
+    inhibition: bool = False
+    synaptic_gain: float = 1.0
+    transmit: bool = True
+    bump_amplitude: float = 0.0
+    bump_sigma: float = 1.0
+    bump_follows_clock: bool = False
+
+
+def next_power_of_two(n: int) -> int:
+    return 1 << max(0, int(n - 1).bit_length())
+
+
+class Sheet:
+    """Device arrays of one network and the step loop over them."""
+
+    def __init__(self, positions: np.ndarray, params: ModelParameters, device: str, seed: int, spacing: float):
+        self.params = params
+        self.device = wp.get_device(device)
+        self.seed = int(seed) & 0x7FFFFFFF
+        self.spacing = float(spacing)
+        self.cell_count = n = len(positions)
+        self.inputs_per_cell = params.synapse.inputs_per_cell
+        dt = params.neuron.dt
+        self.dt = dt
+        self.active_steps = max(1, int(round(params.synapse.active_ms / dt)))
+        self.ring_steps = next_power_of_two(
+            max(self.active_steps + 2, int(params.explore.pair_window * params.explore.pair_tau / dt) + 2)
+        )
+        d = self.device
+        with wp.ScopedDevice(d):
+            self.cell_position = wp.array(np.asarray(positions, np.float32), dtype=wp.vec2)
+            self.u = wp.zeros(n, dtype=float)
+            self.ca = wp.zeros(n, dtype=float)
+            self.refractory = wp.zeros(n, dtype=wp.int32)
+            self.syn_sum = wp.zeros(n, dtype=float)
+            self.syn_arrival = wp.zeros(n, dtype=wp.int64)
+            self.active_inputs = wp.zeros(n, dtype=wp.int32)
+            self.syn_trace = wp.zeros(n, dtype=float)
+            self.stdp_trace = wp.zeros(n, dtype=float)
+            self.last_spike_step = wp.full(n, NEVER, dtype=wp.int32)
+            self.prev_spike_step = wp.full(n, NEVER, dtype=wp.int32)
+            self.first_spike_step = wp.full(n, -1, dtype=wp.int32)
+            self.spike_total = wp.zeros(n, dtype=wp.int32)
+            self.clock = wp.zeros(1, dtype=wp.int32)
+            self.inhibition_drive = wp.zeros(1, dtype=float)
+            self.inhibition_current = wp.zeros(1, dtype=float)
+            cap = next_power_of_two(max(1 << 16, 16 * n))
+            self.log = K.SpikeLog()
+            self.log.cell = wp.zeros(cap, dtype=wp.int32)
+            self.log.step = wp.zeros(cap, dtype=wp.int32)
+            self.log.head = wp.zeros(1, dtype=wp.int64)
+            self.log.capacity = cap
+            self.log.step_start = wp.zeros(self.ring_steps, dtype=wp.int64)
+            self.log.ring_steps = self.ring_steps
+            self.bump_center = wp.zeros(1, dtype=wp.vec2)
+            self.exciter_amplitude = wp.zeros(n, dtype=float)
+            self.exciter_on = wp.zeros(n, dtype=wp.int32)
+            self.exciter_off = wp.zeros(n, dtype=wp.int32)
+        self.synapses: K.Synapses | None = None
+        self.max_out_degree = 0
+        self.step_index = 0
+        self._head = 0
+        self._counts = np.zeros(self.ring_steps, dtype=np.int64)
+        self._cmds: dict[str, wp.Launch] = {}
+        self._phase: PhaseSettings | None = None
+        self.spike_hooks: list[Callable[[int], None]] = []
+        self.step_hooks: list[Callable[[], None]] = []
+        self.spike_sink: Callable[[np.ndarray, np.ndarray], None] | None = None
+        self._drained = 0
+        self._head_view = None if self.device.is_cuda else self.log.head.numpy()
+
+    # ---- synapses -------------------------------------------------------------------------
+    def set_synapses(self, pre: np.ndarray, weights: np.ndarray) -> None:
+        """Install incoming synapses: pre[j, k] is the k-th input of cell j (-1: none)."""
+        n, m = pre.shape
+        assert n == self.cell_count and m == self.inputs_per_cell
+        flat_pre = pre.reshape(-1).astype(np.int32)
+        valid = np.flatnonzero(flat_pre >= 0)
+        order = valid[np.argsort(flat_pre[valid], kind="stable")]
+        degree = np.bincount(flat_pre[valid], minlength=n)
+        out_start = np.concatenate([[0], np.cumsum(degree)]).astype(np.int32)
+        self.max_out_degree = int(degree.max()) if len(degree) else 0
+        with wp.ScopedDevice(self.device):
+            s = K.Synapses()
+            s.pre = wp.array(flat_pre, dtype=wp.int32)
+            s.w = wp.array(np.asarray(weights, np.float32).reshape(-1), dtype=float)
+            s.inputs_per_cell = m
+            s.out_start = wp.array(out_start, dtype=wp.int32)
+            s.out_synapse = wp.array(order.astype(np.int32) if len(order) else np.zeros(1, np.int32), dtype=wp.int32)
+        self.synapses = s
+        self._cmds.clear()
+
+    def weights(self) -> np.ndarray:
+        return self.synapses.w.numpy().reshape(self.cell_count, self.inputs_per_cell).copy()
+
+    def set_weights(self, weights: np.ndarray) -> None:
+        self.synapses.w.assign(np.asarray(weights, np.float32).reshape(-1))
+
+    # ---- state -------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Every cell at rest, no spikes remembered; weights and the clock are kept."""
+        for a in (self.u, self.ca, self.syn_sum, self.syn_trace, self.stdp_trace):
+            a.zero_()
+        for a in (self.refractory, self.syn_arrival, self.active_inputs, self.spike_total):
+            a.zero_()
+        self.last_spike_step.fill_(NEVER)
+        self.prev_spike_step.fill_(NEVER)
+        self.first_spike_step.fill_(-1)
+        self.inhibition_drive.zero_()
+        self.inhibition_current.zero_()
+        self.exciter_on.zero_()
+        self.exciter_off.zero_()
+        self._counts[:] = 0
+
+    def set_exciters(self, amplitude: np.ndarray, on_step: np.ndarray, off_step: np.ndarray) -> None:
+        self.exciter_amplitude.assign(np.asarray(amplitude, np.float32))
+        self.exciter_on.assign(np.asarray(on_step, np.int32))
+        self.exciter_off.assign(np.asarray(off_step, np.int32))
+
+    # ---- phases ------------------------------------------------------------------------------
+    def begin_phase(self, phase: PhaseSettings, bump_center: wp.array | None = None) -> None:
+        """Record the launches of a phase; `bump_center` is the sensory bump's position array
+        ([1] for a moving agent, or one entry per step when the bump follows the clock)."""
+        p = self.params
+        nprm = K.NeuronParams()
+        nprm.dt = self.dt
+        nprm.r_m = p.neuron.resistance
+        nprm.u_rest = p.neuron.u_rest
+        nprm.threshold = p.neuron.threshold
+        nprm.u_reset = p.neuron.u_reset
+        nprm.membrane_decay = math.exp(-self.dt / p.neuron.tau_m)
+        nprm.refractory_steps = int(round(p.neuron.refractory / self.dt))
+        nprm.ca_decay = math.exp(-self.dt / p.neuron.tau_ca)
+        nprm.ca_increment = p.neuron.ca_increment
+        nprm.syn_decay = math.exp(-self.dt / p.synapse.tau_syn)
+        nprm.a_syn = p.synapse.a_syn * phase.synaptic_gain
+        nprm.b_syn = p.synapse.b_syn
+        nprm.supralinear = 1 if p.synapse.summation == "supralinear" else 0
+        nprm.stdp_decay = math.exp(-self.dt / p.stdp.tau)
+        nprm.noise_std = p.neuron.noise_std if phase.noise else 0.0
+        nprm.seed = self.seed
+        nprm.osc_amplitude = p.oscillation.amplitude
+        nprm.osc_omega = 2.0 * math.pi * p.oscillation.frequency / 1000.0
+
+        drive = K.Drive()
+        drive.center = bump_center if bump_center is not None else self.bump_center
+        drive.amplitude = phase.bump_amplitude
+        sigma = phase.bump_sigma * self.spacing
+        drive.inv_two_sigma2 = 1.0 / (2.0 * sigma * sigma)
+        drive.cutoff2 = (4.0 * sigma) ** 2
+        drive.center_follows_clock = 1 if phase.bump_follows_clock else 0
+        drive.center_step0 = self.step_index
+        drive.cell_amplitude = self.exciter_amplitude
+        drive.cell_on_step = self.exciter_on
+        drive.cell_off_step = self.exciter_off
+
+        inh = K.Inhibition()
+        inh.drive = self.inhibition_drive
+        inh.current = self.inhibition_current
+        inh.decay = math.exp(-self.dt / p.inhibition.tau)
+        inh.increment = p.inhibition.increment
+        inh.threshold = p.inhibition.threshold
+        inh.gain = p.inhibition.gain if phase.inhibition else 0.0
+
+        sp = K.StdpParams()
+        sp.polarity = phase.polarity
+        sp.amplitude_causal = p.stdp.amplitude_causal
+        sp.amplitude_anticausal = p.stdp.amplitude_anticausal
+        sp.w_min = p.stdp.w_min
+        sp.decay_per_step = p.stdp.decay * self.dt
+        sp.syn_decay = nprm.syn_decay
+
+        d = self.device
+        c = {}
+        c["neurons"] = wp.launch(
+            K.integrate_neurons,
+            dim=self.cell_count,
+            inputs=[nprm, drive, self.clock, self.inhibition_current, self.cell_position, self.u, self.ca,
+                    self.refractory, self.syn_sum, self.syn_arrival, self.active_inputs, self.syn_trace,
+                    self.stdp_trace, self.last_spike_step, self.prev_spike_step, self.first_spike_step,
+                    self.spike_total, self.log],
+            device=d, record_cmd=True,
+        )
+        c["end"] = wp.launch(K.end_step, dim=1, inputs=[self.clock, self.log, inh], device=d, record_cmd=True)
+        s = self.synapses
+        transmit = phase.transmit and s is not None
+        if transmit:
+            c["deliver"] = wp.launch(
+                K.deliver_spikes, dim=1,
+                inputs=[self.clock, self.log, s, self.active_steps, self.prev_spike_step, self.syn_arrival,
+                        self.active_inputs],
+                device=d, record_cmd=True,
+            )
+            c["expire"] = wp.launch(
+                K.expire_spikes, dim=1,
+                inputs=[self.clock, self.log, s, self.active_steps, self.last_spike_step, self.active_inputs],
+                device=d, record_cmd=True,
+            )
+        if transmit and phase.polarity != 0.0:
+            c["stdp_pre"] = wp.launch(
+                K.stdp_on_pre, dim=1,
+                inputs=[self.clock, self.log, s, max(self.max_out_degree, 1), sp, self.stdp_trace,
+                        self.syn_trace, self.syn_arrival],
+                device=d, record_cmd=True,
+            )
+            c["stdp_post"] = wp.launch(
+                K.stdp_on_post, dim=1,
+                inputs=[self.clock, self.log, s, sp, self.stdp_trace, self.syn_trace, self.last_spike_step,
+                        self.syn_arrival],
+                device=d, record_cmd=True,
+            )
+        if transmit and p.stdp.decay != 0.0:
+            c["decay"] = wp.launch(
+                K.decay_weights, dim=self.cell_count * self.inputs_per_cell,
+                inputs=[self.clock, s, sp, self.syn_trace, self.last_spike_step, self.syn_arrival],
+                device=d, record_cmd=True,
+            )
+        self._cmds = c
+        self._phase = phase
+        self.spike_hooks = []
+        self.step_hooks = []
+
+    # ---- the step ----------------------------------------------------------------------------
+    def _read_head(self) -> int:
+        if self._head_view is not None:
+            return int(self._head_view[0])
+        return int(self.log.head.numpy()[0])
+
+    def step(self) -> int:
+        """Advance one step; returns the number of spikes in it."""
+        c = self._cmds
+        c["neurons"].launch()
+        head = self._read_head()
+        count = head - self._head
+        if count:
+            if "deliver" in c:
+                c["deliver"].set_dim(count)
+                c["deliver"].launch()
+            if "stdp_pre" in c:
+                c["stdp_pre"].set_dim(count * max(self.max_out_degree, 1))
+                c["stdp_pre"].launch()
+                c["stdp_post"].set_dim(count * self.inputs_per_cell)
+                c["stdp_post"].launch()
+            for hook in self.spike_hooks:
+                hook(count)
+        for hook in self.step_hooks:
+            hook()
+        if "expire" in c:
+            old = self.step_index - self.active_steps
+            n_old = int(self._counts[old % self.ring_steps]) if old >= 0 else 0
+            if n_old:
+                c["expire"].set_dim(n_old)
+                c["expire"].launch()
+        if "decay" in c:
+            c["decay"].launch()
+        c["end"].launch()
+        self._counts[self.step_index % self.ring_steps] = count
+        self.step_index += 1
+        self._head = head
+        if self.spike_sink is not None and head - self._drained >= self.log.capacity // 4:
+            self.drain()
+        return count
+
+    def drain(self) -> None:
+        """Hand the spikes logged since the last drain to `spike_sink`."""
+        if self.spike_sink is None or self._head == self._drained:
+            self._drained = self._head
+            return
+        cap = self.log.capacity
+        if self._head - self._drained > cap:
+            raise RuntimeError("spike log overflow: drain more often")
+        idx = np.arange(self._drained, self._head) % cap
+        cells = self.log.cell.numpy()[idx]
+        steps = self.log.step.numpy()[idx]
+        order = np.lexsort((cells, steps))
+        self.spike_sink(cells[order], steps[order])
+        self._drained = self._head
+
+    def sync_clock(self) -> None:
+        """Mark the current head as drained/consumed (after a reset between trials)."""
+        self._drained = self._head

@@ -1,0 +1,233 @@
+"""Every model parameter in one place, with its unit and where its value comes from.
+
+Units: time in ms, membrane potential in mV, current in nA, resistance in MOhm (1 nA x 1 MOhm
+= 1 mV). Lengths that describe the sheet are in *cell spacings* h = sqrt(free area / cell count),
+so one parameter set works for an arena of any size; speeds are in h per ms.
+
+Provenance tags used below:
+- [paper]  the value stated in Ponulak & Hopfield (2013), Experimental Procedures;
+- [range]  the paper gives a range; the value is a choice inside it;
+- [tuned]  the paper leaves it open; chosen by the experiments in `benchmarks/calibrate.py`,
+           scored on the built-in mazes and on generated arenas against exact geodesics;
+- [choice] an implementation decision the paper does not need (documented where used).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True, kw_only=True)
+class NeuronParameters:
+    """Adapting leaky integrate-and-fire place cell (Eq. 1-2)."""
+
+    dt: float = 0.2
+    """Integration step, ms. [paper]"""
+    capacitance: float = 1.0
+    """C_m, nF; tau_m = C_m R_m = 20 ms. [paper]"""
+    resistance: float = 20.0
+    """R_m, MOhm. [paper]"""
+    u_rest: float = 0.0
+    """Resting potential, mV. [paper]"""
+    threshold: float = 10.0
+    """Spike threshold, mV. [paper]"""
+    u_reset: float = 0.0
+    """Reset potential, mV. [paper]"""
+    refractory: float = 2.0
+    """Absolute refractory period (membrane held at reset), ms. [paper]"""
+    tau_ca: float = 1000.0
+    """Adaptation time constant tau_Ca, ms. [range: paper says 1-5 s]"""
+    ca_increment: float = 4.0
+    """Jump of the adaptation current i_Ca per spike, nA. [tuned: large enough that the drive
+    left behind a passing front cannot fire a cell twice]"""
+    noise_std: float = math.sqrt(5.0)
+    """Standard deviation of the background current i_ns, nA, drawn independently each step.
+    [paper: "variance 5 nA"]. Phases switch it on or off."""
+
+    @property
+    def tau_m(self) -> float:
+        """Membrane time constant, ms."""
+        return self.capacitance * self.resistance
+
+
+@dataclass(frozen=True, kw_only=True)
+class SynapseParameters:
+    """Recurrent excitation with supralinear dendritic summation (Eq. 3)."""
+
+    tau_syn: float = 25.0
+    """Decay of each synaptic current i_j, ms. [paper]"""
+    inputs_per_cell: int = 24
+    """m: incoming synapses each cell keeps after exploration. [tuned: about the cells inside a
+    receptive-field footprint, which the paper puts at 25-50]"""
+    weight: float = 0.3
+    """Weight of every synapse made by exploration, nA per unit current. [tuned]"""
+    a_syn: float = 1.0
+    """Eq. 3 gain. [tuned; weights carry the scale]"""
+    b_syn: float = 0.15
+    """Eq. 3 steepness per active input. [tuned: one or two inputs give little current, a
+    front's worth saturates tanh]"""
+    active_fraction: float = 0.1
+    """An input counts as active in Eq. 3 while its current i_j is above this fraction of one
+    jump, i.e. for tau_syn * ln(1 / active_fraction) after its latest spike. [choice: the
+    paper's H(i_j > 0) never switches off for an exponential current]"""
+    summation: str = "supralinear"
+    """"supralinear" (Eq. 3) or "linear" (a_syn * sum_j w_j i_j) for comparison. [choice]"""
+
+    @property
+    def active_ms(self) -> float:
+        return self.tau_syn * math.log(1.0 / self.active_fraction)
+
+
+@dataclass(frozen=True, kw_only=True)
+class StdpParameters:
+    """Exponential STDP windows (Eq. 7-8); the polarity d is set by each phase."""
+
+    amplitude_causal: float = 0.3
+    """A_ji, pre before post, nA. [tuned: A_ji > A_ij as the paper requires; close to the
+    explored weight so a front almost silences the synapses it runs along]"""
+    amplitude_anticausal: float = 0.2
+    """A_ij, post before pre, nA. [tuned]"""
+    tau: float = 25.0
+    """tau_ji = tau_ij, ms. [tuned; the paper only requires them equal]"""
+    decay: float = 0.0
+    """a in Eq. 7, nA per ms, <= 0. [choice: 0, since phases here last seconds; set it
+    negative to study forgetting]"""
+    w_min: float = 0.0
+    """Lower bound of a weight, nA. [choice: excitatory synapses stay excitatory]"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class InhibitionParameters:
+    """Global inhibitory population (Eq. 4-6)."""
+
+    tau: float = 5.0
+    """tau_e of Eq. 4, ms. [tuned]"""
+    increment: float = 1.0
+    """a_e of Eq. 4, per spike. [choice: i_e then counts recent spikes]"""
+    threshold: float = 30.0
+    """I_e0 of Eq. 5, in units of a_e. [tuned]"""
+    gain: float = 0.05
+    """Proportionality of Eq. 5 times a_inh when on, nA per unit of i_e above threshold. [tuned]"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class OscillationParameters:
+    """Subthreshold sinusoidal drive to every cell (the paper's 400 Hz experiments, Fig. 6)."""
+
+    amplitude: float = 0.0
+    """nA; 0 switches it off. [choice: off unless a scenario asks]"""
+    frequency: float = 400.0
+    """Hz. [paper]"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlaceCellParameters:
+    """The sheet: centres on a jittered grid in free space, Gaussian receptive fields."""
+
+    cell_count: int = 3000
+    """Approximate number of place cells. [range: paper uses 2000-4000]"""
+    jitter: float = 0.25
+    """Standard deviation of the Gaussian jitter of each centre, in cell spacings. [tuned]"""
+    field_sigma: float = 1.5
+    """Receptive-field width sigma, in cell spacings. [tuned: the footprint above threshold
+    holds ~25-50 cells, as in the paper]"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExploreParameters:
+    """Phase 1 (d = +1): a wandering animal; co-active cells get synapses."""
+
+    speed: float = 0.1
+    """Animal speed, cell spacings per ms. [tuned]"""
+    persistence: float = 1.0
+    """Directional persistence length as a fraction of the arena's largest dimension. [paper]"""
+    coverage: float = 12.0
+    """Path length as a multiple of (free area / receptive-field width), i.e. how many times
+    the animal's sensory footprint sweeps the arena on average. [tuned]"""
+    drive: float = 3.0
+    """Peak sensory current at the animal's position, nA. [tuned]"""
+    pair_tau: float = 20.0
+    """tau_e of the exploration pair window exp(-|t_i - t_j| / tau_e), ms. [tuned]"""
+    pair_window: float = 5.0
+    """Pairs further apart than pair_window * pair_tau are not counted. [choice]"""
+    noise: bool = True
+    """Background noise i_ns during exploration. [paper]"""
+    inhibition: bool = True
+    """Global inhibition gate a_inh. [paper: on]"""
+    connectivity: str = "spiking"
+    """"spiking" (the paper's exploration) or "knn" (each cell gets its m nearest neighbours
+    in free space, a shortcut for fast experiments). [choice]"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class WaveParameters:
+    """Phase 2 (d = -1): a single-spike front from the targets rewrites the weights."""
+
+    exciter_radius: float = 2.5
+    """Cells within this many spacings of a target are excited. [tuned]"""
+    exciter_current: float = 10.0
+    """Exciter drive, nA. [tuned]"""
+    exciter_duration: float = 2.0
+    """How long the exciter is on, ms. [tuned: long enough for one spike, too short for two]"""
+    max_duration: float = 3000.0
+    """Upper bound on the wave phase, ms; it ends earlier once the sheet is quiet. [choice]"""
+    quiet_after: float = 30.0
+    """The wave is over after this long without a spike, ms. [choice]"""
+    noise: bool = False
+    """Background noise during the wave. [choice: off by default, as in the tests; the paper's
+    noise experiments switch it on]"""
+    inhibition: bool = False
+    """Global inhibition gate a_inh. [paper: off during the wave]"""
+    reward_cost: float = 1.0
+    """C, reward per unit path length, for delaying the fronts of lesser targets. [choice]"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class NavigateParameters:
+    """Phase 3 (d = 0): tonic input at the agent; spikes pull it (Eq. 10-11)."""
+
+    drive: float = 12.0
+    """Peak tonic current at the agent's position, nA. [tuned]"""
+    drive_sigma: float = 1.5
+    """Width of the tonic drive, cell spacings. [tuned]"""
+    synaptic_gain: float = 1.0
+    """Multiplies a_syn during navigation. [tuned]"""
+    force_gain: float = 0.02
+    """a_F / M: velocity gained per ms per unit displacement of one spike, per ms. [tuned]"""
+    damping: float = 0.05
+    """c / M, per ms. [tuned: the agent forgets its velocity within ~20 ms]"""
+    goal_radius: float = 3.0
+    """A trial has reached a target within this many spacings of it. [choice]"""
+    time_limit: float = 8000.0
+    """Longest trial, ms of model time; then the trial is a timeout. [choice]"""
+    sample_every: float = 1.0
+    """Trajectory sampling interval, ms. [choice: the output contract asks for <= 5 ms]"""
+    noise: bool = True
+    """Background noise during navigation. [paper]"""
+    inhibition: bool = True
+    """Global inhibition gate a_inh. [paper: weak inhibition on]"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModelParameters:
+    neuron: NeuronParameters = field(default_factory=NeuronParameters)
+    synapse: SynapseParameters = field(default_factory=SynapseParameters)
+    stdp: StdpParameters = field(default_factory=StdpParameters)
+    inhibition: InhibitionParameters = field(default_factory=InhibitionParameters)
+    oscillation: OscillationParameters = field(default_factory=OscillationParameters)
+    cells: PlaceCellParameters = field(default_factory=PlaceCellParameters)
+    explore: ExploreParameters = field(default_factory=ExploreParameters)
+    wave: WaveParameters = field(default_factory=WaveParameters)
+    navigate: NavigateParameters = field(default_factory=NavigateParameters)
+
+    def replace(self, **groups: dict) -> "ModelParameters":
+        """A copy with some fields of some groups changed: replace(wave={"noise": True})."""
+        changed = {}
+        for name, values in groups.items():
+            changed[name] = dataclasses.replace(getattr(self, name), **values)
+        return dataclasses.replace(self, **changed)
+
+
+GROUPS = tuple(f.name for f in dataclasses.fields(ModelParameters))

@@ -1,0 +1,110 @@
+"""Phase 2, the wave (d = -1): exciters near each target start a single-spike front; reverse
+STDP along its path leaves the synaptic vector field.
+
+Several targets start together, or delayed by their reward difference (paper, "multiple targets
+and values"): a target k starts (R_max - R_k) / (C v) later, quantised to whole steps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cells import PlaceCells
+from .network import PhaseSettings, Sheet
+from .params import ModelParameters
+
+
+@dataclass
+class WaveResult:
+    first_spike_ms: np.ndarray
+    """[N] time of each cell's first spike after the wave started, ms (NaN: never fired)."""
+    spike_total: np.ndarray
+    """[N] spikes of each cell during the wave."""
+    weights_before: np.ndarray
+    weights_after: np.ndarray
+    duration_ms: float
+    """From the first exciter onset to the last spike, ms."""
+    source_cells: list[np.ndarray]
+    """Cells driven by each target's exciter."""
+    start_ms: np.ndarray
+    """Onset of each target's exciter, ms after the wave began."""
+
+    @property
+    def fired_fraction(self) -> float:
+        return float(np.mean(self.spike_total > 0))
+
+    @property
+    def multiple_spike_cells(self) -> int:
+        return int(np.sum(self.spike_total > 1))
+
+
+def exciter_cells(cells: PlaceCells, target: np.ndarray, radius: float) -> np.ndarray:
+    d = np.linalg.norm(cells.positions - np.asarray(target, np.float32), axis=1)
+    chosen = np.flatnonzero(d <= radius * cells.spacing)
+    if len(chosen) == 0:
+        chosen = np.array([int(np.argmin(d))])
+    return chosen
+
+
+def run_wave(
+    sheet: Sheet,
+    cells: PlaceCells,
+    targets: np.ndarray,
+    params: ModelParameters,
+    start_ms: np.ndarray | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> WaveResult:
+    w = params.wave
+    dt = params.neuron.dt
+    targets = np.atleast_2d(np.asarray(targets, dtype=float))
+    start_ms = np.zeros(len(targets)) if start_ms is None else np.asarray(start_ms, dtype=float)
+    sheet.reset()
+    t0 = sheet.step_index
+    amp = np.zeros(cells.count, np.float32)
+    on = np.zeros(cells.count, np.int32)
+    off = np.zeros(cells.count, np.int32)
+    sources = []
+    onset_steps = np.round(start_ms / dt).astype(int)
+    for k, target in enumerate(targets):
+        chosen = exciter_cells(cells, target, w.exciter_radius)
+        sources.append(chosen)
+        first = t0 + onset_steps[k]
+        fresh = amp[chosen] == 0  # a cell shared by two exciters keeps the earlier one
+        amp[chosen[fresh]] = w.exciter_current
+        on[chosen[fresh]] = first
+        off[chosen[fresh]] = first + max(1, int(round(w.exciter_duration / dt)))
+    sheet.set_exciters(amp, on, off)
+    weights_before = sheet.weights()
+    phase = PhaseSettings(name="wave", polarity=-1.0, noise=w.noise, inhibition=w.inhibition)
+    sheet.begin_phase(phase)
+    max_steps = int(w.max_duration / dt)
+    quiet_steps = int(w.quiet_after / dt)
+    last_exciter = int(off.max()) - t0
+    quiet = 0
+    last_spike = 0
+    for k in range(max_steps):
+        n = sheet.step()
+        if n:
+            quiet = 0
+            last_spike = k
+        else:
+            quiet += 1
+        if progress is not None and k % 200 == 0:
+            progress(k, max_steps)
+        if k > last_exciter and quiet >= quiet_steps:
+            break
+    sheet.set_exciters(np.zeros(cells.count), np.zeros(cells.count), np.zeros(cells.count))
+    first = sheet.first_spike_step.numpy().astype(np.float64)
+    first_ms = np.where(first >= 0, (first - t0 + 1) * dt, np.nan)
+    return WaveResult(
+        first_spike_ms=first_ms,
+        spike_total=sheet.spike_total.numpy().copy(),
+        weights_before=weights_before,
+        weights_after=sheet.weights(),
+        duration_ms=(last_spike + 1) * dt,
+        source_cells=sources,
+        start_ms=onset_steps * dt,
+    )
