@@ -71,6 +71,7 @@ class Navigator:
             noise=nav.noise,
             inhibition=nav.inhibition,
             synaptic_gain=nav.synaptic_gain,
+            adaptation_scale=nav.adaptation_scale,
             bump_amplitude=nav.drive,
             bump_sigma=nav.drive_sigma,
         )

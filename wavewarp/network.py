@@ -36,6 +36,7 @@ class PhaseSettings:
     noise: bool = False
     inhibition: bool = False
     synaptic_gain: float = 1.0
+    adaptation_scale: float = 1.0
     transmit: bool = True
     bump_amplitude: float = 0.0
     bump_sigma: float = 1.0
@@ -167,7 +168,7 @@ class Sheet:
         nprm.membrane_decay = math.exp(-self.dt / p.neuron.tau_m)
         nprm.refractory_steps = int(round(p.neuron.refractory / self.dt))
         nprm.ca_decay = math.exp(-self.dt / p.neuron.tau_ca)
-        nprm.ca_increment = p.neuron.ca_increment
+        nprm.ca_increment = p.neuron.ca_increment * phase.adaptation_scale
         nprm.syn_decay = math.exp(-self.dt / p.synapse.tau_syn)
         nprm.a_syn = p.synapse.a_syn * phase.synaptic_gain
         nprm.b_syn = p.synapse.b_syn

@@ -39,7 +39,7 @@ class NeuronParameters:
     """Absolute refractory period (membrane held at reset), ms. [paper]"""
     tau_ca: float = 1000.0
     """Adaptation time constant tau_Ca, ms. [range: paper says 1-5 s]"""
-    ca_increment: float = 4.0
+    ca_increment: float = 8.0
     """Jump of the adaptation current i_Ca per spike, nA. [tuned: large enough that the drive
     left behind a passing front cannot fire a cell twice]"""
     noise_std: float = math.sqrt(5.0)
@@ -61,11 +61,11 @@ class SynapseParameters:
     inputs_per_cell: int = 24
     """m: incoming synapses each cell keeps after exploration. [tuned: about the cells inside a
     receptive-field footprint, which the paper puts at 25-50]"""
-    weight: float = 0.3
+    weight: float = 0.45
     """Weight of every synapse made by exploration, nA per unit current. [tuned]"""
     a_syn: float = 1.0
     """Eq. 3 gain. [tuned; weights carry the scale]"""
-    b_syn: float = 0.15
+    b_syn: float = 0.3
     """Eq. 3 steepness per active input. [tuned: one or two inputs give little current, a
     front's worth saturates tanh]"""
     active_fraction: float = 0.1
@@ -102,13 +102,14 @@ class StdpParameters:
 class InhibitionParameters:
     """Global inhibitory population (Eq. 4-6)."""
 
-    tau: float = 5.0
-    """tau_e of Eq. 4, ms. [tuned]"""
+    tau: float = 100.0
+    """tau_e of Eq. 4, ms. [tuned: slow enough that the inhibition is steady while a bump of
+    activity lasts, so noise spikes far from the agent stay suppressed between its spikes]"""
     increment: float = 1.0
     """a_e of Eq. 4, per spike. [choice: i_e then counts recent spikes]"""
-    threshold: float = 30.0
+    threshold: float = 0.0
     """I_e0 of Eq. 5, in units of a_e. [tuned]"""
-    gain: float = 0.05
+    gain: float = 0.1
     """Proportionality of Eq. 5 times a_inh when on, nA per unit of i_e above threshold. [tuned]"""
 
 
@@ -194,10 +195,14 @@ class NavigateParameters:
     """Width of the tonic drive, cell spacings. [tuned]"""
     synaptic_gain: float = 1.0
     """Multiplies a_syn during navigation. [tuned]"""
-    force_gain: float = 0.02
+    adaptation_scale: float = 0.1
+    """Multiplies the adaptation jump i_Ca during navigation. [tuned: with the full jump a
+    tonically driven cell fires ~1 Hz and the bump is too sparse to carry the SVF's bias;
+    biologically, cholinergic modulation suppresses this calcium-activated current]"""
+    force_gain: float = 0.002
     """a_F / M: velocity gained per ms per unit displacement of one spike, per ms. [tuned]"""
-    damping: float = 0.05
-    """c / M, per ms. [tuned: the agent forgets its velocity within ~20 ms]"""
+    damping: float = 0.02
+    """c / M, per ms. [tuned: the agent averages the pull of the spikes of ~50 ms]"""
     goal_radius: float = 3.0
     """A trial has reached a target within this many spacings of it. [choice]"""
     time_limit: float = 8000.0
