@@ -84,6 +84,7 @@ def explore(
         noise=e.noise,
         inhibition=e.inhibition,
         transmit=False,
+        adaptation_scale=e.adaptation_scale,
         bump_amplitude=e.drive,
         bump_sigma=params.cells.field_sigma,
         bump_follows_clock=True,

@@ -147,8 +147,11 @@ class ExploreParameters:
     coverage: float = 12.0
     """Path length as a multiple of (free area / receptive-field width), i.e. how many times
     the animal's sensory footprint sweeps the arena on average. [tuned]"""
-    drive: float = 3.0
-    """Peak sensory current at the animal's position, nA. [tuned]"""
+    drive: float = 12.0
+    """Peak sensory current at the animal's position, nA. [tuned: the same receptive-field
+    drive as the tonic input of navigation]"""
+    adaptation_scale: float = 0.1
+    """Multiplies the adaptation jump i_Ca while exploring (see NavigateParameters). [tuned]"""
     pair_tau: float = 20.0
     """tau_e of the exploration pair window exp(-|t_i - t_j| / tau_e), ms. [tuned]"""
     pair_window: float = 5.0

@@ -1,0 +1,111 @@
+"""Command line: `wavewarp run`, `wavewarp list`.
+
+Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
+says so), 2 for bad input (scenario, options) with a one-line message, 130 when interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_NOT_REACHED = 3
+EXIT_INTERRUPTED = 130
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    def error(self, message: str):
+        self.print_usage(sys.stderr)
+        print(f"wavewarp: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = ArgumentParser(prog="wavewarp", description="Spiking-wavefront path planning on NVIDIA Warp.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="explore, send the wave, navigate from every start")
+    run.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
+    run.add_argument("--out", type=Path, default=None, help="run directory (default: runs/<scenario name>)")
+    run.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default: cpu)")
+    run.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    run.add_argument("--no-record", action="store_true", help="do not write recording.rrd")
+    run.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer as well")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    sub.add_parser("list", help="list the built-in scenarios")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            return cmd_list()
+        return cmd_run(args)
+    except KeyboardInterrupt:
+        print("wavewarp: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def cmd_list() -> int:
+    from .scenario import builtin_names, load_scenario
+
+    for name in builtin_names():
+        sc = load_scenario(name)
+        print(f"{name:<20} {sc.description}")
+    return EXIT_OK
+
+
+def cmd_run(args) -> int:
+    from .scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.seed is not None and not 0 <= args.seed < 2**63:
+        print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    from .device import resolve_device
+
+    try:
+        device = resolve_device(args.device)
+    except ValueError as e:
+        print(f"wavewarp: --device: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    from .outputs import clear_outputs, write_outputs
+    from .planner import Planner
+    from .progress import Progress
+    from .recorder import NullRecorder, RerunRecorder
+
+    out = args.out if args.out is not None else Path("runs") / scenario.name
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        print(f"wavewarp: --out: cannot create {out}: {e.strerror}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    clear_outputs(out)
+    recorder = NullRecorder() if args.no_record else RerunRecorder(out / "recording.rrd", spawn=args.spawn)
+    progress = Progress(enabled=False if args.quiet else None)
+    try:
+        result = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress).run()
+        recorder.close()
+    except BaseException:
+        recorder.abort()
+        raise
+    write_outputs(out, result)
+    reached = sum(t.outcome == "reached" for t in result.trials)
+    if not args.quiet:
+        print(f"{scenario.name}: {reached}/{len(result.trials)} trials reached a target; outputs in {out}")
+        for k, t in enumerate(result.trials):
+            print(f"  start {k}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
+    return EXIT_OK if reached else EXIT_NOT_REACHED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

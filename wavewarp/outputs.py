@@ -1,0 +1,97 @@
+"""The run directory: summary.json, svf.npz (and recording.rrd from the recorder).
+
+Files are written under a temporary name and renamed when complete. Other tools read these
+names and shapes (see shared/tools/check_run.py): keep them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .planner import PlanResult
+
+OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd")
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    tmp = path.with_name(path.name + ".partial")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def clear_outputs(out_dir: Path) -> None:
+    """Remove the outputs of an earlier run, so a directory never mixes two runs."""
+    for name in OUTPUT_NAMES:
+        for p in (out_dir / name, out_dir / (name + ".partial")):
+            p.unlink(missing_ok=True)
+
+
+def summary_dict(result: PlanResult) -> dict:
+    w = result.wave
+    sc = result.scenario
+    fired = np.isfinite(w.first_spike_ms)
+    trials = []
+    for t in result.trials:
+        tr = t.trial
+        trials.append({
+            "start": [float(v) for v in tr.start],
+            "reached_target": tr.reached_target,
+            "outcome": t.outcome,
+            "path_length": tr.path_length,
+            "time_s": tr.time_ms / 1000.0,
+            "spike_count": tr.spike_count,
+            "trajectory": [[round(float(x), 6), round(float(y), 6)] for x, y in tr.trajectory],
+        })
+    return {
+        "name": sc.name,
+        "description": sc.description,
+        "source": sc.source,
+        "seed": result.seed,
+        "device": result.device,
+        "cell_count": result.cells.count,
+        "cell_spacing": result.cells.spacing,
+        "synapse_count": result.synapse_count,
+        "targets": [[float(v) for v in t.position] for t in sc.targets],
+        "exploration": {
+            "connectivity": sc.params.explore.connectivity,
+            "duration_ms": result.exploration.duration_ms,
+            "spike_count": result.exploration.spike_count,
+            "pair_count": result.exploration.pair_count,
+        },
+        "wave": {
+            "fired_fraction": w.fired_fraction,
+            "multiple_spike_cells": w.multiple_spike_cells,
+            "duration_ms": w.duration_ms,
+            "last_first_spike_ms": float(np.nanmax(w.first_spike_ms)) if fired.any() else None,
+            "start_ms": [float(v) for v in w.start_ms],
+        },
+        "phase_seconds": result.phase_seconds,
+        "trials": trials,
+        "parameters": dataclasses.asdict(sc.params),
+        "versions": {"wavewarp": __version__, "python": platform.python_version()},
+    }
+
+
+def write_outputs(out_dir: Path, result: PlanResult) -> None:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = summary_dict(result)
+    atomic_write_bytes(out_dir / "summary.json", (json.dumps(summary, indent=1) + "\n").encode())
+    buf = io.BytesIO()
+    arrays = {
+        "positions": result.cells.positions.astype(np.float64),
+        "vectors": result.svf.astype(np.float64),
+        "first_spike_ms": result.wave.first_spike_ms.astype(np.float64),
+    }
+    np.savez(buf, **arrays)
+    atomic_write_bytes(out_dir / "svf.npz", buf.getvalue())

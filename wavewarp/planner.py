@@ -1,0 +1,149 @@
+"""The three phases on one scenario: explore -> wave -> navigate, with timing for each.
+
+`Planner` holds the sheet between phases, so a caller (the CLI, a test, a notebook) can run them
+one at a time, inspect the network, or run the wave again from other targets.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .cells import PlaceCells, place_cells
+from .device import init_warp, resolve_device
+from .explore import Exploration, explore, knn_connectivity
+from .navigate import Navigator, Trial
+from .network import Sheet
+from .progress import Progress
+from .recorder import NullRecorder
+from .scenario import Scenario
+from .svf import synaptic_vector_field
+from .wave import WaveResult, run_wave
+
+
+@dataclass
+class TrialOutcome:
+    trial: Trial
+    outcome: str
+    """'reached', 'timeout', or 'unreachable' (the wave never reached the start)."""
+
+
+@dataclass
+class PlanResult:
+    scenario: Scenario
+    device: str
+    seed: int
+    cells: PlaceCells
+    exploration: Exploration
+    wave: WaveResult
+    svf: np.ndarray
+    trials: list[TrialOutcome]
+    phase_seconds: dict[str, float] = field(default_factory=dict)
+    synapse_count: int = 0
+
+
+class Planner:
+    def __init__(self, scenario: Scenario, device: str = "cpu", seed: int | None = None, recorder=None,
+                 progress: Progress | None = None):
+        init_warp()
+        self.scenario = scenario
+        self.params = scenario.params
+        self.device = resolve_device(device)
+        self.seed = scenario.seed if seed is None else int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.recorder = recorder or NullRecorder()
+        self.progress = progress or Progress(enabled=False)
+        self.phase_seconds: dict[str, float] = {}
+        self.cells = place_cells(scenario.arena, self.params.cells, self.rng)
+        self.sheet = Sheet(self.cells.positions, self.params, self.device, self.seed, self.cells.spacing)
+        self.recorder.begin(scenario.arena, self.cells, scenario.target_positions, np.array(scenario.starts),
+                            self.params.neuron.dt)
+        if self.recorder.wants_spikes:
+            self.sheet.spike_sink = self.recorder.spikes
+        self.exploration: Exploration | None = None
+        self.wave_result: WaveResult | None = None
+
+    def _tick(self, label: str):
+        dt = self.params.neuron.dt
+        return lambda done, total: self.progress.update(done, total, model_ms=done * dt)
+
+    def _phase(self, name: str) -> None:
+        self.sheet.drain()
+        self.recorder.phase(name, self.sheet.step_index)
+        self.progress.begin(name)
+
+    def explore(self) -> Exploration:
+        t = time.perf_counter()
+        self._phase("explore")
+        if self.params.explore.connectivity == "knn":
+            ex = knn_connectivity(self.scenario.arena, self.cells, self.params.synapse.inputs_per_cell)
+        else:
+            ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick("explore"))
+        weights = np.where(ex.pre >= 0, self.params.synapse.weight, 0.0)
+        self.sheet.set_synapses(ex.pre, weights)
+        self.sheet.drain()
+        self.progress.end(f"({ex.spike_count} spikes, {ex.pair_count} pairs)")
+        self.phase_seconds["explore"] = time.perf_counter() - t
+        self.exploration = ex
+        return ex
+
+    def wave(self, start_ms: np.ndarray | None = None) -> WaveResult:
+        t = time.perf_counter()
+        self._phase("wave")
+        res = run_wave(self.sheet, self.cells, self.scenario.target_positions, self.params, start_ms, self._tick("wave"))
+        self.sheet.drain()
+        self.progress.end(f"({res.fired_fraction:.1%} of cells fired, {res.duration_ms:.0f} ms)")
+        self.phase_seconds["wave"] = time.perf_counter() - t
+        self.wave_result = res
+        self.svf = synaptic_vector_field(self.cells.positions, self.exploration.pre, res.weights_after,
+                                         res.weights_before)
+        self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf, res.first_spike_ms)
+        return res
+
+    def start_reached_by_wave(self, start) -> bool:
+        """The wave reached a start if one of the cells nearest to it fired."""
+        d = np.linalg.norm(self.cells.positions - np.asarray(start, np.float32), axis=1)
+        near = np.argsort(d)[:5]
+        return bool(np.isfinite(self.wave_result.first_spike_ms[near]).any())
+
+    def navigate(self) -> list[TrialOutcome]:
+        t = time.perf_counter()
+        nav = Navigator(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params)
+        out = []
+        dt = self.params.neuron.dt
+        for k, start in enumerate(self.scenario.starts):
+            self._phase("navigate")
+            if not self.start_reached_by_wave(start):
+                s = np.asarray(start, float)
+                trial = Trial(s, None, 0.0, np.vstack([s, s]), 0)
+                out.append(TrialOutcome(trial, "unreachable"))
+                self.progress.end(f"(start {k}: unreachable)")
+                continue
+            first_step = self.sheet.step_index
+            trial = nav.run(start, self._tick("navigate"))
+            self.sheet.drain()
+            self.recorder.trial(k, first_step, nav.sample_steps, trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory)
+            outcome = "reached" if trial.reached_target is not None else "timeout"
+            out.append(TrialOutcome(trial, outcome))
+            self.progress.end(f"(start {k}: {outcome} in {trial.time_ms / 1000:.2f} s)")
+        self.phase_seconds["navigate"] = time.perf_counter() - t
+        return out
+
+    def run(self) -> PlanResult:
+        self.explore()
+        self.wave()
+        trials = self.navigate()
+        return PlanResult(
+            scenario=self.scenario,
+            device=self.device,
+            seed=self.seed,
+            cells=self.cells,
+            exploration=self.exploration,
+            wave=self.wave_result,
+            svf=self.svf,
+            trials=trials,
+            phase_seconds=dict(self.phase_seconds),
+            synapse_count=int((self.exploration.pre >= 0).sum()),
+        )
