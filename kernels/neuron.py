@@ -87,6 +87,8 @@ def sensory_current(drive: Drive, x: wp.vec2, i: int, step: int):
 @wp.func
 def synaptic_current(p: NeuronParams, syn_sum: float, active_inputs: int):
     """Eq. 3: i_syn = a_syn tanh(b_syn * #active inputs) * sum_j w_j i_j."""
+    if syn_sum == 0.0:
+        return 0.0
     if p.supralinear != 0:
         return p.a_syn * wp.tanh(p.b_syn * float(active_inputs)) * syn_sum
     return p.a_syn * syn_sum

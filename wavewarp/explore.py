@@ -39,10 +39,10 @@ class Exploration:
 
 
 def exploration_duration(arena: Arena, cells: PlaceCells, params: ModelParameters) -> float:
-    """Model time for the animal's footprint to sweep the free area `coverage` times, ms."""
+    """Model time for a 6-spacing-wide strip along the path to sweep the free area `coverage`
+    times, ms."""
     e = params.explore
-    footprint = 4.0 * params.cells.field_sigma * cells.spacing
-    path_length = e.coverage * arena.area / footprint
+    path_length = e.coverage * arena.area / (6.0 * cells.spacing)
     return path_length / (e.speed * cells.spacing)
 
 

@@ -145,8 +145,8 @@ class ExploreParameters:
     persistence: float = 1.0
     """Directional persistence length as a fraction of the arena's largest dimension. [paper]"""
     coverage: float = 12.0
-    """Path length as a multiple of (free area / receptive-field width), i.e. how many times
-    the animal's sensory footprint sweeps the arena on average. [tuned]"""
+    """Path length as a multiple of free area / (6 h): how many times a strip six cell
+    spacings wide along the path sweeps the arena on average. [tuned]"""
     drive: float = 12.0
     """Peak sensory current at the animal's position, nA. [tuned: the same receptive-field
     drive as the tonic input of navigation]"""
