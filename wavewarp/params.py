@@ -127,33 +127,36 @@ class OscillationParameters:
 class PlaceCellParameters:
     """The sheet: centres on a jittered grid in free space, Gaussian receptive fields."""
 
-    cell_count: int = 3000
-    """Approximate number of place cells. [range: paper uses 2000-4000]"""
+    cell_count: int = 2000
+    """Approximate number of place cells. [range: paper uses 2000-4000; the lower end keeps a
+    CPU run to about a minute]"""
     jitter: float = 0.25
     """Standard deviation of the Gaussian jitter of each centre, in cell spacings. [tuned]"""
-    field_sigma: float = 1.5
-    """Receptive-field width sigma, in cell spacings. [tuned: the footprint above threshold
-    holds ~25-50 cells, as in the paper]"""
+    field_sigma: float = 2.5
+    """Receptive-field width sigma, in cell spacings. [tuned: under global inhibition the cells
+    that fire at once while exploring cover ~25-50 cells, the paper's footprint]"""
 
 
 @dataclass(frozen=True, kw_only=True)
 class ExploreParameters:
     """Phase 1 (d = +1): a wandering animal; co-active cells get synapses."""
 
-    speed: float = 0.1
-    """Animal speed, cell spacings per ms. [tuned]"""
+    speed: float = 0.2
+    """Animal speed, cell spacings per ms. [tuned: 0.1 gives the same connectivity in twice
+    the time, 0.4 a worse one]"""
     persistence: float = 1.0
     """Directional persistence length as a fraction of the arena's largest dimension. [paper]"""
-    coverage: float = 12.0
+    coverage: float = 16.0
     """Path length as a multiple of free area / (6 h): how many times a strip six cell
     spacings wide along the path sweeps the arena on average. [tuned]"""
-    drive: float = 12.0
-    """Peak sensory current at the animal's position, nA. [tuned: the same receptive-field
-    drive as the tonic input of navigation]"""
+    drive: float = 40.0
+    """Peak sensory current at the animal's position, nA. [tuned: strong enough that a cell
+    fires within ~1 ms of the animal's arrival despite the global inhibition]"""
     adaptation_scale: float = 0.1
     """Multiplies the adaptation jump i_Ca while exploring (see NavigateParameters). [tuned]"""
-    pair_tau: float = 20.0
-    """tau_e of the exploration pair window exp(-|t_i - t_j| / tau_e), ms. [tuned]"""
+    pair_tau: float = 2.5
+    """tau_e of the exploration pair window exp(-|t_i - t_j| / tau_e), ms. [tuned: pairs of
+    near-simultaneous spikes; 20 ms favours partners far along the path]"""
     pair_window: float = 5.0
     """Pairs further apart than pair_window * pair_tau are not counted. [choice]"""
     noise: bool = True
