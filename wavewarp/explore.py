@@ -22,7 +22,7 @@ from .arena import Arena
 from .cells import PlaceCells
 from .network import PhaseSettings, Sheet, next_power_of_two
 from .params import ModelParameters
-from .wander import wander
+from .wander import Walker
 
 
 @dataclass
@@ -36,6 +36,8 @@ class Exploration:
     spike_count: int
     pair_count: int
     duration_ms: float
+    silent_cells: int = 0
+    """Cells that never fired while exploring (they get no synapses)."""
 
 
 def exploration_duration(arena: Arena, cells: PlaceCells, params: ModelParameters) -> float:
@@ -54,21 +56,18 @@ def explore(
     rng: np.random.Generator,
     progress: Callable[[int, int], None] | None = None,
 ) -> Exploration:
+    """Run the exploration until the path reaches `coverage`, then on (up to `max_coverage`)
+    while some cell has fired fewer than `min_spikes` times: long straight runs enter narrow
+    dead ends rarely, and a cell that never fired gets no synapses."""
     e = params.explore
     dt = params.neuron.dt
-    duration = exploration_duration(arena, cells, params)
+    minimum = exploration_duration(arena, cells, params)
+    maximum = minimum * max(1.0, e.max_coverage / e.coverage)
     start = cells.positions[rng.integers(cells.count)]
     coarse = 1.0  # ms between path points; the path is interpolated to every step
-    path_coarse = wander(
-        arena, start, e.speed * cells.spacing, e.persistence * arena.size, duration, coarse, rng
-    )
-    steps = int(duration / dt)
-    t_coarse = (np.arange(len(path_coarse)) + 1) * coarse
-    t = np.arange(steps) * dt
-    path = np.stack([np.interp(t, t_coarse, path_coarse[:, k]) for k in range(2)], axis=1)
+    walker = Walker(arena, start, e.speed * cells.spacing, e.persistence * arena.size, coarse, rng)
 
     with wp.ScopedDevice(sheet.device):
-        path_dev = wp.array(path.astype(np.float32), dtype=wp.vec2)
         table = K.PairTable()
         capacity = next_power_of_two(max(1 << 16, cells.count * 256))
         table.keys = wp.full(capacity, -1, dtype=wp.int64)
@@ -89,7 +88,6 @@ def explore(
         bump_sigma=params.cells.field_sigma,
         bump_follows_clock=True,
     )
-    sheet.begin_phase(phase, bump_center=path_dev)
     window_steps = int(e.pair_window * e.pair_tau / dt)
     pair_cmd = wp.launch(
         K.accumulate_coactivity,
@@ -103,13 +101,28 @@ def explore(
         pair_cmd.set_dim(count)
         pair_cmd.launch()
 
-    sheet.spike_hooks.append(on_spikes)
+    chunk_ms = 2000.0
+    last = np.asarray(start, dtype=float)
+    paths = []
+    elapsed = 0.0
     spikes = 0
-    report = max(1, steps // 100)
-    for k in range(steps):
-        spikes += sheet.step()
-        if progress is not None and (k % report == 0 or k == steps - 1):
-            progress(k + 1, steps)
+    while elapsed < minimum or (elapsed < maximum and np.min(sheet.spike_total.numpy()) < e.min_spikes):
+        coarse_path = np.vstack([last, walker.walk(chunk_ms)])
+        steps = int(round(chunk_ms / dt))
+        t = np.arange(steps) * dt
+        t_coarse = np.arange(len(coarse_path)) * coarse
+        path = np.stack([np.interp(t, t_coarse, coarse_path[:, k]) for k in range(2)], axis=1)
+        last = coarse_path[-1]
+        paths.append(path)
+        with wp.ScopedDevice(sheet.device):
+            path_dev = wp.array(path.astype(np.float32), dtype=wp.vec2)
+        sheet.begin_phase(phase, bump_center=path_dev)
+        sheet.spike_hooks.append(on_spikes)
+        for _ in range(steps):
+            spikes += sheet.step()
+        elapsed += chunk_ms
+        if progress is not None:
+            progress(int(elapsed / dt), int(max(minimum, elapsed) / dt))
     if int(table.overflow.numpy()[0]):
         raise RuntimeError("exploration pair table overflowed; lower the cell count or the coverage")
     keys = table.keys.numpy()
@@ -118,7 +131,8 @@ def explore(
     values = table.values.numpy()[used].astype(np.float64) / 2.0**32
     lo, hi = np.divmod(keys, cells.count)
     pre, potential = strongest_partners(lo, hi, values, cells.count, params.synapse.inputs_per_cell)
-    return Exploration(pre, potential, path, spikes, int(used.sum()), duration)
+    return Exploration(pre, potential, np.concatenate(paths), spikes, int(used.sum()), elapsed,
+                       int(np.sum(sheet.spike_total.numpy() == 0)))
 
 
 def strongest_partners(a: np.ndarray, b: np.ndarray, value: np.ndarray, n: int, m: int):

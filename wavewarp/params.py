@@ -149,6 +149,11 @@ class ExploreParameters:
     coverage: float = 16.0
     """Path length as a multiple of free area / (6 h): how many times a strip six cell
     spacings wide along the path sweeps the arena on average. [tuned]"""
+    max_coverage: float = 48.0
+    """Exploration goes on past `coverage`, up to this, while a cell has fired fewer than
+    `min_spikes` times. [choice]"""
+    min_spikes: int = 5
+    """See max_coverage. [choice]"""
     drive: float = 40.0
     """Peak sensory current at the animal's position, nA. [tuned: strong enough that a cell
     fires within ~1 ms of the animal's arrival despite the global inhibition]"""

@@ -37,7 +37,7 @@ POSITIVE = {
     ("neuron", "dt"), ("neuron", "capacitance"), ("neuron", "resistance"), ("neuron", "tau_ca"),
     ("synapse", "tau_syn"), ("synapse", "inputs_per_cell"), ("stdp", "tau"), ("inhibition", "tau"),
     ("cells", "cell_count"), ("cells", "field_sigma"), ("explore", "speed"), ("explore", "persistence"),
-    ("explore", "coverage"), ("explore", "pair_tau"), ("explore", "pair_window"), ("wave", "exciter_radius"),
+    ("explore", "coverage"), ("explore", "max_coverage"), ("explore", "pair_tau"), ("explore", "pair_window"), ("wave", "exciter_radius"),
     ("wave", "exciter_duration"), ("wave", "max_duration"), ("wave", "quiet_after"), ("wave", "reward_cost"),
     ("navigate", "drive_sigma"), ("navigate", "goal_radius"), ("navigate", "time_limit"),
     ("navigate", "sample_every"), ("oscillation", "frequency"),
@@ -46,7 +46,7 @@ NON_NEGATIVE = {
     ("neuron", "refractory"), ("neuron", "ca_increment"), ("neuron", "noise_std"), ("synapse", "weight"),
     ("synapse", "a_syn"), ("synapse", "b_syn"), ("stdp", "amplitude_causal"), ("stdp", "amplitude_anticausal"),
     ("stdp", "w_min"), ("inhibition", "increment"), ("inhibition", "threshold"), ("inhibition", "gain"),
-    ("cells", "jitter"), ("explore", "drive"), ("wave", "exciter_current"), ("navigate", "drive"),
+    ("cells", "jitter"), ("explore", "drive"), ("explore", "min_spikes"), ("wave", "exciter_current"), ("navigate", "drive"),
     ("navigate", "synaptic_gain"), ("navigate", "adaptation_scale"), ("navigate", "force_gain"),
     ("navigate", "damping"), ("oscillation", "amplitude"),
 }
