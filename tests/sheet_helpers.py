@@ -1,8 +1,9 @@
 """Building small sheets and driving them with forced spikes, for the kernel tests.
 
 Spikes are forced with one-step exciter pulses: a pulse of `PULSE_NA` nA moves the membrane
-from rest by about R * PULSE_NA * (1 - exp(-dt / tau_m)) ~ 100 mV in one step, far above the
-10 mV threshold, so the cell fires in exactly the pulsed step (provided it is not refractory).
+from rest by about R * PULSE_NA * (1 - exp(-dt / tau_m)) ~ 1000 mV in one step, far above the
+10 mV threshold and beyond what inhibition or adaptation in these tests can hold back, so the
+cell fires in exactly the pulsed step (provided it is not refractory).
 Every test checks through the spike sink that the recorded spikes are exactly the intended ones.
 """
 
@@ -15,7 +16,7 @@ import numpy as np
 from wavewarp.network import PhaseSettings, Sheet
 from wavewarp.params import ModelParameters
 
-PULSE_NA = 500.0
+PULSE_NA = 5000.0
 FOREVER = 1 << 30
 
 

@@ -67,7 +67,8 @@ def _pair_reference(pre, w0, trains, d, stdp, dt):
 
 
 def _event_reference(pre, w0, trains, d, stdp, dt, n_steps):
-    """Step by step with clipping at w_min: presynaptic-spike updates, then postsynaptic ones.
+    """Step by step with clipping at w_min: presynaptic-spike updates, then postsynaptic ones,
+    then the activity-independent term a dt of Eq. 7 on every synapse.
     Returns the final weights and how many updates were clipped."""
     w = w0.astype(np.float64).copy()
     spikes = [set(t) for t in trains]
@@ -96,6 +97,10 @@ def _event_reference(pre, w0, trains, d, stdp, dt, n_steps):
                 if w[j, k] + dw < stdp.w_min:
                     clipped += 1
                 w[j, k] = max(w[j, k] + dw, stdp.w_min)
+        if stdp.decay != 0.0:
+            valid = pre >= 0
+            clipped += int(np.count_nonzero(w[valid] + stdp.decay * dt < stdp.w_min))
+            w[valid] = np.maximum(w[valid] + stdp.decay * dt, stdp.w_min)
     return w, clipped
 
 
@@ -149,6 +154,24 @@ def test_stdp_clipping_at_w_min_matches_event_reference(device, polarity):
     assert np.all(w[pre >= 0] >= np.float32(0.05))
 
 
+@pytest.mark.parametrize("polarity", [-1.0, 0.0])
+def test_activity_independent_decay_a(device, polarity):
+    """Eq. 7's term a < 0: every synapse loses a dt per step (after the step's STDP), down to w_min."""
+    rng = np.random.default_rng(7)
+    n_steps = 500
+    pre = _network(rng)
+    trains = _trains(rng, n_steps, rate=0.015)
+    params = make_params(inputs_per_cell=M, stdp={"decay": -0.004, "w_min": 0.02})
+    w0 = rng.uniform(0.3, 1.5, size=pre.shape).astype(np.float32)
+    w0[pre < 0] = 0.0
+    ref, clipped = _event_reference(pre, w0, trains, polarity, params.stdp, params.neuron.dt, n_steps)
+    assert clipped > 0
+    sheet = _run(device, pre, w0, trains, n_steps, polarity, params)
+    w = sheet.weights()
+    np.testing.assert_allclose(w[pre >= 0], ref[pre >= 0], rtol=1e-5, atol=2e-5)
+    np.testing.assert_array_equal(w[pre < 0], 0.0)  # empty slots are left alone
+
+
 def test_polarity_zero_leaves_weights_unchanged(device):
     rng = np.random.default_rng(3)
     n_steps = 400
@@ -160,8 +183,8 @@ def test_polarity_zero_leaves_weights_unchanged(device):
     np.testing.assert_array_equal(sheet.weights(), w0)
 
 
-@pytest.mark.parametrize("polarity", [-1.0, 1.0])
-def test_weight_changes_reach_the_summed_synaptic_current(device, polarity):
+@pytest.mark.parametrize("polarity,a", [(-1.0, 0.0), (1.0, 0.0), (-1.0, -0.002)])
+def test_weight_changes_reach_the_summed_synaptic_current(device, polarity, a):
     """Eq. 3 sums w_j(t) i_j(t) with the weight of the moment: after plasticity, each cell's
     syn_sum at step n equals sum_k w_k (weights after step n - 1) * i_pre(k)(n), where
     i(n) = sum over presynaptic spikes p < n of exp(-(n - 1 - p) dt / tau_syn)."""
@@ -169,7 +192,8 @@ def test_weight_changes_reach_the_summed_synaptic_current(device, polarity):
     n_steps = 400
     pre = _network(rng)
     trains = _trains(rng, n_steps)
-    params = make_params(inputs_per_cell=M)
+    # tau_stdp != tau_syn, so the synaptic and STDP traces cannot be confused
+    params = make_params(inputs_per_cell=M, stdp={"decay": a, "tau": 15.0})
     w0 = rng.uniform(1.0, 2.0, size=pre.shape).astype(np.float32)
     decay = math.exp(-params.neuron.dt / params.synapse.tau_syn)
     weights_after, syn_sum = [], []

@@ -183,3 +183,36 @@ def test_reset_clears_synaptic_state_and_bookkeeping_restarts(device):
     S, A = _reference(shifted, weights, n_steps, decay, a)
     np.testing.assert_allclose(np.array(syn_sum)[:, POST], S[:, POST], rtol=1e-5, atol=1e-6)
     np.testing.assert_array_equal(np.array(seen)[:, POST], A[:, POST])
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="wavewarp/network.py Sheet.step (lines ~285-294): expire_spikes is launched for every "
+    "spike of step n - active_steps counted in _counts, whether or not deliver_spikes ran for it, "
+    "and not at all in a phase with transmit=False; so switching transmit between phases without "
+    "reset() leaves active_inputs off by one (-1 for a spike fired with transmit off that expires "
+    "with transmit on, +1 for ever for one delivered that expires with transmit off)",
+)
+def test_active_inputs_survive_a_phase_switch_of_transmit(device):
+    params = make_params(inputs_per_cell=2, synapse={"active_fraction": 0.5})
+    pre = np.array([[-1, -1], [0, -1]], np.int32)
+    w = np.array([[0.0, 0.0], [0.1, 0.0]], np.float32)
+    # a spike fired with transmit off, expiring after transmit is switched on
+    sheet = make_sheet(2, params, device)
+    sheet.set_synapses(pre, w)
+    sheet.begin_phase(quiet_phase(transmit=False))
+    run_forced(sheet, {5: [0]}, 20)
+    sheet.begin_phase(quiet_phase(transmit=True))
+    run_forced(sheet, {}, sheet.active_steps + 10)
+    off_then_on = int(sheet.active_inputs.numpy()[1])
+    # a spike delivered with transmit on, whose window closes while transmit is off
+    sheet = make_sheet(2, params, device)
+    sheet.set_synapses(pre, w)
+    sheet.begin_phase(quiet_phase(transmit=True))
+    run_forced(sheet, {5: [0]}, 20)
+    sheet.begin_phase(quiet_phase(transmit=False))
+    run_forced(sheet, {}, sheet.active_steps + 10)
+    sheet.begin_phase(quiet_phase(transmit=True))
+    run_forced(sheet, {}, 10)
+    on_then_off = int(sheet.active_inputs.numpy()[1])
+    assert (off_then_on, on_then_off) == (0, 0)
