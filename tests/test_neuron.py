@@ -231,12 +231,6 @@ def test_background_noise_is_white_with_configured_std(device):
     assert abs(cross) < 0.05
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="wavewarp/network.py: Sheet.__init__ creates u with wp.zeros and Sheet.reset() calls "
-    "u.zero_(), so cells start at 0 mV instead of NeuronParameters.u_rest (harmless only while "
-    "u_rest == 0, the paper's value); reset()'s docstring promises 'every cell at rest'",
-)
 def test_cells_start_and_reset_at_rest_potential(device):
     """With u_rest != 0 a fresh or reset sheet should sit at u_rest, where it stays without input."""
     neuron = {"u_rest": -5.0, "u_reset": -5.0}

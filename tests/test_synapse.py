@@ -185,14 +185,6 @@ def test_reset_clears_synaptic_state_and_bookkeeping_restarts(device):
     np.testing.assert_array_equal(np.array(seen)[:, POST], A[:, POST])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="wavewarp/network.py Sheet.step (lines ~285-294): expire_spikes is launched for every "
-    "spike of step n - active_steps counted in _counts, whether or not deliver_spikes ran for it, "
-    "and not at all in a phase with transmit=False; so switching transmit between phases without "
-    "reset() leaves active_inputs off by one (-1 for a spike fired with transmit off that expires "
-    "with transmit on, +1 for ever for one delivered that expires with transmit off)",
-)
 def test_active_inputs_survive_a_phase_switch_of_transmit(device):
     params = make_params(inputs_per_cell=2, synapse={"active_fraction": 0.5})
     pre = np.array([[-1, -1], [0, -1]], np.int32)

@@ -66,7 +66,7 @@ class Sheet:
         d = self.device
         with wp.ScopedDevice(d):
             self.cell_position = wp.array(np.asarray(positions, np.float32), dtype=wp.vec2)
-            self.u = wp.zeros(n, dtype=float)
+            self.u = wp.full(n, params.neuron.u_rest, dtype=float)
             self.ca = wp.zeros(n, dtype=float)
             self.refractory = wp.zeros(n, dtype=wp.int32)
             self.syn_sum = wp.zeros(n, dtype=float)
@@ -136,7 +136,8 @@ class Sheet:
     # ---- state -------------------------------------------------------------------------------
     def reset(self) -> None:
         """Every cell at rest, no spikes remembered; weights and the clock are kept."""
-        for a in (self.u, self.ca, self.syn_sum, self.syn_trace, self.stdp_trace):
+        self.u.fill_(self.params.neuron.u_rest)
+        for a in (self.ca, self.syn_sum, self.syn_trace, self.stdp_trace):
             a.zero_()
         for a in (self.refractory, self.syn_arrival, self.active_inputs, self.spike_total):
             a.zero_()
@@ -252,6 +253,11 @@ class Sheet:
                 inputs=[self.clock, s, sp, self.syn_trace, self.last_spike_step, self.syn_arrival],
                 device=d, record_cmd=True,
             )
+        if not transmit:
+            # nothing is delivered in this phase, so nothing may expire later: drop the
+            # active-input bookkeeping of earlier deliveries with it
+            self.active_inputs.zero_()
+            self._counts[:] = 0
         self._cmds = c
         self._phase = phase
         self.spike_hooks = []
@@ -291,7 +297,7 @@ class Sheet:
         if "decay" in c:
             c["decay"].launch()
         c["end"].launch()
-        self._counts[self.step_index % self.ring_steps] = count
+        self._counts[self.step_index % self.ring_steps] = count if "deliver" in c else 0
         self.step_index += 1
         self._head = head
         if self.spike_sink is not None and head - self._drained >= self.log.capacity // 4:

@@ -39,9 +39,10 @@ class NeuronParameters:
     """Absolute refractory period (membrane held at reset), ms. [paper]"""
     tau_ca: float = 1000.0
     """Adaptation time constant tau_Ca, ms. [range: paper says 1-5 s]"""
-    ca_increment: float = 8.0
-    """Jump of the adaptation current i_Ca per spike, nA. [tuned: large enough that the drive
-    left behind a passing front cannot fire a cell twice]"""
+    ca_increment: float = 12.0
+    """Jump of the adaptation current i_Ca per spike, nA. [tuned: above the largest synaptic
+    drive a cell sees after its spike (all m inputs active, ~10 nA), so a passing front cannot
+    fire a cell twice; 8 nA let a few cells next to the exciters fire twice]"""
     noise_std: float = math.sqrt(5.0)
     """Standard deviation of the background current i_ns, nA, drawn independently each step.
     [paper: "variance 5 nA"]. Phases switch it on or off."""
@@ -157,8 +158,9 @@ class ExploreParameters:
     drive: float = 40.0
     """Peak sensory current at the animal's position, nA. [tuned: strong enough that a cell
     fires within ~1 ms of the animal's arrival despite the global inhibition]"""
-    adaptation_scale: float = 0.1
-    """Multiplies the adaptation jump i_Ca while exploring (see NavigateParameters). [tuned]"""
+    adaptation_scale: float = 0.0667
+    """Multiplies the adaptation jump i_Ca while exploring (see NavigateParameters): 0.8 nA
+    per spike. [tuned]"""
     pair_tau: float = 2.5
     """tau_e of the exploration pair window exp(-|t_i - t_j| / tau_e), ms. [tuned: pairs of
     near-simultaneous spikes; 20 ms favours partners far along the path]"""
@@ -206,8 +208,8 @@ class NavigateParameters:
     """Width of the tonic drive, cell spacings. [tuned]"""
     synaptic_gain: float = 1.0
     """Multiplies a_syn during navigation. [tuned]"""
-    adaptation_scale: float = 0.1
-    """Multiplies the adaptation jump i_Ca during navigation. [tuned: with the full jump a
+    adaptation_scale: float = 0.0667
+    """Multiplies the adaptation jump i_Ca during navigation: 0.8 nA per spike. [tuned: with the full jump a
     tonically driven cell fires ~1 Hz and the bump is too sparse to carry the SVF's bias;
     biologically, cholinergic modulation suppresses this calcium-activated current]"""
     force_gain: float = 0.002

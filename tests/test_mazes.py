@@ -1,0 +1,63 @@
+"""The paper's two mazes, end to end on the real pipeline (spiking exploration, spiking wave,
+spike-driven navigation), scored against an independent geodesic reference."""
+
+import numpy as np
+import pytest
+
+from wavewarp.evaluation import score_path, score_wave
+from wavewarp.geodesic import geodesic_field
+from wavewarp.planner import Planner
+from wavewarp.scenario import load_scenario
+
+MAZES = ["t-maze", "two-bifurcation"]
+
+
+@pytest.fixture(scope="module", params=MAZES)
+def run(request):
+    scenario = load_scenario(request.param)
+    planner = Planner(scenario, device="cpu")
+    result = planner.run()
+    field = geodesic_field(scenario.arena, scenario.target_positions)
+    return scenario, planner, result, field
+
+
+def test_every_cell_fires_exactly_once(run):
+    scenario, planner, result, _ = run
+    # both mazes are one connected region, so every cell is reachable from the target
+    assert scenario.params.wave.noise is False
+    assert np.all(result.wave.spike_total == 1), np.bincount(result.wave.spike_total)
+
+
+def test_first_spike_time_follows_geodesic_distance(run):
+    _, planner, result, field = run
+    s = score_wave(planner.cells.positions, result.wave.first_spike_ms, result.wave.spike_total, result.svf, field,
+                   6 * planner.cells.spacing)
+    assert s.pearson_r >= 0.98
+
+
+def test_svf_points_along_the_geodesic_towards_the_target(run):
+    _, planner, result, field = run
+    s = score_wave(planner.cells.positions, result.wave.first_spike_ms, result.wave.spike_total, result.svf, field,
+                   6 * planner.cells.spacing)
+    assert s.angle_median <= 20.0
+
+
+def test_navigation_reaches_the_target_by_a_short_path(run):
+    scenario, planner, result, field = run
+    assert len(result.trials) >= 5
+    for t in result.trials:
+        assert t.outcome == "reached"
+        assert t.trial.reached_target == 0
+        score = score_path(scenario.arena, t.trial.trajectory, scenario.target_positions[0], field)
+        assert score.length_ratio <= 1.15, (t.trial.start, score)
+        assert score.outside <= 0.5 * planner.cells.spacing
+
+
+def test_two_bifurcation_agent_takes_the_upper_branch(run):
+    scenario, _, result, _ = run
+    if scenario.name != "two-bifurcation":
+        pytest.skip("only for the two-bifurcation maze")
+    for t in result.trials:
+        y = t.trial.trajectory[:, 1]
+        assert y.max() > 0.74, "never entered the upper corridor"
+        assert y.min() > 0.26, "entered the lower corridor"
