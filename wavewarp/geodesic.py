@@ -1,8 +1,9 @@
 """Geodesic distances in free space, independent of the network: Dijkstra on a fine raster.
 
-Moves go to every cell within a 7 x 7 neighbourhood whose straight segment stays free (32
-directions), so the grid metric overestimates Euclidean length by under 1 %. Used as the
-reference for wave timing, SVF directions and path lengths.
+Moves go to every cell within an 11 x 11 neighbourhood whose straight segment stays free (the
+coprime offsets: 96 directions, at most 11.3 degrees apart), so the grid metric overestimates a
+straight line by at most 1 / cos(5.7 deg) - 1 = 0.5 %. Used as the reference for wave timing,
+SVF directions and path lengths.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from scipy.sparse.csgraph import dijkstra
 from .arena import Arena, Raster
 
 
-def _moves(radius: int = 3) -> list[tuple[int, int]]:
+def _moves(radius: int = 5) -> list[tuple[int, int]]:
     out = []
     for dy in range(-radius, radius + 1):
         for dx in range(-radius, radius + 1):
@@ -75,7 +76,7 @@ def geodesic_field(arena: Arena, sources: np.ndarray, cell: float | None = None,
                    offsets: np.ndarray | None = None) -> GeodesicField:
     """Distance from the nearest of `sources` (optionally with a head start `offsets` each:
     the field is min_k (offset_k + geodesic_k))."""
-    raster = arena.raster(cell) if cell is not None else arena.fine_raster
+    raster = arena.raster(cell if cell is not None else arena.size / 400.0)
     mask = raster.mask
     ny, nx = mask.shape
     index = -np.ones(mask.shape, dtype=np.int64)

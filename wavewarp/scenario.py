@@ -248,14 +248,14 @@ def polygon(v, key: str, source: str) -> np.ndarray:
         raise ScenarioError(source, key, "needs at least 3 distinct vertices")
     if np.any(np.all(np.isclose(pts, np.roll(pts, -1, axis=0)), axis=1)):
         raise ScenarioError(source, key, "has repeated consecutive vertices")
+    crossing = self_intersection(pts)
+    if crossing is not None:
+        raise ScenarioError(source, key, f"intersects itself (edges {crossing[0]} and {crossing[1]})")
     x, y = pts[:, 0], pts[:, 1]
     area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
     extent = np.ptp(pts, axis=0).max()
     if area <= 1e-9 * max(extent, 1e-300) ** 2:
         raise ScenarioError(source, key, "is degenerate (zero area)")
-    crossing = self_intersection(pts)
-    if crossing is not None:
-        raise ScenarioError(source, key, f"intersects itself (edges {crossing[0]} and {crossing[1]})")
     return pts
 
 

@@ -1,0 +1,43 @@
+"""The geodesic reference itself, against distances known in closed form."""
+
+import numpy as np
+
+from wavewarp.arena import Arena
+from wavewarp.geodesic import geodesic_field
+
+
+def test_open_square_gives_euclidean_distance():
+    arena = Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]])
+    src = np.array([[0.2, 0.3]])
+    field = geodesic_field(arena, src)
+    pts = np.random.default_rng(0).uniform(0.05, 0.95, size=(200, 2))
+    d = field.at(pts)
+    exact = np.linalg.norm(pts - src, axis=1)
+    assert np.all(np.abs(d - exact) <= 0.01 * exact + 3 * arena.fine_raster.cell)
+
+
+def test_l_shape_goes_round_the_corner():
+    # L: the inner corner at (0.3, 0.3); from the top arm to the right arm the path bends there
+    arena = Arena.from_lists([[[0, 0], [1, 0], [1, 0.3], [0.3, 0.3], [0.3, 1], [0, 1]]])
+    a, b, corner = np.array([0.15, 0.9]), np.array([0.9, 0.15]), np.array([0.3, 0.3])
+    field = geodesic_field(arena, a[None])
+    exact = np.linalg.norm(corner - a) + np.linalg.norm(b - corner)
+    assert abs(field.at(b[None])[0] - exact) <= 0.01 * exact
+    assert field.at(b[None])[0] > np.linalg.norm(b - a) * 1.05  # not through the wall
+
+
+def test_direction_points_down_the_distance():
+    arena = Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]])
+    src = np.array([[0.5, 0.5]])
+    field = geodesic_field(arena, src)
+    pts = np.array([[0.8, 0.5], [0.5, 0.1], [0.2, 0.8]])
+    want = (src - pts) / np.linalg.norm(src - pts, axis=1, keepdims=True)
+    got = field.direction(pts)
+    assert np.all(np.sum(got * want, axis=1) > 0.99)
+
+
+def test_disconnected_region_is_unreachable():
+    arena = Arena.from_lists([[[0, 0], [0.4, 0], [0.4, 1], [0, 1]], [[0.6, 0], [1, 0], [1, 1], [0.6, 1]]])
+    field = geodesic_field(arena, np.array([[0.2, 0.5]]))
+    assert np.isinf(field.at(np.array([[0.8, 0.5]]))[0])
+    assert np.isfinite(field.at(np.array([[0.3, 0.2]]))[0])
