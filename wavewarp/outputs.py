@@ -44,14 +44,15 @@ def summary_dict(result: PlanResult) -> dict:
     trials = []
     for t in result.trials:
         tr = t.trial
+        traj = np.round(tr.trajectory.astype(np.float64), 7)  # the length is that of the trajectory as written
         trials.append({
             "start": [float(v) for v in tr.start],
             "reached_target": tr.reached_target,
             "outcome": t.outcome,
-            "path_length": tr.path_length,
+            "path_length": float(np.linalg.norm(np.diff(traj, axis=0), axis=1).sum()),
             "time_s": tr.time_ms / 1000.0,
             "spike_count": tr.spike_count,
-            "trajectory": [[round(float(x), 6), round(float(y), 6)] for x, y in tr.trajectory],
+            "trajectory": traj.tolist(),
         })
     return {
         "name": sc.name,

@@ -1,0 +1,84 @@
+"""The command line as a user meets it: outputs that follow the contract, clear errors."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+DATA = Path(__file__).parent / "data"
+
+
+def wavewarp(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "wavewarp", *args], capture_output=True, text=True, cwd=cwd,
+                          timeout=600)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    proc = wavewarp("run", str(DATA / "tiny.toml"), "--out", str(out), "--quiet")
+    return proc, out
+
+
+def test_run_writes_the_output_contract(tiny_run):
+    proc, out = tiny_run
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("name", "device", "cell_count", "synapse_count", "wave", "phase_seconds", "trials"):
+        assert key in summary
+    assert summary["device"] == "cpu"
+    for key in ("fired_fraction", "multiple_spike_cells", "duration_ms"):
+        assert key in summary["wave"]
+    assert set(summary["phase_seconds"]) == {"explore", "wave", "navigate"}
+    trial = summary["trials"][0]
+    traj = np.array(trial["trajectory"])
+    assert traj.shape[1] == 2
+    assert trial["path_length"] == pytest.approx(np.linalg.norm(np.diff(traj, axis=0), axis=1).sum(), rel=1e-6)
+    assert len(traj) >= trial["time_s"] / 0.005
+    z = np.load(out / "svf.npz")
+    n = summary["cell_count"]
+    assert z["positions"].shape == (n, 2) and z["vectors"].shape == (n, 2) and z["first_spike_ms"].shape == (n,)
+    assert (out / "recording.rrd").stat().st_size > 0
+    assert not list(out.glob("*.partial"))
+
+
+def test_run_passes_the_shared_checker(tiny_run):
+    proc, out = tiny_run
+    checker = Path(__file__).resolve().parents[2] / "shared" / "tools" / "check_run.py"
+    if not checker.exists():
+        pytest.skip("shared/tools/check_run.py is not beside this checkout")
+    res = subprocess.run([sys.executable, str(checker), str(out)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout
+
+
+def test_list_names_the_builtins():
+    proc = wavewarp("list")
+    assert proc.returncode == 0
+    assert "t-maze" in proc.stdout and "two-bifurcation" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("name = 1\n", "name: must be a string"),
+        ("this is not toml", "invalid TOML"),
+    ],
+)
+def test_bad_scenario_is_one_line_exit_2(tmp_path, text, words):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    proc = wavewarp("run", str(p), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2
+    assert words in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_missing_scenario_and_bad_device(tmp_path):
+    proc = wavewarp("run", "no-such-maze", "--out", str(tmp_path))
+    assert proc.returncode == 2 and "no such file or built-in scenario" in proc.stderr
+    proc = wavewarp("run", str(DATA / "tiny.toml"), "--device", "tpu", "--out", str(tmp_path))
+    assert proc.returncode == 2 and "--device" in proc.stderr and "Traceback" not in proc.stderr

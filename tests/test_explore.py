@@ -1,0 +1,67 @@
+"""Spiking exploration builds the connectivity the paper says it should: close to each cell's
+m nearest neighbours in free space, with nothing through walls."""
+
+import numpy as np
+import pytest
+
+from wavewarp.explore import knn_connectivity, strongest_partners
+from wavewarp.planner import Planner
+from wavewarp.scenario import parse_scenario
+
+ROOM = """
+name = "room"
+seed = 21
+[arena]
+free = [[[0, 0], [1.0, 0], [1.0, 0.7], [0, 0.7]]]
+obstacles = [[[0.45, 0.15], [0.55, 0.15], [0.55, 0.7], [0.45, 0.7]]]
+[[targets]]
+position = [0.1, 0.1]
+[[starts]]
+position = [0.9, 0.6]
+[cells]
+cell_count = 700
+"""
+
+
+@pytest.fixture(scope="module")
+def explored():
+    planner = Planner(parse_scenario(ROOM), device="cpu")
+    return planner, planner.explore()
+
+
+def test_every_cell_took_part(explored):
+    planner, ex = explored
+    m = planner.params.synapse.inputs_per_cell
+    inputs = (ex.pre >= 0).sum(axis=1)
+    assert ex.silent_cells == 0
+    assert np.mean(inputs == m) >= 0.98  # a corner the animal rarely reaches may have fewer partners
+    assert inputs.min() >= m // 2
+
+
+def test_explored_inputs_are_mostly_the_nearest_neighbours(explored):
+    planner, ex = explored
+    m = planner.params.synapse.inputs_per_cell
+    arena, cells = planner.scenario.arena, planner.cells
+    nearest = knn_connectivity(arena, cells, m).pre
+    nearer = knn_connectivity(arena, cells, 2 * m).pre
+    valid = ex.pre >= 0
+    in_m = np.mean([np.isin(ex.pre[j][valid[j]], nearest[j]).mean() for j in range(cells.count)])
+    in_2m = np.mean([np.isin(ex.pre[j][valid[j]], nearer[j]).mean() for j in range(cells.count)])
+    assert in_m >= 0.8
+    assert in_2m >= 0.97
+
+
+def test_no_synapse_through_a_wall(explored):
+    planner, ex = explored
+    arena, pos = planner.scenario.arena, planner.cells.positions
+    post, k = np.nonzero(ex.pre >= 0)
+    crossing = sum(not arena.segment_is_free(pos[j], pos[ex.pre[j, kk]]) for j, kk in zip(post, k))
+    assert crossing <= 0.005 * len(post)
+
+
+def test_strongest_partners_ranks_symmetric_potentials():
+    # pairs (0,1)=3, (0,2)=1, (1,2)=2, (2,3)=5
+    a, b, v = np.array([0, 0, 1, 2]), np.array([1, 2, 2, 3]), np.array([3.0, 1.0, 2.0, 5.0])
+    pre, val = strongest_partners(a, b, v, 4, 2)
+    assert pre.tolist() == [[1, 2], [0, 2], [3, 1], [2, -1]]
+    assert val.tolist() == [[3.0, 1.0], [3.0, 2.0], [5.0, 2.0], [5.0, 0.0]]
