@@ -34,6 +34,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-record", action="store_true", help="do not write recording.rrd")
     run.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer as well")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    fig = sub.add_parser("figures", help="PNG figures in the paper's style")
+    fig.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
+    fig.add_argument("--out", type=Path, default=None, help="folder for the PNGs (default: runs/<name>/figures)")
+    fig.add_argument("--run", type=Path, default=None, help="draw an existing run directory instead of running")
+    fig.add_argument("--device", default="cpu")
+    fig.add_argument("--seed", type=int, default=None)
+    fig.add_argument("--quiet", action="store_true")
     sub.add_parser("list", help="list the built-in scenarios")
     return parser
 
@@ -43,6 +50,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "list":
             return cmd_list()
+        if args.command == "figures":
+            return cmd_figures(args)
         return cmd_run(args)
     except KeyboardInterrupt:
         print("wavewarp: interrupted", file=sys.stderr)
@@ -58,17 +67,18 @@ def cmd_list() -> int:
     return EXIT_OK
 
 
-def cmd_run(args) -> int:
+def _scenario_and_device(args):
+    """The scenario and device of a command, or an exit status after a one-line message."""
     from .scenario import ScenarioError, load_scenario
 
     try:
         scenario = load_scenario(args.scenario)
     except ScenarioError as e:
         print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return None, None, EXIT_BAD_INPUT
     if args.seed is not None and not 0 <= args.seed < 2**63:
         print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return None, None, EXIT_BAD_INPUT
 
     from .device import resolve_device
 
@@ -76,7 +86,44 @@ def cmd_run(args) -> int:
         device = resolve_device(args.device)
     except ValueError as e:
         print(f"wavewarp: --device: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return None, None, EXIT_BAD_INPUT
+    return scenario, device, None
+
+
+def cmd_figures(args) -> int:
+    scenario, device, status = _scenario_and_device(args)
+    if status is not None:
+        return status
+    import tempfile
+
+    from .figures import render_run
+    from .outputs import write_outputs
+    from .planner import Planner
+    from .progress import Progress
+
+    out = args.out if args.out is not None else Path("runs") / scenario.name / "figures"
+    if args.run is not None:
+        if not (args.run / "summary.json").is_file() or not (args.run / "svf.npz").is_file():
+            print(f"wavewarp: --run: {args.run} holds no summary.json and svf.npz", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        written = render_run(scenario.arena, args.run, out)
+    else:
+        progress = Progress(enabled=False if args.quiet else None)
+        planner = Planner(scenario, device=device, seed=args.seed, progress=progress)
+        result = planner.run()
+        with tempfile.TemporaryDirectory() as tmp:
+            write_outputs(Path(tmp), result)
+            written = render_run(scenario.arena, Path(tmp), out, sources=result.wave.source_cells)
+    if not args.quiet:
+        for p in written:
+            print(p)
+    return EXIT_OK
+
+
+def cmd_run(args) -> int:
+    scenario, device, status = _scenario_and_device(args)
+    if status is not None:
+        return status
 
     from .outputs import clear_outputs, write_outputs
     from .planner import Planner

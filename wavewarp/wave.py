@@ -25,6 +25,8 @@ class WaveResult:
     """[N] spikes of each cell during the wave."""
     weights_before: np.ndarray
     weights_after: np.ndarray
+    adaptation: np.ndarray
+    """[N] i_Ca of each cell when the wave ended, nA (the paper's Fig. 2C-D)."""
     duration_ms: float
     """From the first exciter onset to the last spike, ms."""
     source_cells: list[np.ndarray]
@@ -104,6 +106,7 @@ def run_wave(
         spike_total=sheet.spike_total.numpy().copy(),
         weights_before=weights_before,
         weights_after=sheet.weights(),
+        adaptation=sheet.ca.numpy().copy(),
         duration_ms=(last_spike + 1) * dt,
         source_cells=sources,
         start_ms=onset_steps * dt,
