@@ -12,8 +12,8 @@ DATA = Path(__file__).parent / "data"
 
 
 def wavewarp(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "wavewarp", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=600)
+    return subprocess.run([sys.executable, "-m", "wavewarp", *args], capture_output=True, text=True,
+                          cwd=cwd or Path(__file__).parent, timeout=600)
 
 
 @pytest.fixture(scope="module")

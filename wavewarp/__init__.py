@@ -1,3 +1,14 @@
 """wavewarp: spiking-wavefront path planning (Ponulak & Hopfield 2013) on NVIDIA Warp."""
 
+import os as _os
+
 __version__ = "0.1.0"
+
+# An installed wavewarp holds kernels/ and scenarios/ as wavewarp.kernels and wavewarp.scenarios.
+# In a source checkout they sit beside this folder; let the package find them there too, so the
+# checkout runs without installing (`PYTHONPATH=. python -m wavewarp ...`).
+_root = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
+if not _os.path.isdir(_os.path.join(_os.path.dirname(__file__), "kernels")) and _os.path.isfile(
+    _os.path.join(_root, "kernels", "__init__.py")
+):
+    __path__.append(_root)

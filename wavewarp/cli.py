@@ -41,6 +41,10 @@ def build_parser() -> argparse.ArgumentParser:
     fig.add_argument("--device", default="cpu")
     fig.add_argument("--seed", type=int, default=None)
     fig.add_argument("--quiet", action="store_true")
+    bench = sub.add_parser("bench", help="time the wave and navigation on square sheets of several sizes")
+    bench.add_argument("--device", default="cpu")
+    bench.add_argument("--sizes", default="2000,8000,32000", help="comma-separated cell counts")
+    bench.add_argument("--no-nav", action="store_true", help="time the wave only")
     sub.add_parser("list", help="list the built-in scenarios")
     return parser
 
@@ -52,6 +56,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_list()
         if args.command == "figures":
             return cmd_figures(args)
+        if args.command == "bench":
+            return cmd_bench(args)
         return cmd_run(args)
     except KeyboardInterrupt:
         print("wavewarp: interrupted", file=sys.stderr)
@@ -88,6 +94,26 @@ def _scenario_and_device(args):
         print(f"wavewarp: --device: {e}", file=sys.stderr)
         return None, None, EXIT_BAD_INPUT
     return scenario, device, None
+
+
+def cmd_bench(args) -> int:
+    try:
+        sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
+    except ValueError:
+        sizes = []
+    if not sizes or min(sizes) < 16:
+        print("wavewarp: --sizes: expected comma-separated cell counts of at least 16", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from .bench import run_bench
+    from .device import resolve_device
+
+    try:
+        device = resolve_device(args.device)
+    except ValueError as e:
+        print(f"wavewarp: --device: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    run_bench(device, sizes, navigate=not args.no_nav)
+    return EXIT_OK
 
 
 def cmd_figures(args) -> int:

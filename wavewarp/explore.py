@@ -153,19 +153,28 @@ def strongest_partners(a: np.ndarray, b: np.ndarray, value: np.ndarray, n: int, 
     return out_pre, out_val
 
 
-def knn_connectivity(arena: Arena, cells: PlaceCells, m: int) -> Exploration:
-    """Shortcut: each cell's m nearest neighbours with a straight line of sight in free space."""
-    tree = cKDTree(cells.positions)
-    k = min(cells.count, 3 * m + 1)
-    dist, idx = tree.query(cells.positions, k=k)
+def knn_connectivity(arena: Arena, cells: PlaceCells, m: int, chunk: int = 1 << 14) -> Exploration:
+    """Shortcut: each cell's m nearest neighbours with a straight line of sight in free space.
+
+    Candidates come from a k-d tree; each candidate segment is sampled every half raster cell
+    (vectorised in chunks of cells) and dropped if a sample is not free."""
+    n = cells.count
+    pos = cells.positions.astype(np.float64)
+    k = min(n, 3 * m + 1)
+    _, idx = cKDTree(pos).query(pos, k=k)
+    idx = idx[:, 1:]
     raster = arena.fine_raster
-    pre = np.full((cells.count, m), -1, dtype=np.int32)
-    for j in range(cells.count):
-        chosen = 0
-        for i in idx[j, 1:]:
-            if arena.segment_is_free(cells.positions[j], cells.positions[i], raster):
-                pre[j, chosen] = i
-                chosen += 1
-                if chosen == m:
-                    break
+    pre = np.full((n, m), -1, dtype=np.int32)
+    for start in range(0, n, chunk):
+        rows = np.arange(start, min(n, start + chunk))
+        a = pos[rows][:, None, :]
+        b = pos[idx[rows]]
+        samples = max(2, int(np.ceil(np.linalg.norm(b - a, axis=-1).max() / (0.5 * raster.cell))) + 1)
+        visible = np.ones(b.shape[:2], dtype=bool)
+        for t in np.linspace(0.0, 1.0, samples):
+            visible &= raster.is_free(a + t * (b - a))
+        rank = np.cumsum(visible, axis=1) - 1
+        keep = visible & (rank < m)
+        r, c = np.nonzero(keep)
+        pre[rows[r], rank[r, c]] = idx[rows[r], c]
     return Exploration(pre, (pre >= 0).astype(np.float64), None, 0, 0, 0.0)
