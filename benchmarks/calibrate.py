@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from wavewarp.evaluation import score_path, score_wave
+from wavewarp.evaluation import expected_basins, score_path, score_wave
 from wavewarp.explore import knn_connectivity
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner
@@ -62,11 +62,16 @@ def main() -> None:
     wave = pl.wave()
     t2 = time.perf_counter()
     targets = sc.target_positions
-    field = geodesic_field(sc.arena, targets)
+    head_start = (sc.rewards.max() - sc.rewards) / sc.params.wave.reward_cost  # fronts start later by this
+    field = geodesic_field(sc.arena, targets, offsets=head_start)
     ws = score_wave(pl.cells.positions, wave.first_spike_ms, wave.spike_total, pl.svf, field, 6 * pl.cells.spacing)
     print(f"wave: {t2 - t1:.1f} s, r {ws.pearson_r:.4f}, speed {ws.speed / pl.cells.spacing:.3f} h/ms, SVF angle median "
           f"{ws.angle_median:.1f} p90 {ws.angle_p90:.1f}, fired {ws.fired_fraction:.3f}, multiple {ws.multiple_spike_cells}, "
           f"duration {wave.duration_ms:.0f} ms")
+    if len(targets) > 1:
+        want = expected_basins(sc.arena, pl.cells.positions, targets, sc.rewards, sc.params.wave.reward_cost)
+        print(f"basins: agreement {np.mean(pl.basin == want):.3f}, sizes {np.bincount(pl.basin + 1)[1:].tolist()}, "
+              f"speed {pl.wave_speed / pl.cells.spacing:.3f} h/ms, probe {pl.probe_speed}, onsets {wave.start_ms.tolist()}")
     if args.no_nav:
         return
     ratios = []

@@ -113,6 +113,17 @@ class Arena:
         r = self.fine_raster
         return float(r.mask.sum()) * r.cell**2
 
+    def visible_from(self, a, points, raster: Raster | None = None) -> np.ndarray:
+        """For each point, whether the straight segment from `a` stays in free space."""
+        r = raster or self.fine_raster
+        a = np.asarray(a, float)
+        pts = np.atleast_2d(np.asarray(points, float))
+        n = int(np.ceil(np.linalg.norm(pts - a, axis=1).max(initial=0.0) / (0.5 * r.cell))) + 2
+        ok = np.ones(len(pts), dtype=bool)
+        for t in np.linspace(0.0, 1.0, n):
+            ok &= r.is_free(a + t * (pts - a))
+        return ok
+
     def segment_is_free(self, a, b, raster: Raster | None = None) -> bool:
         """True when the straight segment a-b stays in free space (sampled on the raster)."""
         r = raster or self.fine_raster

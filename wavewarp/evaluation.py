@@ -88,3 +88,16 @@ def score_path(arena: Arena, trajectory: np.ndarray, target: np.ndarray, field: 
     g = float(field.at(trajectory[:1])[0])
     length = float(np.linalg.norm(np.diff(trajectory, axis=0), axis=1).sum())
     return PathScore(g, length / g if g > 0 else float("inf"), float(distance_outside(arena, trajectory).max()))
+
+
+def expected_basins(arena: Arena, positions: np.ndarray, targets: np.ndarray, rewards: np.ndarray | None = None,
+                    cost: float = 1.0) -> np.ndarray:
+    """The target each cell should belong to: argmin_k geodesic_k - (R_k - R_max) / C (paper:
+    maximise R_k - C * path length); -1 where no target is reachable."""
+    targets = np.atleast_2d(targets)
+    rewards = np.zeros(len(targets)) if rewards is None else np.asarray(rewards, float)
+    costs = np.stack([geodesic_field(arena, t[None]).at(positions) for t in targets], axis=1)
+    costs = costs + (rewards.max() - rewards)[None, :] / cost
+    out = np.argmin(costs, axis=1)
+    out[~np.isfinite(costs.min(axis=1))] = -1
+    return out

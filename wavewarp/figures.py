@@ -155,9 +155,9 @@ def trajectories(arena, trials: list[dict], targets, path: Path) -> None:
     save(fig, path)
 
 
-def basins(arena, positions, basin, targets, path: Path) -> None:
+def basins(arena, positions, basin, targets, path: Path, trials: list[dict] | None = None) -> None:
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6, 5))
+    fig, ax = plt.subplots(figsize=(6.5, 5))
     draw_arena(ax, arena)
     for k in range(len(np.atleast_2d(targets))):
         sel = basin == k
@@ -166,8 +166,10 @@ def basins(arena, positions, basin, targets, path: Path) -> None:
     if none.any():
         ax.scatter(*positions[none].T, s=8, c="k", lw=0, label="never reached")
     ax.scatter(*np.atleast_2d(targets).T, s=80, facecolors="none", edgecolors="k", lw=2)
-    ax.legend(fontsize=7, loc="best")
-    ax.set_title("basins: the target whose front arrived first", fontsize=9)
+    for t in trials or []:
+        ax.plot(*np.asarray(t["trajectory"]).T, "-", color="k", lw=1.2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title("basins: the target whose front arrived first, and the trajectories", fontsize=9)
     save(fig, path)
 
 
@@ -197,6 +199,6 @@ def render_run(arena: Arena, run_dir: Path, out: Path, sources: list[np.ndarray]
     overview(arena, pos, vec, summary["trials"], targets, out / "overview.png", title=summary["name"])
     written.append(out / "overview.png")
     if "basin" in z.files and len(targets) > 1:
-        basins(arena, pos, z["basin"], targets, out / "basins.png")
+        basins(arena, pos, z["basin"], targets, out / "basins.png", summary["trials"])
         written.append(out / "basins.png")
     return written

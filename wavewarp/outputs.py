@@ -64,6 +64,7 @@ def summary_dict(result: PlanResult) -> dict:
         "cell_spacing": result.cells.spacing,
         "synapse_count": result.synapse_count,
         "targets": [[float(v) for v in t.position] for t in sc.targets],
+        "rewards": sc.rewards.tolist(),
         "exploration": {
             "connectivity": sc.params.explore.connectivity,
             "duration_ms": result.exploration.duration_ms,
@@ -76,6 +77,10 @@ def summary_dict(result: PlanResult) -> dict:
             "duration_ms": w.duration_ms,
             "last_first_spike_ms": float(np.nanmax(w.first_spike_ms)) if fired.any() else None,
             "start_ms": [float(v) for v in w.start_ms],
+            "speed": result.wave_speed,
+            "speed_cells_per_ms": result.wave_speed / result.cells.spacing,
+            "basin_sizes": np.bincount(result.basin + 1, minlength=len(sc.targets) + 1)[1:].tolist(),
+            "never_reached": int(np.sum(result.basin < 0)),
         },
         "phase_seconds": result.phase_seconds,
         "trials": trials,
@@ -95,6 +100,7 @@ def write_outputs(out_dir: Path, result: PlanResult) -> None:
         "first_spike_ms": result.wave.first_spike_ms.astype(np.float64),
         "adaptation_nA": result.wave.adaptation.astype(np.float64),
         "spike_count": result.wave.spike_total.astype(np.int32),
+        "basin": result.basin.astype(np.int64),
     }
     np.savez(buf, **arrays)
     atomic_write_bytes(out_dir / "svf.npz", buf.getvalue())

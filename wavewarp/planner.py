@@ -13,6 +13,7 @@ import numpy as np
 
 from .cells import PlaceCells, place_cells
 from .device import init_warp, resolve_device
+from .basins import front_speed, label_basins, reward_delays
 from .explore import Exploration, explore, knn_connectivity
 from .navigate import Navigator, Trial
 from .network import Sheet
@@ -42,6 +43,10 @@ class PlanResult:
     trials: list[TrialOutcome]
     phase_seconds: dict[str, float] = field(default_factory=dict)
     synapse_count: int = 0
+    basin: np.ndarray | None = None
+    """[N] target whose front reached each cell first (-1: none)."""
+    wave_speed: float = float("nan")
+    """Front speed measured on the sheet, arena units per ms."""
 
 
 class Planner:
@@ -89,17 +94,39 @@ class Planner:
         self.exploration = ex
         return ex
 
+    def _speed(self, wave: WaveResult, source: int) -> float:
+        target = self.scenario.target_positions[source]
+        visible = self.scenario.arena.visible_from(target, self.cells.positions)
+        return front_speed(self.cells, wave, source, visible)
+
     def wave(self, start_ms: np.ndarray | None = None) -> WaveResult:
+        """Send the wave from every target. With unequal rewards a probe wave (no plasticity)
+        from the best target first measures the front's speed v, and target k starts
+        (R_max - R_k) / (C v) later."""
         t = time.perf_counter()
         self._phase("wave")
-        res = run_wave(self.sheet, self.cells, self.scenario.target_positions, self.params, start_ms, self._tick("wave"))
+        targets = self.scenario.target_positions
+        rewards = self.scenario.rewards
+        best = int(np.argmax(rewards))
+        self.probe_speed = None
+        if start_ms is None and np.ptp(rewards) > 0:
+            probe = run_wave(self.sheet, self.cells, targets[best:best + 1], self.params, plastic=False)
+            self.probe_speed = self._speed(probe, 0)
+            start_ms = reward_delays(rewards, self.params.wave.reward_cost, self.probe_speed, self.params.neuron.dt)
+        res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick("wave"))
         self.sheet.drain()
         self.progress.end(f"({res.fired_fraction:.1%} of cells fired, {res.duration_ms:.0f} ms)")
         self.phase_seconds["wave"] = time.perf_counter() - t
         self.wave_result = res
+        self.basin = label_basins(self.exploration.pre, res, self.params.synapse.active_ms)
+        try:
+            self.wave_speed = self._speed(res, best)
+        except ValueError:
+            self.wave_speed = float("nan")
         self.svf = synaptic_vector_field(self.cells.positions, self.exploration.pre, res.weights_after,
                                          res.weights_before)
         self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf, res.first_spike_ms)
+        self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, self.exploration.pre)
         return res
 
     def start_reached_by_wave(self, start) -> bool:
@@ -146,4 +173,6 @@ class Planner:
             trials=trials,
             phase_seconds=dict(self.phase_seconds),
             synapse_count=int((self.exploration.pre >= 0).sum()),
+            basin=self.basin,
+            wave_speed=self.wave_speed,
         )

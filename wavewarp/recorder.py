@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+BASIN_RGB = ((76, 114, 176), (221, 132, 82), (85, 168, 104), (196, 78, 82), (129, 114, 179), (147, 120, 96))
 PHASE_COLORS = {
     "explore": (120, 160, 255),
     "wave": (255, 60, 40),
@@ -38,6 +39,8 @@ class NullRecorder:
     def spikes(self, cells: np.ndarray, steps: np.ndarray) -> None: ...
 
     def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray, first_spike_ms: np.ndarray) -> None: ...
+
+    def basins(self, step: int, positions: np.ndarray, basin: np.ndarray, pre: np.ndarray) -> None: ...
 
     def trial(self, index: int, first_step: int, sample_steps: int, trajectory: np.ndarray) -> None: ...
 
@@ -147,6 +150,20 @@ class RerunRecorder(NullRecorder):
         self._flush()
         self._at(step)
         self.rec.log("arena/svf", self._rr.Arrows2D(origins=positions, vectors=vectors, colors=[(255, 160, 0)]))
+
+    def basins(self, step: int, positions: np.ndarray, basin: np.ndarray, pre: np.ndarray) -> None:
+        """Cells coloured by basin, and the boundary: cells with an input from another basin."""
+        if basin.max(initial=-1) < 1:
+            return  # one target: nothing to tell apart
+        self._flush()
+        self._at(step)
+        palette = np.array(BASIN_RGB, np.uint8)
+        colors = np.where(basin[:, None] >= 0, palette[np.maximum(basin, 0) % len(palette)], 0).astype(np.uint8)
+        self.rec.log("arena/basins", self._rr.Points2D(positions, colors=colors, radii=0.3 * self._spike_radius * 2))
+        src = np.where(pre >= 0, basin[np.maximum(pre, 0)], basin[:, None])
+        boundary = np.any((src != basin[:, None]) & (pre >= 0), axis=1) & (basin >= 0)
+        self.rec.log("arena/basin_boundaries", self._rr.Points2D(positions[boundary], colors=[(20, 20, 20)],
+                                                                radii=0.6 * self._spike_radius))
 
     def trial(self, index: int, first_step: int, sample_steps: int, trajectory: np.ndarray) -> None:
         rr = self._rr

@@ -159,6 +159,8 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
         reward = t.get("reward")
         if reward is not None:
             reward = finite_number(reward, f"{key}.reward", source)
+            if reward < 0:
+                raise ScenarioError(source, f"{key}.reward", "must not be negative")
         targets.append(Target(pos, reward))
     starts = []
     for i, s in enumerate(require_list(data, "starts", "", source)):

@@ -33,6 +33,8 @@ class WaveResult:
     """Cells driven by each target's exciter."""
     start_ms: np.ndarray
     """Onset of each target's exciter, ms after the wave began."""
+    exciter_ms: float = 0.0
+    """How long each exciter was on, ms."""
 
     @property
     def fired_fraction(self) -> float:
@@ -58,7 +60,9 @@ def run_wave(
     params: ModelParameters,
     start_ms: np.ndarray | None = None,
     progress: Callable[[int, int], None] | None = None,
+    plastic: bool = True,
 ) -> WaveResult:
+    """Send one wave. `plastic=False` (d = 0) leaves the weights alone: a probe wave."""
     w = params.wave
     dt = params.neuron.dt
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
@@ -80,7 +84,7 @@ def run_wave(
         off[chosen[fresh]] = first + max(1, int(round(w.exciter_duration / dt)))
     sheet.set_exciters(amp, on, off)
     weights_before = sheet.weights()
-    phase = PhaseSettings(name="wave", polarity=-1.0, noise=w.noise, inhibition=w.inhibition)
+    phase = PhaseSettings(name="wave", polarity=-1.0 if plastic else 0.0, noise=w.noise, inhibition=w.inhibition)
     sheet.begin_phase(phase)
     max_steps = int(w.max_duration / dt)
     quiet_steps = int(w.quiet_after / dt)
@@ -110,4 +114,5 @@ def run_wave(
         duration_ms=(last_spike + 1) * dt,
         source_cells=sources,
         start_ms=onset_steps * dt,
+        exciter_ms=max(1, int(round(w.exciter_duration / dt))) * dt,
     )
