@@ -45,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--device", default="cpu")
     bench.add_argument("--sizes", default="2000,8000,32000", help="comma-separated cell counts")
     bench.add_argument("--no-nav", action="store_true", help="time the wave only")
+    check = sub.add_parser("check", help="validate a scenario without running it")
+    check.add_argument("scenario", help="a .toml file or a built-in name")
     sub.add_parser("list", help="list the built-in scenarios")
     return parser
 
@@ -58,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_figures(args)
         if args.command == "bench":
             return cmd_bench(args)
+        if args.command == "check":
+            return cmd_check(args)
         return cmd_run(args)
     except KeyboardInterrupt:
         print("wavewarp: interrupted", file=sys.stderr)
@@ -94,6 +98,19 @@ def _scenario_and_device(args):
         print(f"wavewarp: --device: {e}", file=sys.stderr)
         return None, None, EXIT_BAD_INPUT
     return scenario, device, None
+
+
+def cmd_check(args) -> int:
+    from .scenario import ScenarioError, load_scenario
+
+    try:
+        sc = load_scenario(args.scenario)
+    except ScenarioError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"{sc.source}: ok: '{sc.name}', free area {sc.arena.area:.4g}, {len(sc.targets)} target(s), "
+          f"{len(sc.starts)} start(s), ~{sc.params.cells.cell_count} cells")
+    return EXIT_OK
 
 
 def cmd_bench(args) -> int:
