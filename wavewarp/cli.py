@@ -34,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-record", action="store_true", help="do not write recording.rrd")
     run.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer as well")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--record", action="append", default=[], metavar="KEY=VALUE",
+                     help="recording option, e.g. adaptation_every_ms=2 or explore_spikes=false (repeatable)")
     fig = sub.add_parser("figures", help="PNG figures in the paper's style")
     fig.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
     fig.add_argument("--out", type=Path, default=None, help="folder for the PNGs (default: runs/<name>/figures)")
@@ -98,6 +100,33 @@ def _scenario_and_device(args):
         print(f"wavewarp: --device: {e}", file=sys.stderr)
         return None, None, EXIT_BAD_INPUT
     return scenario, device, None
+
+
+def parse_record_options(pairs: list[str], defaults) -> dict:
+    """KEY=VALUE pairs for RecordOptions, with the field's type; ValueError on a bad one."""
+    import dataclasses
+    import typing
+
+    hints = typing.get_type_hints(type(defaults))
+    out = {}
+    for item in pairs:
+        key, sep, value = item.partition("=")
+        if not sep or key not in hints:
+            names = ", ".join(f.name for f in dataclasses.fields(defaults))
+            raise ValueError(f"expected KEY=VALUE with KEY one of {names}, got '{item}'")
+        kind = hints[key]
+        if kind is bool:
+            if value.lower() not in ("true", "false", "1", "0", "yes", "no"):
+                raise ValueError(f"{key} must be true or false, not '{value}'")
+            out[key] = value.lower() in ("true", "1", "yes")
+        else:
+            try:
+                out[key] = float(value)
+            except ValueError:
+                raise ValueError(f"{key} must be a number, not '{value}'") from None
+            if not (out[key] >= 0 and out[key] < 1e6):
+                raise ValueError(f"{key} must be between 0 and 1e6")
+    return out
 
 
 def cmd_check(args) -> int:
@@ -173,6 +202,14 @@ def cmd_run(args) -> int:
     from .progress import Progress
     from .recorder import NullRecorder, RerunRecorder
 
+    from . import interrupt
+    from .recorder import RecordOptions, record_options
+
+    try:
+        options = record_options(parse_record_options(args.record, RecordOptions()))
+    except ValueError as e:
+        print(f"wavewarp: --record: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     out = args.out if args.out is not None else Path("runs") / scenario.name
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -180,11 +217,24 @@ def cmd_run(args) -> int:
         print(f"wavewarp: --out: cannot create {out}: {e.strerror}", file=sys.stderr)
         return EXIT_BAD_INPUT
     clear_outputs(out)
-    recorder = NullRecorder() if args.no_record else RerunRecorder(out / "recording.rrd", spawn=args.spawn)
+    recorder = NullRecorder() if args.no_record else RerunRecorder(out / "recording.rrd", options=options,
+                                                                   spawn=args.spawn)
     progress = Progress(enabled=False if args.quiet else None)
+    interrupt.install()
+    planner = None
     try:
-        result = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress).run()
+        planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress)
+        result = planner.run()
         recorder.close()
+    except interrupt.Interrupted:
+        # the step in flight finished; keep what was recorded as a complete file
+        step = planner.sheet.step_index if planner is not None else 0
+        if planner is not None:
+            planner.sheet.drain()
+        recorder.close()
+        kept = "" if args.no_record else f"; the recording up to step {step} is in {out / 'recording.rrd'}"
+        print(f"\nwavewarp: interrupted at step {step}{kept}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except BaseException:
         recorder.abort()
         raise

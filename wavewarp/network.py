@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from . import interrupt
 from . import kernels as K
 from .params import ModelParameters
 
@@ -103,6 +104,8 @@ class Sheet:
         self.spike_hooks: list[Callable[[int], None]] = []
         self.step_hooks: list[Callable[[], None]] = []
         self.spike_sink: Callable[[np.ndarray, np.ndarray], None] | None = None
+        self.observers: list[Callable[[int], None]] = []
+        """Called with the step index after every step, in every phase (recorders, probes)."""
         self._drained = 0
         self._head_view = None if self.device.is_cuda else self.log.head.numpy()
 
@@ -271,6 +274,7 @@ class Sheet:
 
     def step(self) -> int:
         """Advance one step; returns the number of spikes in it."""
+        interrupt.check()
         c = self._cmds
         c["neurons"].launch()
         head = self._read_head()
@@ -302,6 +306,8 @@ class Sheet:
         self._head = head
         if self.spike_sink is not None and head - self._drained >= self.log.capacity // 4:
             self.drain()
+        for observe in self.observers:
+            observe(self.step_index)
         return count
 
     def drain(self) -> None:

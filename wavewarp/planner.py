@@ -47,6 +47,9 @@ class PlanResult:
     """[N] target whose front reached each cell first (-1: none)."""
     wave_speed: float = float("nan")
     """Front speed measured on the sheet, arena units per ms."""
+    probe_speed: float | None = None
+    """Speed measured by the probe wave that set the reward delays (None: equal rewards)."""
+    probe_spikes: int = 0
 
 
 class Planner:
@@ -72,7 +75,9 @@ class Planner:
 
     def _tick(self, label: str):
         dt = self.params.neuron.dt
-        return lambda done, total: self.progress.update(done, total, model_ms=done * dt)
+        head0 = self.sheet._head
+        return lambda done, total: self.progress.update(done, total, model_ms=done * dt,
+                                                        spikes=self.sheet._head - head0)
 
     def _phase(self, name: str) -> None:
         self.sheet.drain()
@@ -109,12 +114,26 @@ class Planner:
         rewards = self.scenario.rewards
         best = int(np.argmax(rewards))
         self.probe_speed = None
+        self.probe_spikes = 0
         if start_ms is None and np.ptp(rewards) > 0:
             probe = run_wave(self.sheet, self.cells, targets[best:best + 1], self.params, plastic=False)
             self.probe_speed = self._speed(probe, 0)
+            self.probe_spikes = int(probe.spike_total.sum())
             start_ms = reward_delays(rewards, self.params.wave.reward_cost, self.probe_speed, self.params.neuron.dt)
-        res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick("wave"))
+        every = int(round(self.recorder.options.adaptation_every_ms / self.params.neuron.dt))
+        if every > 0:
+            def sample(step: int) -> None:
+                if step % every == 0:
+                    self.recorder.adaptation(step, self.sheet.ca.numpy())
+            self.sheet.observers.append(sample)
+        try:
+            res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick("wave"))
+        finally:
+            if every > 0:
+                self.sheet.observers.remove(sample)
         self.sheet.drain()
+        self.recorder.adaptation(self.sheet.step_index, res.adaptation)
+        self.recorder.wave_done(self.sheet.step_index, res.first_spike_ms)
         self.progress.end(f"({res.fired_fraction:.1%} of cells fired, {res.duration_ms:.0f} ms)")
         self.phase_seconds["wave"] = time.perf_counter() - t
         self.wave_result = res
@@ -175,4 +194,6 @@ class Planner:
             synapse_count=int((self.exploration.pre >= 0).sum()),
             basin=self.basin,
             wave_speed=self.wave_speed,
+            probe_speed=self.probe_speed,
+            probe_spikes=self.probe_spikes,
         )

@@ -1,42 +1,90 @@
 """Recorders: what a run shows. `NullRecorder` does nothing (tests, benchmarks); `RerunRecorder`
 owns one explicit `rr.RecordingStream` and writes an .rrd file, sending spikes in bulk columns.
 
-Timelines: `step` (sequence, global across phases) and `time` (model time). Entities:
-  arena/outline, arena/cells, arena/targets, arena/starts   static
-  arena/spikes          spikes as points, coloured by phase
-  arena/svf             SVF arrows after the wave
-  arena/agent, arena/trajectories/<k>   the agent over time and each trial's path
-  rate                  population firing rate, Hz per cell, 1 ms bins
-  phase                 text log of phase changes
+Timelines: `step` (sequence, global across phases) and `time` (model time). Entities, for each
+layout (a set of place-field centres; "arena" is the scenario's own, and further layouts, e.g.
+the same cells in a second environment, are added with `add_layout` and get the same views):
+  <layout>/outline, <layout>/cells, <layout>/targets, <layout>/starts   static
+  <layout>/spikes        every spike, coloured by phase
+  <layout>/first_spike   first-spike time of each cell in the wave (a colour map)
+  <layout>/adaptation    i_Ca of each cell, sampled during the wave (Fig. 2C-D)
+  <layout>/svf           SVF arrows after the wave (Fig. 3A-D)
+  <layout>/basins, <layout>/basin_boundaries   with several targets (Fig. 4)
+  <layout>/agent, <layout>/trajectories/<k>    the agent over time and each trial's path
+  rate                   population firing rate, Hz per cell (Fig. 6)
+  phase                  text log of phase changes
+The default blueprint opens on the activity of the last 2 ms (the paper's wavefront panels),
+the SVF with basins and trajectories, the adaptation map, the rate and the phase log.
 The file is written under a temporary name and renamed when closed, so an interrupted run never
 leaves a truncated recording under the final name.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-BASIN_RGB = ((76, 114, 176), (221, 132, 82), (85, 168, 104), (196, 78, 82), (129, 114, 179), (147, 120, 96))
 PHASE_COLORS = {
     "explore": (120, 160, 255),
     "wave": (255, 60, 40),
     "navigate": (60, 200, 90),
 }
+BASIN_RGB = ((76, 114, 176), (221, 132, 82), (85, 168, 104), (196, 78, 82), (129, 114, 179), (147, 120, 96))
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecordOptions:
+    """What a recording holds ([record] in a scenario, or --record KEY=VALUE)."""
+
+    spikes: bool = True
+    """Log every spike."""
+    explore_spikes: bool = True
+    """Log the spikes of the exploration too (most of a run's spikes)."""
+    adaptation_every_ms: float = 5.0
+    """Sample i_Ca during the wave this often, ms of model time (0: never)."""
+    rate_bin_ms: float = 1.0
+    """Bin of the population rate, ms."""
+    agent_every_ms: float = 1.0
+    """Log the agent's position this often, ms (a multiple of the trajectory's 1 ms sampling)."""
+
+
+def colormap(values: np.ndarray, lo: float | None = None, hi: float | None = None) -> np.ndarray:
+    """A perceptual-ish blue-to-yellow map for scalar fields; NaN shows dark grey."""
+    v = np.asarray(values, dtype=float)
+    ok = np.isfinite(v)
+    lo = np.nanmin(v) if lo is None and ok.any() else (lo or 0.0)
+    hi = np.nanmax(v) if hi is None and ok.any() else (hi or 1.0)
+    t = np.clip((v - lo) / (hi - lo if hi > lo else 1.0), 0.0, 1.0)
+    stops = np.array([[48, 18, 59], [40, 120, 200], [60, 190, 120], [250, 230, 40]], float)
+    x = t * (len(stops) - 1)
+    k = np.minimum(x.astype(int), len(stops) - 2)
+    f = (x - k)[:, None]
+    rgb = stops[k] * (1 - f) + stops[k + 1] * f
+    rgb[~ok] = (60, 60, 60)
+    return np.nan_to_num(rgb).astype(np.uint8)
 
 
 class NullRecorder:
     """The recorder interface; every method is a no-op."""
 
     wants_spikes = False
+    options = RecordOptions(spikes=False, adaptation_every_ms=0.0)
 
     def begin(self, arena, cells, targets, starts, dt_ms: float) -> None: ...
+
+    def add_layout(self, name: str, arena, positions: np.ndarray) -> None: ...
 
     def phase(self, name: str, step: int) -> None: ...
 
     def spikes(self, cells: np.ndarray, steps: np.ndarray) -> None: ...
+
+    def adaptation(self, step: int, ca: np.ndarray) -> None: ...
+
+    def wave_done(self, step: int, first_spike_ms: np.ndarray) -> None: ...
 
     def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray, first_spike_ms: np.ndarray) -> None: ...
 
@@ -52,63 +100,111 @@ class NullRecorder:
 class RerunRecorder(NullRecorder):
     wants_spikes = True
 
-    def __init__(self, path: str | os.PathLike, application_id: str = "wavewarp", recording_id: str | None = None,
-                 spawn: bool = False):
+    def __init__(self, path: str | os.PathLike, options: RecordOptions | None = None,
+                 application_id: str = "wavewarp", recording_id: str | None = None, spawn: bool = False):
         import rerun as rr  # heavy; only when recording
 
         self._rr = rr
+        self.options = options or RecordOptions()
+        self.wants_spikes = self.options.spikes
         self.path = Path(path)
         self._partial = self.path.with_name(self.path.name + ".partial")
+        self._spawn = spawn
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        if spawn:
-            self.rec.spawn()
-        self._blueprint_sent = False
+        self.rec.set_log_time_enabled(False)  # model time only: the same run gives the same file
         self._phase = "explore"
-        self._positions = None
+        self._layouts: dict[str, np.ndarray] = {}
         self._dt = 0.2
         self._cells = 0
         self._pending_cells: list[np.ndarray] = []
         self._pending_steps: list[np.ndarray] = []
         self._pending = 0
+        self.logged_spikes = 0
 
     # ---- life cycle -------------------------------------------------------------------------
-    def begin(self, arena, cells, targets, starts, dt_ms: float) -> None:
-        rr = self._rr
+    def _blueprint(self):
         import rerun.blueprint as rrb
 
-        blueprint = rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Spatial2DView(origin="/arena", name="sheet"),
-                rrb.Vertical(rrb.TimeSeriesView(origin="/rate", name="population rate"),
-                             rrb.TextLogView(origin="/phase", name="phases")),
-                column_shares=[3, 1],
+        recent = rrb.VisibleTimeRange("time", start=rrb.TimeRangeBoundary.cursor_relative(seconds=-0.002),
+                                      end=rrb.TimeRangeBoundary.cursor_relative())
+        views = []
+        for name in self._layouts:
+            static = [f"/{name}/outline", f"/{name}/cells", f"/{name}/targets", f"/{name}/starts"]
+            views.append(rrb.Spatial2DView(origin=f"/{name}", name=f"{name}: last 2 ms",
+                                           contents=static + [f"/{name}/spikes", f"/{name}/agent"], time_ranges=recent))
+            views.append(rrb.Spatial2DView(origin=f"/{name}", name=f"{name}: SVF, basins, trajectories",
+                                           contents=[f"/{name}/outline", f"/{name}/targets", f"/{name}/starts",
+                                                     f"/{name}/basins", f"/{name}/basin_boundaries", f"/{name}/svf",
+                                                     f"/{name}/trajectories/**"]))
+        first = next(iter(self._layouts))
+        maps = rrb.Horizontal(
+            rrb.Spatial2DView(origin=f"/{first}", name="first spike (ms)",
+                              contents=[f"/{first}/outline", f"/{first}/first_spike"]),
+            rrb.Spatial2DView(origin=f"/{first}", name="adaptation i_Ca",
+                              contents=[f"/{first}/outline", f"/{first}/adaptation"]),
+        )
+        return rrb.Blueprint(
+            rrb.Vertical(
+                rrb.Grid(*views),
+                rrb.Horizontal(maps, rrb.TimeSeriesView(origin="/rate", name="population rate (Hz per cell)"),
+                               rrb.TextLogView(origin="/phase", name="phases"), column_shares=[2, 2, 1]),
+                row_shares=[3, 2],
             ),
             collapse_panels=True,
         )
-        self.rec.save(str(self._partial), default_blueprint=blueprint)
-        self._positions = np.asarray(cells.positions, np.float32)
+
+    def begin(self, arena, cells, targets, starts, dt_ms: float) -> None:
         self._dt = dt_ms
-        self._cells = len(self._positions)
-        strips = [np.vstack([p, p[:1]]) for p in (*arena.free, *arena.obstacles)]
-        self.rec.log("arena/outline", rr.LineStrips2D(strips, colors=[(200, 200, 200)], radii=0.002), static=True)
-        self.rec.log("arena/cells", rr.Points2D(self._positions, colors=[(90, 90, 90)], radii=0.15 * cells.spacing), static=True)
-        self.rec.log("arena/targets", rr.Points2D(np.asarray(targets), colors=[(0, 220, 255)], radii=2.5 * cells.spacing,
-                                                 labels=[f"T{k}" for k in range(len(targets))]), static=True)
-        self.rec.log("arena/starts", rr.Points2D(np.asarray(starts), colors=[(255, 220, 0)], radii=1.5 * cells.spacing,
-                                                labels=[f"S{k}" for k in range(len(starts))]), static=True)
+        self._cells = cells.count
+        self._spacing = cells.spacing
         self._spike_radius = 0.5 * cells.spacing
+        self._targets = np.asarray(targets)
+        self._starts = np.asarray(starts)
+        self.add_layout("arena", arena, cells.positions)
+        if self._spawn:  # a live viewer as well as the file
+            self.rec.spawn(connect=False)
+            self.rec.set_sinks(self._rr.FileSink(str(self._partial)), self._rr.GrpcSink(),
+                               default_blueprint=self._blueprint())
+        else:
+            self.rec.save(str(self._partial), default_blueprint=self._blueprint())
+        for name in self._layouts:
+            self._log_static(name)
+
+    def add_layout(self, name: str, arena, positions: np.ndarray) -> None:
+        """Another view of the same cells: their place-field centres in another environment."""
+        self._layouts[name] = (arena, np.asarray(positions, np.float32))
+
+    def _log_static(self, name: str) -> None:
+        rr = self._rr
+        arena, pos = self._layouts[name]
+        strips = [np.vstack([p, p[:1]]) for p in (*arena.free, *arena.obstacles)]
+        self.rec.log(f"{name}/outline", rr.LineStrips2D(strips, colors=[(200, 200, 200)], radii=0.1 * self._spacing),
+                     static=True)
+        self.rec.log(f"{name}/cells", rr.Points2D(pos, colors=[(90, 90, 90)], radii=0.15 * self._spacing), static=True)
+        if name == "arena":
+            self.rec.log(f"{name}/targets", rr.Points2D(self._targets, colors=[(0, 220, 255)], radii=2.5 * self._spacing,
+                                                        labels=[f"T{k}" for k in range(len(self._targets))]), static=True)
+            self.rec.log(f"{name}/starts", rr.Points2D(self._starts, colors=[(255, 220, 0)], radii=1.5 * self._spacing,
+                                                       labels=[f"S{k}" for k in range(len(self._starts))]), static=True)
 
     def _at(self, step: int) -> None:
         self.rec.set_time("step", sequence=int(step))
         self.rec.set_time("time", duration=float(step) * self._dt / 1000.0)
 
+    def _times(self, steps: np.ndarray) -> list:
+        rr = self._rr
+        return [rr.TimeColumn("step", sequence=steps), rr.TimeColumn("time", duration=steps * self._dt / 1000.0)]
+
     def phase(self, name: str, step: int) -> None:
         self._flush()
         self._phase = name
         self._at(step)
-        self.rec.log("phase", self._rr.TextLog(f"{name} begins"))
+        self.rec.log("phase", self._rr.TextLog(f"{name} begins at step {step}"))
 
+    # ---- spikes -----------------------------------------------------------------------------
     def spikes(self, cells: np.ndarray, steps: np.ndarray) -> None:
+        if not self.options.spikes or (self._phase == "explore" and not self.options.explore_spikes):
+            return
         if len(cells):
             self._pending_cells.append(np.asarray(cells))
             self._pending_steps.append(np.asarray(steps))
@@ -123,33 +219,44 @@ class RerunRecorder(NullRecorder):
         cells = np.concatenate(self._pending_cells)
         steps = np.concatenate(self._pending_steps)
         self._pending_cells, self._pending_steps, self._pending = [], [], 0
-        order = np.argsort(steps, kind="stable")
+        order = np.lexsort((cells, steps))
         cells, steps = cells[order], steps[order]
         unique, counts = np.unique(steps, return_counts=True)
-        color = PHASE_COLORS.get(self._phase, (255, 255, 255))
-        self.rec.send_columns(
-            "arena/spikes",
-            indexes=[rr.TimeColumn("step", sequence=unique), rr.TimeColumn("time", duration=unique * self._dt / 1000.0)],
-            columns=rr.Points2D.columns(
-                positions=self._positions[cells],
-                colors=np.tile(np.array(color, np.uint8), (len(cells), 1)),
-                radii=np.full(len(cells), self._spike_radius, np.float32),
-            ).partition(counts),
-        )
-        bin_steps = max(1, int(round(1.0 / self._dt)))
-        bins = steps // bin_steps
-        ub, bc = np.unique(bins, return_counts=True)
-        rate = bc / (self._cells * bin_steps * self._dt / 1000.0)
-        self.rec.send_columns(
-            "rate",
-            indexes=[rr.TimeColumn("step", sequence=ub * bin_steps), rr.TimeColumn("time", duration=ub * bin_steps * self._dt / 1000.0)],
-            columns=rr.Scalars.columns(scalars=rate),
-        )
+        color = np.tile(np.array(PHASE_COLORS.get(self._phase, (255, 255, 255)), np.uint8), (len(cells), 1))
+        radii = np.full(len(cells), self._spike_radius, np.float32)
+        for name, (_, pos) in self._layouts.items():
+            self.rec.send_columns(
+                f"{name}/spikes", indexes=self._times(unique),
+                columns=rr.Points2D.columns(positions=pos[cells], colors=color, radii=radii).partition(counts),
+            )
+        self.logged_spikes += len(cells)
+        bin_steps = max(1, int(round(self.options.rate_bin_ms / self._dt)))
+        bins, per_bin = np.unique(steps // bin_steps, return_counts=True)
+        rate = per_bin / (self._cells * bin_steps * self._dt / 1000.0)
+        self.rec.send_columns("rate", indexes=self._times(bins * bin_steps), columns=rr.Scalars.columns(scalars=rate))
+
+    # ---- fields -----------------------------------------------------------------------------
+    def adaptation(self, step: int, ca: np.ndarray) -> None:
+        self._at(step)
+        for name, (_, pos) in self._layouts.items():
+            self.rec.log(f"{name}/adaptation", self._rr.Points2D(pos, colors=colormap(ca, 0.0),
+                                                                 radii=0.45 * self._spacing))
+
+    def wave_done(self, step: int, first_spike_ms: np.ndarray) -> None:
+        self._flush()
+        self._at(step)
+        for name, (_, pos) in self._layouts.items():
+            self.rec.log(f"{name}/first_spike", self._rr.Points2D(pos, colors=colormap(first_spike_ms),
+                                                                  radii=0.45 * self._spacing))
 
     def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray, first_spike_ms: np.ndarray) -> None:
         self._flush()
         self._at(step)
-        self.rec.log("arena/svf", self._rr.Arrows2D(origins=positions, vectors=vectors, colors=[(255, 160, 0)]))
+        rr = self._rr
+        for name, (_, pos) in self._layouts.items():
+            # in a layout other than the arena the same weights give Eq. 9 at other centres
+            self.rec.log(f"{name}/svf", rr.Arrows2D(origins=positions if name == "arena" else pos, vectors=vectors,
+                                                    colors=[(255, 140, 0)], radii=0.08 * self._spacing))
 
     def basins(self, step: int, positions: np.ndarray, basin: np.ndarray, pre: np.ndarray) -> None:
         """Cells coloured by basin, and the boundary: cells with an input from another basin."""
@@ -159,24 +266,28 @@ class RerunRecorder(NullRecorder):
         self._at(step)
         palette = np.array(BASIN_RGB, np.uint8)
         colors = np.where(basin[:, None] >= 0, palette[np.maximum(basin, 0) % len(palette)], 0).astype(np.uint8)
-        self.rec.log("arena/basins", self._rr.Points2D(positions, colors=colors, radii=0.3 * self._spike_radius * 2))
         src = np.where(pre >= 0, basin[np.maximum(pre, 0)], basin[:, None])
         boundary = np.any((src != basin[:, None]) & (pre >= 0), axis=1) & (basin >= 0)
+        self.rec.log("arena/basins", self._rr.Points2D(positions, colors=colors, radii=0.4 * self._spacing))
         self.rec.log("arena/basin_boundaries", self._rr.Points2D(positions[boundary], colors=[(20, 20, 20)],
-                                                                radii=0.6 * self._spike_radius))
+                                                                radii=0.3 * self._spacing))
 
     def trial(self, index: int, first_step: int, sample_steps: int, trajectory: np.ndarray) -> None:
         rr = self._rr
         self._flush()
         traj = np.asarray(trajectory, np.float32)
-        steps = first_step + np.arange(len(traj)) * sample_steps
+        every = max(1, int(round(self.options.agent_every_ms / (sample_steps * self._dt))))
+        idx = np.arange(0, len(traj), every)
+        steps = first_step + idx * sample_steps
         self.rec.send_columns(
-            "arena/agent",
-            indexes=[rr.TimeColumn("step", sequence=steps), rr.TimeColumn("time", duration=steps * self._dt / 1000.0)],
-            columns=rr.Points2D.columns(positions=traj, colors=np.tile(np.array([255, 255, 255], np.uint8), (len(traj), 1))),
+            "arena/agent", indexes=self._times(steps),
+            columns=rr.Points2D.columns(positions=traj[idx], colors=np.tile(np.array([255, 255, 255], np.uint8),
+                                                                             (len(idx), 1)),
+                                        radii=np.full(len(idx), 1.2 * self._spacing, np.float32)),
         )
         self._at(int(steps[-1]))
-        self.rec.log(f"arena/trajectories/{index}", rr.LineStrips2D([traj], colors=[(255, 255, 255)], radii=0.003))
+        self.rec.log(f"arena/trajectories/{index}", rr.LineStrips2D([traj], colors=[(30, 80, 160)],
+                                                                     radii=0.25 * self._spacing))
 
     def close(self) -> None:
         self._flush()
@@ -190,3 +301,7 @@ class RerunRecorder(NullRecorder):
             self.rec.disconnect()
         finally:
             self._partial.unlink(missing_ok=True)
+
+
+def record_options(overrides: dict) -> RecordOptions:
+    return dataclasses.replace(RecordOptions(), **overrides)

@@ -1,0 +1,90 @@
+"""Recordings read back: the entities exist, every spike is there, the arrows are the SVF, and
+an interrupted run leaves a complete recording or none."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+DATA = Path(__file__).parent / "data"
+ENTITIES = [
+    "/arena/outline", "/arena/cells", "/arena/targets", "/arena/starts", "/arena/spikes", "/arena/first_spike",
+    "/arena/adaptation", "/arena/svf", "/arena/agent", "/arena/trajectories/0", "/rate", "/phase",
+]
+
+
+def wavewarp(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "wavewarp", *args], capture_output=True, text=True,
+                          cwd=Path(__file__).parent, timeout=600, **kw)
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rec")
+    proc = wavewarp("run", str(DATA / "tiny.toml"), "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(out / "recording.rrd"))
+    columns: dict[str, list] = {}
+    for chunk in reader.stream().collect().stream():
+        batch = chunk.to_record_batch()
+        entity = chunk.entity_path
+        for name in batch.schema.names:
+            columns.setdefault((entity, name), []).append(batch.column(name))
+    return out, columns, json.loads((out / "summary.json").read_text())
+
+
+def test_entities_exist(recorded):
+    _, columns, _ = recorded
+    present = {entity for entity, _ in columns}
+    for e in ENTITIES:
+        assert e in present, e
+
+
+def test_every_spike_is_logged(recorded):
+    _, columns, summary = recorded
+    logged = sum(sum(len(row) for row in col.to_pylist() if row is not None)
+                 for col in columns[("/arena/spikes", "Points2D:positions")])
+    simulated = (summary["exploration"]["spike_count"] + summary["wave"]["spike_count"]
+                 + summary["wave"]["probe_spike_count"] + sum(t["spike_count"] for t in summary["trials"]))
+    assert logged == simulated
+
+
+def test_arrows_are_the_svf(recorded):
+    out, columns, _ = recorded
+    z = np.load(out / "svf.npz")
+    vec = np.array(columns[("/arena/svf", "Arrows2D:vectors")][-1].to_pylist()[-1])
+    org = np.array(columns[("/arena/svf", "Arrows2D:origins")][-1].to_pylist()[-1])
+    np.testing.assert_allclose(vec, z["vectors"], rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(org, z["positions"], rtol=1e-6, atol=1e-7)
+
+
+def test_sigint_leaves_a_complete_recording_or_none(tmp_path):
+    rerun = shutil.which("rerun", path=os.path.dirname(sys.executable)) or shutil.which("rerun")
+    if rerun is None:
+        pytest.skip("the rerun command is not installed")
+    subprocess.run([rerun, "analytics", "disable"], capture_output=True)
+    proc = subprocess.Popen([sys.executable, "-m", "wavewarp", "run", "t-maze", "--out", str(tmp_path), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=Path(__file__).parent)
+    deadline = time.time() + 120
+    while not (tmp_path / "recording.rrd.partial").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(2.0)  # well into the exploration
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert not list(tmp_path.glob("*.partial"))
+    assert not (tmp_path / "summary.json").exists()  # an unfinished run writes no summary
+    rrd = tmp_path / "recording.rrd"
+    if rrd.exists():
+        check = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True)
+        assert check.returncode == 0, check.stdout + check.stderr
