@@ -12,6 +12,8 @@ from .fixed_point import FIXED_TO_FLOAT
 
 wp.set_module_options({"enable_backward": False})
 
+MEMBRANE_LIMIT = wp.constant(1.0e4)  # mV: far beyond any physiological drive; signals a blow-up
+
 
 @wp.struct
 class NeuronParams:
@@ -122,6 +124,7 @@ def integrate_neurons(
     first_spike_step: wp.array(dtype=wp.int32),
     spike_total: wp.array(dtype=wp.int32),
     log: SpikeLog,
+    health: wp.array(dtype=wp.int32),
 ):
     i = wp.tid()
     step = clock[0]
@@ -163,6 +166,9 @@ def integrate_neurons(
     # Eq. 1 integrated exactly over the step for the input held constant.
     u_inf = p.u_rest + p.r_m * current
     v = u_inf + (u[i] - u_inf) * p.membrane_decay
+    if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
+        wp.atomic_max(health, 0, step + 1)  # the host stops the run and says where
+        v = p.u_reset
     if v >= p.threshold:
         v = p.u_reset
         refractory[i] = p.refractory_steps

@@ -1,7 +1,9 @@
 """Command line: `wavewarp run`, `wavewarp list`.
 
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
-says so), 2 for bad input (scenario, options) with a one-line message, 130 when interrupted.
+says so), 2 for bad input (scenario, options) with a one-line message, 4 when the simulation
+blew up numerically (the message names the phase, the step and the likely cause), 130 when
+interrupted.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pathlib import Path
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_REACHED = 3
+EXIT_NUMERICAL = 4
 EXIT_INTERRUPTED = 130
 
 
@@ -203,6 +206,7 @@ def cmd_run(args) -> int:
     from .recorder import NullRecorder, RerunRecorder
 
     from . import interrupt
+    from .network import NumericalError
     from .recorder import RecordOptions, record_options
 
     try:
@@ -235,6 +239,10 @@ def cmd_run(args) -> int:
         kept = "" if args.no_record else f"; the recording up to step {step} is in {out / 'recording.rrd'}"
         print(f"\nwavewarp: interrupted at step {step}{kept}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except NumericalError as e:
+        recorder.abort()
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_NUMERICAL
     except BaseException:
         recorder.abort()
         raise

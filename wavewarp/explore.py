@@ -123,6 +123,7 @@ def explore(
         elapsed += chunk_ms
         if progress is not None:
             progress(int(elapsed / dt), int(max(minimum, elapsed) / dt))
+    sheet.check_health()
     if int(table.overflow.numpy()[0]):
         raise RuntimeError("exploration pair table overflowed; lower the cell count or the coverage")
     keys = table.keys.numpy()

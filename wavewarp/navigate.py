@@ -106,6 +106,7 @@ class Navigator:
                     break
                 if progress is not None and k % 1000 == 0:
                     progress(k, self.max_steps)
+        sheet.check_health()
         s = agent.status.numpy()
         reached = int(s[0]) if s[0] >= 0 else None
         end_step = int(s[1]) - agent.first_step + 1 if reached is not None else steps

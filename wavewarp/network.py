@@ -26,6 +26,11 @@ from . import kernels as K
 from .params import ModelParameters
 
 NEVER = -(1 << 30)
+HEALTH_EVERY = 500  # steps between checks of the blow-up flag
+
+
+class NumericalError(RuntimeError):
+    """The simulation left the range where its numbers mean anything."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +85,7 @@ class Sheet:
             self.first_spike_step = wp.full(n, -1, dtype=wp.int32)
             self.spike_total = wp.zeros(n, dtype=wp.int32)
             self.clock = wp.zeros(1, dtype=wp.int32)
+            self.health = wp.zeros(1, dtype=wp.int32)  # 1 + first step with a non-finite or runaway membrane
             self.inhibition_drive = wp.zeros(1, dtype=float)
             self.inhibition_current = wp.zeros(1, dtype=float)
             cap = next_power_of_two(max(1 << 16, 16 * n))
@@ -149,6 +155,7 @@ class Sheet:
         self.first_spike_step.fill_(-1)
         self.inhibition_drive.zero_()
         self.inhibition_current.zero_()
+        self.check_health()
         self.exciter_on.zero_()
         self.exciter_off.zero_()
         self._counts[:] = 0
@@ -219,7 +226,7 @@ class Sheet:
             inputs=[nprm, drive, self.clock, self.inhibition_current, self.cell_position, self.u, self.ca,
                     self.refractory, self.syn_sum, self.syn_arrival, self.active_inputs, self.syn_trace,
                     self.stdp_trace, self.last_spike_step, self.prev_spike_step, self.first_spike_step,
-                    self.spike_total, self.log],
+                    self.spike_total, self.log, self.health],
             device=d, record_cmd=True,
         )
         c["end"] = wp.launch(K.end_step, dim=1, inputs=[self.clock, self.log, inh], device=d, record_cmd=True)
@@ -306,9 +313,22 @@ class Sheet:
         self._head = head
         if self.spike_sink is not None and head - self._drained >= self.log.capacity // 4:
             self.drain()
+        if self.step_index % HEALTH_EVERY == 0:
+            self.check_health()
         for observe in self.observers:
             observe(self.step_index)
         return count
+
+    def check_health(self) -> None:
+        """Raise NumericalError if a membrane went non-finite or ran away since the last check."""
+        bad = int(self.health.numpy()[0])
+        if bad:
+            phase = self._phase.name if self._phase else "?"
+            raise NumericalError(
+                f"numerical blow-up in the {phase} phase at step {bad - 1} ({(bad - 1) * self.dt:.1f} ms): a membrane "
+                f"potential became non-finite or exceeded 1e4 mV; likely cause: dt too large for the time constants, "
+                f"or weights, gains or drives too strong"
+            )
 
     def drain(self) -> None:
         """Hand the spikes logged since the last drain to `spike_sink`."""

@@ -102,6 +102,7 @@ def run_wave(
             progress(k, max_steps)
         if k > last_exciter and quiet >= quiet_steps:
             break
+    sheet.check_health()
     sheet.set_exciters(np.zeros(cells.count), np.zeros(cells.count), np.zeros(cells.count))
     first = sheet.first_spike_step.numpy().astype(np.float64)
     first_ms = np.where(first >= 0, (first - t0 + 1) * dt, np.nan)

@@ -1,0 +1,51 @@
+"""CPU and CUDA give the same answer; CUDA gives the same answer twice.
+
+Runs only where CUDA is available (skipped, with the reason, on CPU-only machines)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import warp as wp
+
+from wavewarp.device import init_warp
+from wavewarp.planner import Planner
+from wavewarp.scenario import load_scenario
+
+init_warp()
+pytestmark = pytest.mark.skipif(not wp.is_cuda_available(), reason="no CUDA device on this machine")
+
+TINY = Path(__file__).parent / "data" / "tiny.toml"
+
+
+def quiet(scenario):
+    p = scenario.params.replace(explore={"noise": False}, wave={"noise": False}, navigate={"noise": False})
+    return type(scenario)(**{**scenario.__dict__, "params": p})
+
+
+@pytest.fixture(scope="module")
+def runs():
+    sc = quiet(load_scenario(TINY))
+    return {dev: Planner(sc, device=dev).run() for dev in ("cpu", "cuda:0")}, Planner(sc, device="cuda:0").run()
+
+
+def test_cpu_and_cuda_fire_the_same_steps(runs):
+    (both, _) = runs
+    a, b = both["cpu"].wave.first_spike_ms, both["cuda:0"].wave.first_spike_ms
+    same = np.mean((a == b) | (np.isnan(a) & np.isnan(b)))
+    assert same >= 0.99
+
+
+def test_cpu_and_cuda_reach_the_same_targets(runs):
+    (both, _) = runs
+    for x, y in zip(both["cpu"].trials, both["cuda:0"].trials):
+        assert x.trial.reached_target == y.trial.reached_target
+
+
+def test_cuda_is_deterministic(runs):
+    (both, again) = runs
+    first = both["cuda:0"]
+    np.testing.assert_array_equal(first.exploration.pre, again.exploration.pre)
+    np.testing.assert_array_equal(first.wave.first_spike_ms, again.wave.first_spike_ms)
+    for x, y in zip(first.trials, again.trials):
+        np.testing.assert_array_equal(x.trial.trajectory, y.trial.trajectory)
