@@ -21,8 +21,10 @@ class Inhibition:
 def end_step(clock: wp.array(dtype=wp.int32), log: SpikeLog, inh: Inhibition):
     step = clock[0]
     head = log.head[0]
-    spikes = float(head - log.step_start[step % log.ring_steps])
-    i_e = inh.drive[0] * inh.decay + inh.increment * spikes  # Eq. 4
+    count = head - log.step_start[step % log.ring_steps]
+    if count > wp.int64(log.step_capacity):
+        log.overflow[0] = 1
+    i_e = inh.drive[0] * inh.decay + inh.increment * float(count)  # Eq. 4
     inh.drive[0] = i_e
     inh.current[0] = inh.gain * wp.max(i_e - inh.threshold, 0.0)  # Eq. 5-6
     log.step_start[(step + 1) % log.ring_steps] = head

@@ -68,6 +68,8 @@ class SpikeLog:
     capacity: int
     step_start: wp.array(dtype=wp.int64)
     ring_steps: int
+    overflow: wp.array(dtype=wp.int32)  # [1] set when a step had more spikes than step_capacity
+    step_capacity: int  # spikes per step the fixed-size (graph) launches handle
 
 
 @wp.func

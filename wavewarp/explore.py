@@ -97,10 +97,6 @@ def explore(
         record_cmd=True,
     )
 
-    def on_spikes(count: int) -> None:
-        pair_cmd.set_dim(count)
-        pair_cmd.launch()
-
     chunk_ms = 2000.0
     last = np.asarray(start, dtype=float)
     paths = []
@@ -117,9 +113,10 @@ def explore(
         with wp.ScopedDevice(sheet.device):
             path_dev = wp.array(path.astype(np.float32), dtype=wp.vec2)
         sheet.begin_phase(phase, bump_center=path_dev)
-        sheet.spike_hooks.append(on_spikes)
-        for _ in range(steps):
-            spikes += sheet.step()
+        sheet.add_event_launch(pair_cmd)
+        head = sheet._head
+        sheet.run(steps)
+        spikes += sheet._head - head
         elapsed += chunk_ms
         if progress is not None:
             progress(int(elapsed / dt), int(max(minimum, elapsed) / dt))

@@ -92,20 +92,20 @@ class Navigator:
             device=sheet.device,
             record_cmd=True,
         )
-        sheet.step_hooks.append(move.launch)
+        sheet.add_step_launch(move)
         status = agent.status.numpy() if not sheet.device.is_cuda else None
-        poll = 1 if status is not None else 200
-        spikes = 0
-        steps = 0
-        for k in range(self.max_steps):
-            spikes += sheet.step()
-            steps = k + 1
-            if k % poll == 0 or k == self.max_steps - 1:
-                s = status if status is not None else agent.status.numpy()
-                if s[0] >= 0:
-                    break
-                if progress is not None and k % 1000 == 0:
-                    progress(k, self.max_steps)
+        first = sheet.step_index
+
+        def arrived() -> bool:
+            done = sheet.step_index - first
+            if progress is not None and done % 1000 == 0:
+                progress(done, self.max_steps)
+            s = status if status is not None else agent.status.numpy()
+            return bool(s[0] >= 0)
+
+        head = sheet._head
+        steps = sheet.run(self.max_steps, until=arrived, block=200)
+        spikes = sheet._head - head
         sheet.check_health()
         s = agent.status.numpy()
         reached = int(s[0]) if s[0] >= 0 else None

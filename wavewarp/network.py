@@ -9,7 +9,15 @@ One step, in order (the schedule every phase shares):
   6. decay_weights       every synapse, only when a != 0
   7. end_step            global inhibition (Eq. 4-6), clock
 Kernels after the first handle only the spikes of the step, so a quiet sheet costs one launch
-over the cells. The host reads the spike count once per step to size those launches.
+over the cells.
+
+Two ways to drive it, with the same kernels and the same results:
+- eager (`step`): the host reads the spike count once per step and sizes the event launches to
+  it; the CPU's way, where a launch costs what its threads cost.
+- graph (`run` with graph mode on): blocks of steps are captured once and replayed with the
+  event launches sized to a fixed capacity of spikes per step (threads beyond the step's count
+  return at once), so the host neither waits nor launches per step; CUDA's way. A step with more
+  spikes than the capacity sets a flag and the run stops with an error instead of dropping any.
 """
 
 from __future__ import annotations
@@ -96,6 +104,8 @@ class Sheet:
             self.log.capacity = cap
             self.log.step_start = wp.zeros(self.ring_steps, dtype=wp.int64)
             self.log.ring_steps = self.ring_steps
+            self.log.overflow = wp.zeros(1, dtype=wp.int32)
+            self.log.step_capacity = n
             self.bump_center = wp.zeros(1, dtype=wp.vec2)
             self.exciter_amplitude = wp.zeros(n, dtype=float)
             self.exciter_on = wp.zeros(n, dtype=wp.int32)
@@ -107,8 +117,16 @@ class Sheet:
         self._counts = np.zeros(self.ring_steps, dtype=np.int64)
         self._cmds: dict[str, wp.Launch] = {}
         self._phase: PhaseSettings | None = None
-        self.spike_hooks: list[Callable[[int], None]] = []
-        self.step_hooks: list[Callable[[], None]] = []
+        self._events: list[tuple[wp.Launch, int]] = []  # launches sized per spike of the step
+        self._fixed: list[wp.Launch] = []  # launches of fixed size run every step
+        self.graph_mode = self.device.is_cuda
+        """Replay captured blocks of steps (default on CUDA) instead of launching step by step."""
+        self.step_capacity = max(1024, n // 16)
+        """Spikes per step that graph mode can handle (an overflow stops the run)."""
+        self._graph = None
+        self._graph_block = 0
+        self._last_active = -1
+        self._phase_head = 0
         self.spike_sink: Callable[[np.ndarray, np.ndarray], None] | None = None
         self.observers: list[Callable[[int], None]] = []
         """Called with the step index after every step, in every phase (recorders, probes)."""
@@ -158,7 +176,9 @@ class Sheet:
         self.check_health()
         self.exciter_on.zero_()
         self.exciter_off.zero_()
+        self.log.overflow.zero_()
         self._counts[:] = 0
+        self._last_active = -1
 
     def set_exciters(self, amplitude: np.ndarray, on_step: np.ndarray, off_step: np.ndarray) -> None:
         self.exciter_amplitude.assign(np.asarray(amplitude, np.float32))
@@ -218,6 +238,7 @@ class Sheet:
         sp.decay_per_step = p.stdp.decay * self.dt
         sp.syn_decay = nprm.syn_decay
 
+        self.log.step_capacity = self.step_capacity if self.graph_mode else self.cell_count
         d = self.device
         c = {}
         c["neurons"] = wp.launch(
@@ -270,8 +291,25 @@ class Sheet:
             self._counts[:] = 0
         self._cmds = c
         self._phase = phase
-        self.spike_hooks = []
-        self.step_hooks = []
+        self._events = []
+        if "deliver" in c:
+            self._events.append((c["deliver"], 1))
+        if "stdp_pre" in c:
+            self._events.append((c["stdp_pre"], max(self.max_out_degree, 1)))
+            self._events.append((c["stdp_post"], self.inputs_per_cell))
+        self._fixed = []
+        self._graph = None
+        self._phase_head = self._head
+
+    def add_event_launch(self, launch: wp.Launch, threads_per_spike: int = 1) -> None:
+        """A phase's own kernel over the spikes of each step (e.g. exploration pairs)."""
+        self._events.append((launch, threads_per_spike))
+        self._graph = None
+
+    def add_step_launch(self, launch: wp.Launch) -> None:
+        """A phase's own kernel of fixed size, every step (e.g. the agent's move)."""
+        self._fixed.append(launch)
+        self._graph = None
 
     # ---- the step ----------------------------------------------------------------------------
     def _read_head(self) -> int:
@@ -280,25 +318,19 @@ class Sheet:
         return int(self.log.head.numpy()[0])
 
     def step(self) -> int:
-        """Advance one step; returns the number of spikes in it."""
+        """Advance one step eagerly; returns the number of spikes in it."""
         interrupt.check()
         c = self._cmds
         c["neurons"].launch()
         head = self._read_head()
         count = head - self._head
         if count:
-            if "deliver" in c:
-                c["deliver"].set_dim(count)
-                c["deliver"].launch()
-            if "stdp_pre" in c:
-                c["stdp_pre"].set_dim(count * max(self.max_out_degree, 1))
-                c["stdp_pre"].launch()
-                c["stdp_post"].set_dim(count * self.inputs_per_cell)
-                c["stdp_post"].launch()
-            for hook in self.spike_hooks:
-                hook(count)
-        for hook in self.step_hooks:
-            hook()
+            for launch, per_spike in self._events:
+                launch.set_dim(count * per_spike)
+                launch.launch()
+            self._last_active = self.step_index
+        for launch in self._fixed:
+            launch.launch()
         if "expire" in c:
             old = self.step_index - self.active_steps
             n_old = int(self._counts[old % self.ring_steps]) if old >= 0 else 0
@@ -309,15 +341,90 @@ class Sheet:
             c["decay"].launch()
         c["end"].launch()
         self._counts[self.step_index % self.ring_steps] = count if "deliver" in c else 0
-        self.step_index += 1
+        self._after_steps(1, head)
+        return count
+
+    def _after_steps(self, steps: int, head: int) -> None:
+        self.step_index += steps
         self._head = head
         if self.spike_sink is not None and head - self._drained >= self.log.capacity // 4:
             self.drain()
-        if self.step_index % HEALTH_EVERY == 0:
+        if self.step_index % HEALTH_EVERY < steps:
             self.check_health()
         for observe in self.observers:
             observe(self.step_index)
-        return count
+
+    # ---- graph mode --------------------------------------------------------------------------
+    def _launch_fixed_size_step(self) -> None:
+        c = self._cmds
+        cap = self.step_capacity
+        c["neurons"].launch()
+        for launch, per_spike in self._events:
+            launch.set_dim(cap * per_spike)
+            launch.launch()
+        for launch in self._fixed:
+            launch.launch()
+        if "expire" in c:
+            c["expire"].set_dim(cap)
+            c["expire"].launch()
+        if "decay" in c:
+            c["decay"].launch()
+        c["end"].launch()
+
+    def _capture(self, block: int) -> None:
+        with wp.ScopedCapture(device=self.device) as capture:
+            for _ in range(block):
+                self._launch_fixed_size_step()
+        self._graph, self._graph_block = capture.graph, block
+
+    def _sync_counts(self) -> None:
+        """After graph steps, recover the host's per-step spike counts from the device ring."""
+        starts = self.log.step_start.numpy()
+        head = self._read_head()
+        for k in range(1, min(self.ring_steps, self.step_index + 1)):
+            s = self.step_index - k
+            end = head if k == 1 else int(starts[(s + 1) % self.ring_steps])
+            self._counts[s % self.ring_steps] = end - int(starts[s % self.ring_steps]) if "deliver" in self._cmds else 0
+
+    def run(self, steps: int, until: Callable[[], bool] | None = None, block: int = 200) -> int:
+        """Advance up to `steps` steps; stop early once `until()` is true (checked after every
+        step in eager mode, after every block of `block` steps in graph mode). Returns the
+        number of steps taken."""
+        if not self.graph_mode:
+            for k in range(steps):
+                self.step()
+                if until is not None and until():
+                    return k + 1
+            return steps
+        done = 0
+        while steps - done >= block:
+            interrupt.check()
+            if self._graph is None or self._graph_block != block:
+                self._capture(block)
+            wp.capture_launch(self._graph)
+            head = self._read_head()
+            if int(self.log.overflow.numpy()[0]):
+                raise RuntimeError(f"more than {self.step_capacity} spikes in one step: raise Sheet.step_capacity")
+            self._after_steps(block, head)
+            done += block
+            if until is not None and until():
+                return done
+        if done < steps:
+            self._sync_counts()
+            for _ in range(steps - done):
+                self.step()
+                done += 1
+                if until is not None and until():
+                    break
+        return done
+
+    def last_activity_step(self) -> int:
+        """Step of the most recent spike in this phase (-1: none yet)."""
+        if self._head == self._phase_head:
+            return -1
+        if not self.graph_mode:
+            return self._last_active
+        return int(self.log.step.numpy()[(self._head - 1) % self.log.capacity])
 
     def check_health(self) -> None:
         """Raise NumericalError if a membrane went non-finite or ran away since the last check."""

@@ -88,20 +88,17 @@ def run_wave(
     sheet.begin_phase(phase)
     max_steps = int(w.max_duration / dt)
     quiet_steps = int(w.quiet_after / dt)
-    last_exciter = int(off.max()) - t0
-    quiet = 0
-    last_spike = 0
-    for k in range(max_steps):
-        n = sheet.step()
-        if n:
-            quiet = 0
-            last_spike = k
-        else:
-            quiet += 1
-        if progress is not None and k % 200 == 0:
-            progress(k, max_steps)
-        if k > last_exciter and quiet >= quiet_steps:
-            break
+    last_exciter = int(off.max())
+
+    def over() -> bool:
+        now = sheet.step_index
+        if progress is not None:
+            progress(now - t0, max_steps)
+        return now > last_exciter and now - max(sheet.last_activity_step(), last_exciter) > quiet_steps
+
+    sheet.run(max_steps, until=over, block=100)
+    last = sheet.last_activity_step()
+    last_spike = last - t0 if last >= 0 else -1
     sheet.check_health()
     sheet.set_exciters(np.zeros(cells.count), np.zeros(cells.count), np.zeros(cells.count))
     first = sheet.first_spike_step.numpy().astype(np.float64)
