@@ -109,6 +109,32 @@ class Arena:
         return self.raster(self.size / 600.0)
 
     @cached_property
+    def region_labels(self) -> np.ndarray:
+        """[ny, nx] connected region of each free raster cell (8-connected, from 1; 0: not free)."""
+        from scipy import ndimage
+
+        labels, _ = ndimage.label(self.fine_raster.mask, structure=np.ones((3, 3), dtype=bool))
+        return labels
+
+    def region_of(self, points) -> np.ndarray:
+        """Region label of each point; a free point on a raster cell that is not free (a sliver
+        at a wall) takes the label of the nearest free cell."""
+        from scipy import ndimage
+
+        r = self.fine_raster
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        iy, ix = r.index(pts)
+        ny, nx = r.mask.shape
+        iy, ix = np.clip(iy, 0, ny - 1), np.clip(ix, 0, nx - 1)
+        labels = self.region_labels
+        out = labels[iy, ix]
+        if (out == 0).any():
+            _, (ny_idx, nx_idx) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+            miss = out == 0
+            out[miss] = labels[ny_idx[iy[miss], ix[miss]], nx_idx[iy[miss], ix[miss]]]
+        return out
+
+    @cached_property
     def area(self) -> float:
         r = self.fine_raster
         return float(r.mask.sum()) * r.cell**2

@@ -55,6 +55,7 @@ def explore(
     params: ModelParameters,
     rng: np.random.Generator,
     progress: Callable[[int, int], None] | None = None,
+    home: np.ndarray | None = None,
 ) -> Exploration:
     """Run the exploration until the path reaches `coverage`, then on (up to `max_coverage`)
     while some cell has fired fewer than `min_spikes` times: long straight runs enter narrow
@@ -63,7 +64,14 @@ def explore(
     dt = params.neuron.dt
     minimum = exploration_duration(arena, cells, params)
     maximum = minimum * max(1.0, e.max_coverage / e.coverage)
-    start = cells.positions[rng.integers(cells.count)]
+    # The animal explores the connected region of `home` (where it found the target), starting
+    # at a random cell there. Cells in other regions stay silent and get no synapses, so the wave
+    # cannot reach them and starts there are reported unreachable.
+    cell_region = arena.region_of(cells.positions)
+    home_region = arena.region_of(np.asarray(home if home is not None else cells.positions[0])[None])[0]
+    reachable = cell_region == home_region
+    candidates = np.flatnonzero(reachable)
+    start = cells.positions[candidates[rng.integers(len(candidates))]]
     coarse = 1.0  # ms between path points; the path is interpolated to every step
     walker = Walker(arena, start, e.speed * cells.spacing, e.persistence * arena.size, coarse, rng)
 
@@ -102,7 +110,7 @@ def explore(
     paths = []
     elapsed = 0.0
     spikes = 0
-    while elapsed < minimum or (elapsed < maximum and np.min(sheet.spike_total.numpy()) < e.min_spikes):
+    while elapsed < minimum or (elapsed < maximum and np.min(sheet.spike_total.numpy()[reachable]) < e.min_spikes):
         coarse_path = np.vstack([last, walker.walk(chunk_ms)])
         steps = int(round(chunk_ms / dt))
         t = np.arange(steps) * dt

@@ -90,7 +90,8 @@ class Planner:
         if self.params.explore.connectivity == "knn":
             ex = knn_connectivity(self.scenario.arena, self.cells, self.params.synapse.inputs_per_cell)
         else:
-            ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick("explore"))
+            ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick("explore"),
+                         home=self.scenario.target_positions[0])
         weights = np.where(ex.pre >= 0, self.params.synapse.weight, 0.0)
         self.sheet.set_synapses(ex.pre, weights)
         self.sheet.drain()
