@@ -1,25 +1,35 @@
-"""Checks of scenario data that need geometry: numbers, points, polygons, the arena as a whole,
-and the connected regions of free space. `wavewarp.scenario` is the loader that calls them.
+"""The rules of a valid scenario: numbers, points, polygons, the arena as a whole, parameter
+ranges, bounds on the whole run, and the connected regions of free space. `wavewarp.scenario` is
+the loader that applies them.
 
 Every problem is a `ScenarioError(source, key, problem)`, one line "FILE: KEY: PROBLEM".
 
-What an accepted arena guarantees (so that no run can crash on it or allocate absurd memory):
+What an accepted scenario guarantees (so that no run takes days or allocates absurd memory):
   - every coordinate is finite and at most COORDINATE_LIMIT in magnitude;
   - every polygon has 3 to POLYGON_VERTEX_LIMIT distinct vertices, no repeated vertex, no edge
-    that crosses or touches a non-adjacent edge, no edge that doubles back, and non-zero area;
+    that crosses or touches a non-adjacent edge (so none doubles back), and non-zero area;
     all polygons together have at most ARENA_VERTEX_LIMIT vertices;
   - free space is non-empty on the arena's raster and at least two place cells fit in it at the
     scenario's cell count; the grid the cells are placed on is at most GRID_POINT_LIMIT points and
     the polygon tests on it at most GRID_WORK_LIMIT point-vertex pairs; cell positions are well
-    resolved in 32-bit floats.
+    resolved in 32-bit floats;
+  - every numeric parameter lies in its RANGES entry (each has an upper bound), dt is at most a
+    tenth of the fastest time constant, and the spike-history windows are at most WINDOW_LIMIT steps;
+  - the run takes at most STEP_LIMIT steps of dt in all (the step counters are 32-bit) and at most
+    WORK_LIMIT cell-steps, keeps at most TRAJECTORY_LIMIT trajectory samples, and its co-activity
+    table and neighbour lists stay within SPIKING_CELL_LIMIT and NEIGHBOUR_SLOT_LIMIT.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from scipy import ndimage
+
+if TYPE_CHECKING:
+    from .params import ModelParameters
 
 COORDINATE_LIMIT = 1e6
 """Largest |x| or |y| of any vertex, target or start, arena units."""
@@ -45,7 +55,7 @@ class ScenarioError(ValueError):
     """A problem with a scenario file, already phrased for the user."""
 
     def __init__(self, source: str, key: str, problem: str):
-        source, key, problem = one_line(source, 300), one_line(key, 120), one_line(problem, 400)
+        source, key, problem = one_line(source, 1000), one_line(key, 200), one_line(problem, 600)
         self.source, self.key, self.problem = source, key, problem
         super().__init__(f"{source}: {key}: {problem}" if key else f"{source}: {problem}")
 
@@ -77,9 +87,14 @@ def finite_number(v, key: str, source: str, limit: float = 1e12) -> float:
 
 
 def point(v, key: str, source: str) -> np.ndarray:
+    """[x, y], each finite and at most COORDINATE_LIMIT in magnitude; a coordinate below 1e-100 in
+    magnitude (a subnormal, or round-off like cos(pi / 2)) is 0, so that no difference of two
+    coordinates is so small that dividing by it overflows (the even-odd test divides by edge
+    heights)."""
     if not isinstance(v, list) or len(v) != 2:
         raise ScenarioError(source, key, "must be a pair [x, y]")
-    return np.array([finite_number(c, f"{key}[{i}]", source, COORDINATE_LIMIT) for i, c in enumerate(v)])
+    xy = [finite_number(c, f"{key}[{i}]", source, COORDINATE_LIMIT) for i, c in enumerate(v)]
+    return np.array([c if abs(c) >= 1e-100 else 0.0 for c in xy])
 
 
 # ---- polygons ----------------------------------------------------------------------------------
@@ -114,25 +129,11 @@ def polygon(v, key: str, source: str) -> np.ndarray:
     area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
     if area <= 1e-9 * extent**2:
         raise ScenarioError(source, key, "is degenerate (zero area)")
-    back = doubling_back(pts)
-    if back is not None:
-        raise ScenarioError(source, key, f"doubles back on itself at vertex {back}")
     return pts
 
 
 def _cross(ux, uy, vx, vy):
     return ux * vy - uy * vx
-
-
-def doubling_back(pts: np.ndarray) -> int | None:
-    """A vertex where the boundary turns straight back along the edge it came in on, or None."""
-    a = pts - np.roll(pts, 1, axis=0)  # edge into each vertex
-    b = np.roll(pts, -1, axis=0) - pts  # edge out of it
-    cross = _cross(a[:, 0], a[:, 1], b[:, 0], b[:, 1])
-    dot = np.einsum("ij,ij->i", a, b)
-    scale = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
-    bad = (np.abs(cross) <= 1e-12 * scale) & (dot < 0)
-    return int(np.argmax(bad)) if bad.any() else None
 
 
 def self_intersection(pts: np.ndarray) -> tuple[int, int] | None:
@@ -223,15 +224,15 @@ def free_grid_points(arena, h: float, nx: int, ny: int, need: int) -> int:
         return 0
     near = ndimage.binary_dilation(r.mask, iterations=1) & ~r.mask
     found = 0
+    tested = np.zeros(0, dtype=np.int64)
     for mask in (r.mask, near):
         iy, ix = np.nonzero(mask)
-        if len(iy) == 0:
-            continue
         cx = r.origin[0] + (ix + 0.5) * r.cell
         cy = r.origin[1] + (iy + 0.5) * r.cell
         gx = np.clip(np.rint((cx - xs[0]) / h), 0, len(xs) - 1).astype(np.int64)
         gy = np.clip(np.rint((cy - ys[0]) / h), 0, len(ys) - 1).astype(np.int64)
-        flat = np.unique(gy * len(xs) + gx)
+        flat = np.setdiff1d(np.unique(gy * len(xs) + gx), tested, assume_unique=True)
+        tested = np.union1d(tested, flat)
         for start in range(0, len(flat), 4096):
             chunk = flat[start : start + 4096]
             pts = np.stack([xs[chunk % len(xs)], ys[chunk // len(xs)]], axis=1)
@@ -243,8 +244,9 @@ def free_grid_points(arena, h: float, nx: int, ny: int, need: int) -> int:
 
 # ---- connected regions -------------------------------------------------------------------------
 def region_labels(raster) -> np.ndarray:
-    """[ny, nx] connected regions of free raster cells (edge-connected), 1..R; 0 where not free."""
-    labels, _ = ndimage.label(raster.mask)
+    """[ny, nx] connected regions of free raster cells (8-connected, as the exploration's regions
+    in Arena.region_labels), 1..R; 0 where not free."""
+    labels, _ = ndimage.label(raster.mask, structure=np.ones((3, 3), dtype=bool))
     return labels
 
 
@@ -263,3 +265,196 @@ def regions_of(raster, labels: np.ndarray, points: np.ndarray) -> np.ndarray:
         bad = out == 0
         out[bad] = labels[ny_idx[iy[bad], ix[bad]], nx_idx[iy[bad], ix[bad]]]
     return out
+
+
+# ---- parameters and the run as a whole ----------------------------------------------------------
+CHOICES = {
+    ("synapse", "summation"): ("supralinear", "linear"),
+    ("explore", "connectivity"): ("spiking", "knn"),
+}
+
+STEP_LIMIT = 200_000_000
+"""Steps of dt over the whole run (explore, wave, every trial): 40,000 s of model time at the
+default dt, well inside the 32-bit step counters."""
+WORK_LIMIT = 1e12
+"""Cells x steps over the whole run: about a day on one CPU core, minutes on a GPU. The default
+2000-cell run is ~1.3e9."""
+TRAJECTORY_LIMIT = 10_000_000
+"""Trajectory samples of all trials together (each is a point in summary.json)."""
+WINDOW_LIMIT = 100_000
+"""Steps of the spike-history ring (active synaptic window, exploration pair window)."""
+
+
+class Range(NamedTuple):
+    """Accepted values of a parameter: lo..hi, each end open or closed; `note` says why or in
+    what unit, `text` replaces the default message."""
+
+    lo: float
+    hi: float
+    lo_open: bool = False
+    hi_open: bool = False
+    note: str = ""
+    text: str = ""
+
+    def problem(self, v) -> str | None:
+        low = v < self.lo or (self.lo_open and v == self.lo)
+        high = v > self.hi or (self.hi_open and v == self.hi)
+        if not (low or high):
+            return None
+        if self.text:
+            return self.text
+        if low:
+            if self.lo == 0:
+                return "must be positive" if self.lo_open else "must not be negative"
+            return f"must be {'above' if self.lo_open else 'at least'} {self.lo:g}"
+        return f"must be {'below' if self.hi_open else 'at most'} {self.hi:g}" + (f" ({self.note})" if self.note else "")
+
+
+def positive(hi: float, note: str = "") -> Range:
+    return Range(0.0, hi, True, False, note)
+
+
+def non_negative(hi: float, note: str = "") -> Range:
+    return Range(0.0, hi, False, False, note)
+
+
+TIME = 1e6  # ms: the largest time constant accepted (1000 s)
+RANGES: dict[tuple[str, str], Range] = {
+    # neuron (ms, nF, MOhm, mV, nA)
+    ("neuron", "dt"): Range(0.001, 1.0, note="ms"),
+    ("neuron", "capacitance"): positive(1e3),
+    ("neuron", "resistance"): positive(1e4),
+    ("neuron", "u_rest"): Range(-1000.0, 1000.0),
+    ("neuron", "threshold"): Range(-1000.0, 1000.0),
+    ("neuron", "u_reset"): Range(-1000.0, 1000.0),
+    ("neuron", "refractory"): non_negative(1000.0, "ms"),
+    ("neuron", "tau_ca"): positive(TIME, "ms"),
+    ("neuron", "ca_increment"): non_negative(1e4, "nA"),
+    ("neuron", "noise_std"): non_negative(1e3, "nA"),
+    # synapse
+    ("synapse", "tau_syn"): positive(TIME, "ms"),
+    ("synapse", "inputs_per_cell"): Range(1, 256, text="must be between 1 and 256"),
+    ("synapse", "weight"): non_negative(1e3, "nA"),
+    ("synapse", "a_syn"): non_negative(1e3),
+    ("synapse", "b_syn"): non_negative(1e3),
+    ("synapse", "active_fraction"): Range(1e-6, 1.0, hi_open=True,
+                                          text="must be between 0 and 1 (exclusive), and at least 1e-06"),
+    # stdp
+    ("stdp", "amplitude_causal"): non_negative(1e3, "nA"),
+    ("stdp", "amplitude_anticausal"): non_negative(1e3, "nA"),
+    ("stdp", "tau"): positive(TIME, "ms"),
+    ("stdp", "decay"): Range(-1e3, 0.0, text="must be <= 0 and >= -1000 (Eq. 7: activity-independent decay, nA per ms)"),
+    ("stdp", "w_min"): non_negative(1e3, "nA"),
+    # inhibition
+    ("inhibition", "tau"): positive(TIME, "ms"),
+    ("inhibition", "increment"): non_negative(1e3),
+    ("inhibition", "threshold"): non_negative(1e6),
+    ("inhibition", "gain"): non_negative(1e3, "nA per unit of i_e"),
+    # oscillation
+    ("oscillation", "amplitude"): non_negative(1e3, "nA"),
+    ("oscillation", "frequency"): positive(1e5, "Hz"),
+    # cells (lengths in cell spacings)
+    ("cells", "cell_count"): Range(2, 2_000_000, text="must be between 2 and 2000000"),
+    ("cells", "jitter"): non_negative(10.0, "cell spacings"),
+    ("cells", "field_sigma"): positive(20.0, "cell spacings"),
+    # explore
+    ("explore", "speed"): positive(100.0, "cell spacings per ms"),
+    ("explore", "persistence"): positive(1e3, "arena sizes"),
+    ("explore", "coverage"): positive(1000.0),
+    ("explore", "max_coverage"): positive(1000.0),
+    ("explore", "min_spikes"): non_negative(1000),
+    ("explore", "drive"): non_negative(1e4, "nA"),
+    ("explore", "adaptation_scale"): non_negative(100.0),
+    ("explore", "pair_tau"): positive(1e3, "ms"),
+    ("explore", "pair_window"): positive(1e3),
+    # wave
+    ("wave", "exciter_radius"): positive(100.0, "cell spacings"),
+    ("wave", "exciter_current"): non_negative(1e4, "nA"),
+    ("wave", "exciter_duration"): positive(1e4, "ms"),
+    ("wave", "max_duration"): positive(60_000.0, "ms: a minute of model time"),
+    ("wave", "quiet_after"): positive(60_000.0, "ms"),
+    ("wave", "reward_cost"): positive(1e6),
+    # navigate
+    ("navigate", "drive"): non_negative(1e4, "nA"),
+    ("navigate", "drive_sigma"): positive(100.0, "cell spacings"),
+    ("navigate", "synaptic_gain"): non_negative(100.0),
+    ("navigate", "adaptation_scale"): non_negative(100.0),
+    ("navigate", "force_gain"): non_negative(1e3, "per ms per spike"),
+    ("navigate", "damping"): non_negative(1e3, "per ms"),
+    ("navigate", "goal_radius"): positive(1e3, "cell spacings"),
+    ("navigate", "time_limit"): positive(600_000.0, "ms: ten minutes of model time"),
+    ("navigate", "sample_every"): positive(5.0, "ms: the output contract asks for a trajectory point every 5 ms or less"),
+}
+
+
+def check_consistency(p: ModelParameters, source: str) -> None:
+    """Ranges that involve more than one parameter."""
+    dt = p.neuron.dt
+    taus = {"neuron.tau_m": p.neuron.tau_m, "synapse.tau_syn": p.synapse.tau_syn, "stdp.tau": p.stdp.tau,
+            "inhibition.tau": p.inhibition.tau}
+    if p.explore.connectivity == "spiking":
+        taus["explore.pair_tau"] = p.explore.pair_tau
+    fastest = min(taus.values())
+    if dt > 0.1 * fastest:
+        which = min(taus, key=taus.get)
+        raise ScenarioError(source, "neuron.dt", f"{dt} ms is too large for the fastest time constant ({which} = "
+                            f"{fastest:g} ms); use dt <= {0.1 * fastest:g}")
+    if p.oscillation.amplitude > 0 and dt > 1000.0 / p.oscillation.frequency / 8:
+        raise ScenarioError(source, "neuron.dt", "too large to resolve the oscillation (need 8 steps per period)")
+    if p.neuron.threshold <= max(p.neuron.u_rest, p.neuron.u_reset):
+        raise ScenarioError(source, "neuron.threshold", f"must be above u_rest ({p.neuron.u_rest:g} mV) and u_reset "
+                            f"({p.neuron.u_reset:g} mV), or every cell fires at every chance")
+    if p.stdp.amplitude_causal <= p.stdp.amplitude_anticausal:
+        raise ScenarioError(source, "stdp.amplitude_causal", "the paper requires A_ji > A_ij (amplitude_causal > amplitude_anticausal)")
+    active_steps = p.synapse.tau_syn * -math.log(p.synapse.active_fraction) / dt
+    if active_steps > WINDOW_LIMIT:
+        raise ScenarioError(source, "synapse.tau_syn", f"the active window tau_syn * ln(1 / active_fraction) is "
+                            f"{active_steps:.3g} steps of dt, too long for the spike log (at most {WINDOW_LIMIT})")
+    if p.explore.pair_window * p.explore.pair_tau / dt > WINDOW_LIMIT:
+        raise ScenarioError(source, "explore.pair_window", "window too long for the spike log")
+    if p.explore.max_coverage < p.explore.coverage:
+        raise ScenarioError(source, "explore.max_coverage", f"must be at least explore.coverage ({p.explore.coverage:g})")
+
+
+SPIKING_CELL_LIMIT = 250_000
+"""Spiking exploration keeps a co-activity hash table of 256 slots per cell, 16 bytes a slot."""
+NEIGHBOUR_SLOT_LIMIT = 200_000_000
+"""Cells x (3 m + 1): the k-d tree query of kNN connectivity, 16 bytes a slot."""
+
+
+def check_budget(p: ModelParameters, starts: int, probe_wave: bool, source: str) -> None:
+    """Bounds on the whole run: model steps, cell-steps, memory, trajectory samples."""
+    dt, n, e = p.neuron.dt, p.cells.cell_count, p.explore
+    m = p.synapse.inputs_per_cell
+    if n * (3 * m + 1) > NEIGHBOUR_SLOT_LIMIT:
+        raise ScenarioError(source, "cells.cell_count", f"{n} cells with {m} inputs each need too much memory for "
+                            f"their synapses and neighbours (cells x (3 x inputs_per_cell + 1) at most "
+                            f"{NEIGHBOUR_SLOT_LIMIT:.0e})")
+    spiking = e.connectivity == "spiking"
+    if spiking and n > SPIKING_CELL_LIMIT:
+        raise ScenarioError(source, "cells.cell_count", f"spiking exploration of {n} cells needs a co-activity table of "
+                            f"{16 * 256 * n / 1e9:.3g} GB; at most {SPIKING_CELL_LIMIT} cells, or explore.connectivity = \"knn\"")
+    # model time of each phase, ms: exploration sweeps the area `coverage` times (up to
+    # `max_coverage`) at `speed`, in chunks of 2 s; the wave is bounded by max_duration (twice with
+    # a probe wave for unequal rewards); each trial by time_limit
+    explore_ms = max(e.coverage, e.max_coverage) * n / (6.0 * e.speed) + 2000.0 if spiking else 0.0
+    wave_ms = p.wave.max_duration * (2 if probe_wave else 1)
+    navigate_ms = p.navigate.time_limit * starts
+    steps = (explore_ms + wave_ms + navigate_ms) / dt
+    if steps > STEP_LIMIT:
+        phases = {"explore.max_coverage": explore_ms, "wave.max_duration": wave_ms, "navigate.time_limit": navigate_ms}
+        key = max(phases, key=phases.get)
+        raise ScenarioError(source, key, f"the run could take {steps:.3g} steps of dt = {dt:g} ms (exploration "
+                            f"{explore_ms:.3g} ms, wave {wave_ms:.3g} ms, {starts} trial(s) {navigate_ms:.3g} ms of "
+                            f"model time); at most {STEP_LIMIT:.0e} steps")
+    work = n * steps
+    if work > WORK_LIMIT:
+        hint = ', or explore.connectivity = "knn"' if spiking else ""
+        raise ScenarioError(source, "cells.cell_count", f"{n} cells x {steps:.3g} steps = {work:.3g} cell-steps, more than "
+                            f"a run may take ({WORK_LIMIT:.0e}, about a day on one CPU core); use fewer cells or "
+                            f"shorter phases{hint}")
+    samples = starts * p.navigate.time_limit / max(p.navigate.sample_every, dt)
+    if samples > TRAJECTORY_LIMIT:
+        raise ScenarioError(source, "navigate.sample_every", f"{starts} trial(s) of up to {p.navigate.time_limit:g} ms "
+                            f"sampled every {p.navigate.sample_every:g} ms make {samples:.3g} trajectory points; at "
+                            f"most {TRAJECTORY_LIMIT:.0e}")
