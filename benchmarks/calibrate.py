@@ -10,6 +10,7 @@ length over the geodesic, plus how the explored connectivity compares with line-
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import ast
 import time
 
@@ -49,7 +50,7 @@ def main() -> None:
     ap.add_argument("--no-nav", action="store_true")
     args = ap.parse_args()
     sc = load_scenario(args.scenario)
-    sc = type(sc)(**{**sc.__dict__, "params": sc.params.replace(**overrides(args.set))})
+    sc = dataclasses.replace(sc, params=sc.params.replace(**overrides(args.set)))
     t0 = time.perf_counter()
     pl = Planner(sc, device=args.device, seed=args.seed)
     ex = pl.explore()

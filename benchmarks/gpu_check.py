@@ -13,6 +13,7 @@ Writes a log and a JSON of every number to OUT (default ./gpu-out).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -35,7 +36,7 @@ def log(out: Path, *msg) -> None:
 
 def noise_off(scenario):
     p = scenario.params.replace(explore={"noise": False}, wave={"noise": False}, navigate={"noise": False})
-    return type(scenario)(**{**scenario.__dict__, "params": p})
+    return dataclasses.replace(scenario, params=p)
 
 
 def compare_devices(out: Path, name: str) -> dict:

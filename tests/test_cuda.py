@@ -2,6 +2,7 @@
 
 Runs only where CUDA is available (skipped, with the reason, on CPU-only machines)."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,7 @@ TINY = Path(__file__).parent / "data" / "tiny.toml"
 
 def quiet(scenario):
     p = scenario.params.replace(explore={"noise": False}, wave={"noise": False}, navigate={"noise": False})
-    return type(scenario)(**{**scenario.__dict__, "params": p})
+    return dataclasses.replace(scenario, params=p)
 
 
 @pytest.fixture(scope="module")
