@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .cells import PlaceCells
+from .network import PlanningError
 from .wave import WaveResult
 
 
@@ -54,13 +55,18 @@ def front_speed(cells: PlaceCells, wave: WaveResult, source: int, visible: np.nd
     centre = cells.positions[wave.source_cells[source]].mean(axis=0)
     d = np.linalg.norm(cells.positions - centre, axis=1)
     use = visible & np.isfinite(first) & (d > 3 * cells.spacing) & (d < 25 * cells.spacing)
-    if use.sum() < 10:
-        raise ValueError("too few cells near the target to measure the front's speed")
-    slope = np.polyfit(first[use], d[use], 1)[0]
-    return float(slope)
+    if use.sum() < 10 or np.ptp(first[use]) <= 0:
+        raise PlanningError(f"cannot measure the front's speed: too few cells fired in line of sight of target "
+                            f"{source} (more cells.cell_count, or fewer obstacles next to it)")
+    slope = float(np.polyfit(first[use], d[use], 1)[0])
+    if not np.isfinite(slope) or slope <= 0:
+        raise PlanningError(f"cannot measure the front's speed from target {source}: the front did not spread")
+    return slope
 
 
 def reward_delays(rewards: np.ndarray, cost: float, speed: float, dt: float) -> np.ndarray:
     """Onset of each target's front, ms: (R_max - R_k) / (C v), rounded to whole steps."""
+    if not (speed > 0 and cost > 0):
+        raise PlanningError("reward delays need a positive front speed and reward cost")
     delay = (np.max(rewards) - np.asarray(rewards, float)) / (cost * speed)
     return np.round(delay / dt) * dt

@@ -1,9 +1,9 @@
 """Command line: `wavewarp run`, `wavewarp list`.
 
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
-says so), 2 for bad input (scenario, options) with a one-line message, 4 when the simulation
-blew up numerically (the message names the phase, the step and the likely cause), 130 when
-interrupted.
+says so), 2 for bad input (scenario, options) with a one-line message, 4 when the run cannot go
+on (a numerical blow-up, whose message names the phase, the step and the likely cause, or a
+limit of the sheet such as a front too small to measure), 130 when interrupted.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_NOT_REACHED = 3
-EXIT_NUMERICAL = 4
+EXIT_CANNOT_GO_ON = 4
 EXIT_INTERRUPTED = 130
 
 
@@ -140,6 +140,8 @@ def cmd_check(args) -> int:
     except ScenarioError as e:
         print(f"wavewarp: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    for w in sc.warnings():
+        print(f"wavewarp: warning: {sc.source}: {w}", file=sys.stderr)
     print(f"{sc.source}: ok: '{sc.name}', free area {sc.arena.area:.4g}, {len(sc.targets)} target(s), "
           f"{len(sc.starts)} start(s), ~{sc.params.cells.cell_count} cells")
     return EXIT_OK
@@ -199,6 +201,9 @@ def cmd_run(args) -> int:
     scenario, device, status = _scenario_and_device(args)
     if status is not None:
         return status
+    if not args.quiet:
+        for w in scenario.warnings():
+            print(f"wavewarp: warning: {scenario.source}: {w}", file=sys.stderr)
 
     from .outputs import clear_outputs, write_outputs
     from .planner import Planner
@@ -206,7 +211,7 @@ def cmd_run(args) -> int:
     from .recorder import NullRecorder, RerunRecorder
 
     from . import interrupt
-    from .network import NumericalError
+    from .network import PlanningError
     from .recorder import RecordOptions, record_options
 
     try:
@@ -239,10 +244,10 @@ def cmd_run(args) -> int:
         kept = "" if args.no_record else f"; the recording up to step {step} is in {out / 'recording.rrd'}"
         print(f"\nwavewarp: interrupted at step {step}{kept}", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except NumericalError as e:
+    except PlanningError as e:
         recorder.abort()
         print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_NUMERICAL
+        return EXIT_CANNOT_GO_ON
     except BaseException:
         recorder.abort()
         raise

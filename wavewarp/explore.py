@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 from . import kernels as K
 from .arena import Arena
 from .cells import PlaceCells
-from .network import PhaseSettings, Sheet, next_power_of_two
+from .network import PhaseSettings, PlanningError, Sheet, next_power_of_two
 from .params import ModelParameters
 from .wander import Walker
 
@@ -55,25 +55,26 @@ def explore(
     params: ModelParameters,
     rng: np.random.Generator,
     progress: Callable[[int, int], None] | None = None,
-    home: np.ndarray | None = None,
+    homes: np.ndarray | None = None,
 ) -> Exploration:
     """Run the exploration until the path reaches `coverage`, then on (up to `max_coverage`)
     while some cell has fired fewer than `min_spikes` times: long straight runs enter narrow
-    dead ends rarely, and a cell that never fired gets no synapses."""
+    dead ends rarely, and a cell that never fired gets no synapses.
+
+    The animal explores each connected region of free space that holds one of `homes` (the
+    targets: the places it found while exploring), in turn, for a share of the time in
+    proportion to the region's cells, starting at a random cell there. Cells of other regions
+    stay silent and get no synapses, so no wave reaches them and starts there are unreachable.
+    """
     e = params.explore
     dt = params.neuron.dt
     minimum = exploration_duration(arena, cells, params)
     maximum = minimum * max(1.0, e.max_coverage / e.coverage)
-    # The animal explores the connected region of `home` (where it found the target), starting
-    # at a random cell there. Cells in other regions stay silent and get no synapses, so the wave
-    # cannot reach them and starts there are reported unreachable.
     cell_region = arena.region_of(cells.positions)
-    home_region = arena.region_of(np.asarray(home if home is not None else cells.positions[0])[None])[0]
-    reachable = cell_region == home_region
-    candidates = np.flatnonzero(reachable)
-    start = cells.positions[candidates[rng.integers(len(candidates))]]
+    homes = cells.positions[:1] if homes is None else np.atleast_2d(homes)
+    regions = [r for r in np.unique(arena.region_of(homes)) if np.any(cell_region == r)]
+    explored = np.isin(cell_region, regions)
     coarse = 1.0  # ms between path points; the path is interpolated to every step
-    walker = Walker(arena, start, e.speed * cells.spacing, e.persistence * arena.size, coarse, rng)
 
     with wp.ScopedDevice(sheet.device):
         table = K.PairTable()
@@ -106,31 +107,41 @@ def explore(
     )
 
     chunk_ms = 2000.0
-    last = np.asarray(start, dtype=float)
+    steps = int(round(chunk_ms / dt))
     paths = []
     elapsed = 0.0
     spikes = 0
-    while elapsed < minimum or (elapsed < maximum and np.min(sheet.spike_total.numpy()[reachable]) < e.min_spikes):
-        coarse_path = np.vstack([last, walker.walk(chunk_ms)])
-        steps = int(round(chunk_ms / dt))
-        t = np.arange(steps) * dt
-        t_coarse = np.arange(len(coarse_path)) * coarse
-        path = np.stack([np.interp(t, t_coarse, coarse_path[:, k]) for k in range(2)], axis=1)
-        last = coarse_path[-1]
-        paths.append(path)
-        with wp.ScopedDevice(sheet.device):
-            path_dev = wp.array(path.astype(np.float32), dtype=wp.vec2)
-        sheet.begin_phase(phase, bump_center=path_dev)
-        sheet.add_event_launch(pair_cmd)
-        head = sheet._head
-        sheet.run(steps)
-        spikes += sheet._head - head
-        elapsed += chunk_ms
-        if progress is not None:
-            progress(int(elapsed / dt), int(max(minimum, elapsed) / dt))
+    for region in regions:
+        mine = cell_region == region
+        share = mine.sum() / explored.sum()
+        candidates = np.flatnonzero(mine)
+        start = cells.positions[candidates[rng.integers(len(candidates))]]
+        walker = Walker(arena, start, e.speed * cells.spacing, e.persistence * arena.size, coarse, rng)
+        last = np.asarray(start, dtype=float)
+        spent = 0.0
+        while spent < share * minimum or (
+            spent < share * maximum and np.min(sheet.spike_total.numpy()[mine]) < e.min_spikes
+        ):
+            coarse_path = np.vstack([last, walker.walk(chunk_ms)])
+            t = np.arange(steps) * dt
+            t_coarse = np.arange(len(coarse_path)) * coarse
+            path = np.stack([np.interp(t, t_coarse, coarse_path[:, k]) for k in range(2)], axis=1)
+            last = coarse_path[-1]
+            paths.append(path)
+            with wp.ScopedDevice(sheet.device):
+                path_dev = wp.array(path.astype(np.float32), dtype=wp.vec2)
+            sheet.begin_phase(phase, bump_center=path_dev)
+            sheet.add_event_launch(pair_cmd)
+            head = sheet._head
+            sheet.run(steps)
+            spikes += sheet._head - head
+            spent += chunk_ms
+            elapsed += chunk_ms
+            if progress is not None:
+                progress(int(elapsed / dt), int(max(minimum, elapsed) / dt))
     sheet.check_health()
     if int(table.overflow.numpy()[0]):
-        raise RuntimeError("exploration pair table overflowed; lower the cell count or the coverage")
+        raise PlanningError("the exploration's pair table overflowed: lower cells.cell_count or explore.coverage")
     keys = table.keys.numpy()
     used = keys >= 0
     keys = keys[used]
@@ -138,7 +149,7 @@ def explore(
     lo, hi = np.divmod(keys, cells.count)
     pre, potential = strongest_partners(lo, hi, values, cells.count, params.synapse.inputs_per_cell)
     return Exploration(pre, potential, np.concatenate(paths), spikes, int(used.sum()), elapsed,
-                       int(np.sum(sheet.spike_total.numpy() == 0)))
+                       int(np.sum(sheet.spike_total.numpy()[explored] == 0)))
 
 
 def strongest_partners(a: np.ndarray, b: np.ndarray, value: np.ndarray, n: int, m: int):

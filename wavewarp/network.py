@@ -37,7 +37,11 @@ NEVER = -(1 << 30)
 HEALTH_EVERY = 500  # steps between checks of the blow-up flag
 
 
-class NumericalError(RuntimeError):
+class PlanningError(RuntimeError):
+    """The run cannot go on for a reason its message explains (not a bug)."""
+
+
+class NumericalError(PlanningError):
     """The simulation left the range where its numbers mean anything."""
 
 
@@ -404,7 +408,7 @@ class Sheet:
             wp.capture_launch(self._graph)
             head = self._read_head()
             if int(self.log.overflow.numpy()[0]):
-                raise RuntimeError(f"more than {self.step_capacity} spikes in one step: raise Sheet.step_capacity")
+                raise PlanningError(f"more than {self.step_capacity} spikes in one step: raise Sheet.step_capacity")
             self._after_steps(block, head)
             done += block
             if until is not None and until():

@@ -16,7 +16,7 @@ from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
 from .explore import Exploration, explore, knn_connectivity
 from .navigate import Navigator, Trial
-from .network import Sheet
+from .network import PlanningError, Sheet
 from .progress import Progress
 from .recorder import NullRecorder
 from .scenario import Scenario
@@ -91,7 +91,7 @@ class Planner:
             ex = knn_connectivity(self.scenario.arena, self.cells, self.params.synapse.inputs_per_cell)
         else:
             ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick("explore"),
-                         home=self.scenario.target_positions[0])
+                         homes=self.scenario.target_positions)
         weights = np.where(ex.pre >= 0, self.params.synapse.weight, 0.0)
         self.sheet.set_synapses(ex.pre, weights)
         self.sheet.drain()
@@ -121,6 +121,9 @@ class Planner:
             self.probe_speed = self._speed(probe, 0)
             self.probe_spikes = int(probe.spike_total.sum())
             start_ms = reward_delays(rewards, self.params.wave.reward_cost, self.probe_speed, self.params.neuron.dt)
+            # a front that would start after the wave's time limit never starts: its target is
+            # worth less than any path to the others
+            start_ms = np.minimum(start_ms, self.params.wave.max_duration)
         every = int(round(self.recorder.options.adaptation_every_ms / self.params.neuron.dt))
         if every > 0:
             def sample(step: int) -> None:
@@ -141,8 +144,8 @@ class Planner:
         self.basin = label_basins(self.exploration.pre, res, self.params.synapse.active_ms)
         try:
             self.wave_speed = self._speed(res, best)
-        except ValueError:
-            self.wave_speed = float("nan")
+        except PlanningError:
+            self.wave_speed = float("nan")  # only reported; nothing depends on it
         self.svf = synaptic_vector_field(self.cells.positions, self.exploration.pre, res.weights_after,
                                          res.weights_before)
         self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf, res.first_spike_ms)

@@ -35,7 +35,7 @@ import numpy as np
 from .arena import Arena
 from .params import GROUPS, ModelParameters
 from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency,
-                         check_vertex_total, finite_number, point, polygon, region_labels, regions_of, type_name)
+                         check_vertex_total, finite_number, point, polygon, type_name)
 
 __all__ = ["Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario"]
 
@@ -76,9 +76,7 @@ class Scenario:
     def regions(self) -> tuple[np.ndarray, np.ndarray]:
         """Connected region of free space (on the arena's fine raster) of each target and each
         start: ([targets], [starts]) labels 1..R."""
-        raster = self.arena.fine_raster
-        labels = region_labels(raster)
-        return regions_of(raster, labels, self.target_positions), regions_of(raster, labels, np.array(self.starts))
+        return self.arena.region_of(self.target_positions), self.arena.region_of(np.array(self.starts))
 
     def unreachable_starts(self) -> list[int]:
         """Indices of the starts whose connected region of free space holds no target."""

@@ -242,31 +242,6 @@ def free_grid_points(arena, h: float, nx: int, ny: int, need: int) -> int:
     return found
 
 
-# ---- connected regions -------------------------------------------------------------------------
-def region_labels(raster) -> np.ndarray:
-    """[ny, nx] connected regions of free raster cells (8-connected, as the exploration's regions
-    in Arena.region_labels), 1..R; 0 where not free."""
-    labels, _ = ndimage.label(raster.mask, structure=np.ones((3, 3), dtype=bool))
-    return labels
-
-
-def regions_of(raster, labels: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Region of each point: its raster cell's, or the nearest free cell's where the point's own
-    cell centre is not free (a point in free space next to a wall)."""
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(pts) == 0 or not labels.any():
-        return np.zeros(len(pts), dtype=np.int64)
-    ny, nx = labels.shape
-    iy, ix = raster.index(pts)
-    iy, ix = np.clip(iy, 0, ny - 1), np.clip(ix, 0, nx - 1)
-    out = labels[iy, ix].astype(np.int64)
-    if (out == 0).any():
-        _, (ny_idx, nx_idx) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
-        bad = out == 0
-        out[bad] = labels[ny_idx[iy[bad], ix[bad]], nx_idx[iy[bad], ix[bad]]]
-    return out
-
-
 # ---- parameters and the run as a whole ----------------------------------------------------------
 CHOICES = {
     ("synapse", "summation"): ("supralinear", "linear"),
