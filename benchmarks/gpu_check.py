@@ -43,7 +43,7 @@ def compare_devices(out: Path, name: str) -> dict:
     from wavewarp.planner import Planner
     from wavewarp.scenario import load_scenario
 
-    sc = noise_off(load_scenario(name))
+    sc = noise_off(load_scenario(str(ROOT / name) if name.endswith(".toml") else name))
     runs = {}
     for dev in ("cpu", "cuda:0", "cuda:0"):
         t = time.perf_counter()
@@ -80,6 +80,7 @@ def main() -> None:
     ap.add_argument("--cpu-sizes", default="2000,8000,32000")
     ap.add_argument("--skip-tests", action="store_true")
     ap.add_argument("--skip-compare", action="store_true")
+    ap.add_argument("--compare", default="tests/data/tiny.toml,t-maze", help="scenarios for CPU vs CUDA")
     args = ap.parse_args()
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -113,7 +114,7 @@ def main() -> None:
                          ("cpu", [int(s) for s in args.cpu_sizes.split(",")]))
     if not args.skip_compare:
         results["compare"] = []
-        for name in ("t-maze", "two-bifurcation"):
+        for name in args.compare.split(","):
             try:
                 results["compare"].append(compare_devices(out, name))
             except Exception as e:  # keep going: the timings below are still worth having

@@ -114,6 +114,7 @@ import typing  # noqa: E402
 
 from wavewarp.params import GROUPS, ModelParameters  # noqa: E402
 from wavewarp.scenario import Scenario  # noqa: E402
+from wavewarp.recorder import RecordOptions  # noqa: E402
 from wavewarp.validation import RANGES  # noqa: E402
 
 
@@ -139,7 +140,19 @@ def test_every_numeric_parameter_has_a_range_that_holds_its_default():
                 assert accepted is not None, f"{group}.{f.name} has no range"
                 assert accepted.problem(getattr(values, f.name)) is None, f"{group}.{f.name} default out of range"
                 assert math.isfinite(accepted.hi), f"{group}.{f.name} has no upper bound"
-    assert set(RANGES) <= {(g, f.name) for g in GROUPS for f in dataclasses.fields(getattr(defaults, g))}
+    known = {(g, f.name) for g in GROUPS for f in dataclasses.fields(getattr(defaults, g))}
+    known |= {("record", f.name) for f in dataclasses.fields(RecordOptions)}
+    assert set(RANGES) <= known
+
+
+def test_record_table_sets_recording_options():
+    sc = parse_scenario(GOOD + "\n[record]\nadaptation_every_ms = 2.0\nexplore_spikes = false\n")
+    assert sc.record.adaptation_every_ms == 2.0 and sc.record.explore_spikes is False
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(GOOD + "\n[record]\nrate_bin_ms = 0.0\n", "f.toml")
+    assert e.value.key == "record.rate_bin_ms"
+    with pytest.raises(ScenarioError, match="did you mean 'spikes'"):
+        parse_scenario(GOOD + "\n[record]\nspikez = true\n", "f.toml")
 
 
 @pytest.mark.parametrize(

@@ -212,10 +212,10 @@ def cmd_run(args) -> int:
 
     from . import interrupt
     from .network import PlanningError
-    from .recorder import RecordOptions, record_options
+    import dataclasses
 
     try:
-        options = record_options(parse_record_options(args.record, RecordOptions()))
+        options = dataclasses.replace(scenario.record, **parse_record_options(args.record, scenario.record))
     except ValueError as e:
         print(f"wavewarp: --record: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

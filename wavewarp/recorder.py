@@ -21,7 +21,6 @@ leaves a truncated recording under the final name.
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -301,7 +300,3 @@ class RerunRecorder(NullRecorder):
             self.rec.disconnect()
         finally:
             self._partial.unlink(missing_ok=True)
-
-
-def record_options(overrides: dict) -> RecordOptions:
-    return dataclasses.replace(RecordOptions(), **overrides)

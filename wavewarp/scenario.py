@@ -34,12 +34,13 @@ import numpy as np
 
 from .arena import Arena
 from .params import GROUPS, ModelParameters
+from .recorder import RecordOptions
 from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency,
                          check_vertex_total, finite_number, point, polygon, type_name)
 
 __all__ = ["Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario"]
 
-TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", *GROUPS)
+TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", *GROUPS, "record")
 FILE_LIMIT = 1_000_000
 """Bytes (characters) of a scenario file."""
 TARGET_LIMIT = 256
@@ -60,6 +61,8 @@ class Scenario:
     starts: tuple[np.ndarray, ...]
     params: ModelParameters
     source: str
+    record: RecordOptions = RecordOptions()
+    """What a recording of this scenario holds ([record])."""
 
     @property
     def target_positions(self) -> np.ndarray:
@@ -187,7 +190,10 @@ def _parse(text: str, source: str) -> Scenario:
     params = params.replace(**overrides)
     check_consistency(params, source)
     check_cells_fit(arena, params.cells.cell_count, source)
-    scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source)
+    record = RecordOptions()
+    if "record" in data:
+        record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
+    scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record)
     check_budget(params, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
     return scenario
 

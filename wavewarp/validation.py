@@ -359,6 +359,10 @@ RANGES: dict[tuple[str, str], Range] = {
     ("navigate", "goal_radius"): positive(1e3, "cell spacings"),
     ("navigate", "time_limit"): positive(600_000.0, "ms: ten minutes of model time"),
     ("navigate", "sample_every"): positive(5.0, "ms: the output contract asks for a trajectory point every 5 ms or less"),
+    # [record]: what a recording holds (wavewarp.recorder.RecordOptions)
+    ("record", "adaptation_every_ms"): non_negative(1e5, "ms; 0 never samples"),
+    ("record", "rate_bin_ms"): positive(1e4, "ms"),
+    ("record", "agent_every_ms"): positive(1e4, "ms"),
 }
 
 
