@@ -58,8 +58,9 @@ def explore(
     homes: np.ndarray | None = None,
 ) -> Exploration:
     """Run the exploration until the path reaches `coverage`, then on (up to `max_coverage`)
-    while some cell has fired fewer than `min_spikes` times: long straight runs enter narrow
-    dead ends rarely, and a cell that never fired gets no synapses.
+    while some cell has never fired or more than `sparse_fraction` of the cells have fired fewer
+    than `min_spikes` times: long straight runs enter narrow dead ends rarely, and a cell that
+    never fired gets no synapses.
 
     The animal explores each connected region of free space that holds one of `homes` (the
     targets: the places it found while exploring), in turn, for a share of the time in
@@ -106,6 +107,10 @@ def explore(
         record_cmd=True,
     )
 
+    def under_explored(fired: np.ndarray) -> bool:
+        """Some cell never fired, or too many fired fewer than `min_spikes` times."""
+        return fired.min() == 0 or np.mean(fired < e.min_spikes) > e.sparse_fraction
+
     chunk_ms = 2000.0
     steps = int(round(chunk_ms / dt))
     paths = []
@@ -119,9 +124,7 @@ def explore(
         walker = Walker(arena, start, e.speed * cells.spacing, e.persistence * arena.size, coarse, rng)
         last = np.asarray(start, dtype=float)
         spent = 0.0
-        while spent < share * minimum or (
-            spent < share * maximum and np.min(sheet.spike_total.numpy()[mine]) < e.min_spikes
-        ):
+        while spent < share * minimum or (spent < share * maximum and under_explored(sheet.spike_total.numpy()[mine])):
             coarse_path = np.vstack([last, walker.walk(chunk_ms)])
             t = np.arange(steps) * dt
             t_coarse = np.arange(len(coarse_path)) * coarse

@@ -151,10 +151,13 @@ class ExploreParameters:
     """Path length as a multiple of free area / (6 h): how many times a strip six cell
     spacings wide along the path sweeps the arena on average. [tuned]"""
     max_coverage: float = 48.0
-    """Exploration goes on past `coverage`, up to this, while a cell has fired fewer than
-    `min_spikes` times. [choice]"""
+    """Exploration goes on past `coverage`, up to this, while some cell has never fired or more
+    than `sparse_fraction` of the cells have fired fewer than `min_spikes` times. [choice]"""
     min_spikes: int = 5
     """See max_coverage. [choice]"""
+    sparse_fraction: float = 0.005
+    """See max_coverage: cells right at a wall are reached rarely by a bouncing animal, and
+    waiting for every one of them doubled the exploration. [choice]"""
     drive: float = 40.0
     """Peak sensory current at the animal's position, nA. [tuned: strong enough that a cell
     fires within ~1 ms of the animal's arrival despite the global inhibition]"""
@@ -202,8 +205,9 @@ class WaveParameters:
 class NavigateParameters:
     """Phase 3 (d = 0): tonic input at the agent; spikes pull it (Eq. 10-11)."""
 
-    drive: float = 12.0
-    """Peak tonic current at the agent's position, nA. [tuned]"""
+    drive: float = 24.0
+    """Peak tonic current at the agent's position, nA. [tuned: on the built-in and generated
+    arenas the worst path ratio fell from 1.17 (12 nA) to 1.14; 36-48 nA gave no further gain]"""
     drive_sigma: float = 1.5
     """Width of the tonic drive, cell spacings. [tuned]"""
     synaptic_gain: float = 1.0

@@ -338,6 +338,7 @@ RANGES: dict[tuple[str, str], Range] = {
     ("explore", "coverage"): positive(1000.0),
     ("explore", "max_coverage"): positive(1000.0),
     ("explore", "min_spikes"): non_negative(1000),
+    ("explore", "sparse_fraction"): non_negative(1.0, "a fraction of the cells"),
     ("explore", "drive"): non_negative(1e4, "nA"),
     ("explore", "adaptation_scale"): non_negative(100.0),
     ("explore", "pair_tau"): positive(1e3, "ms"),
