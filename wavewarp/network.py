@@ -35,6 +35,7 @@ from .params import ModelParameters
 
 NEVER = -(1 << 30)
 HEALTH_EVERY = 500  # steps between checks of the blow-up flag
+GRAPH_BLOCK_MAX = 200  # longest block of steps captured in graph mode
 
 
 class PlanningError(RuntimeError):
@@ -100,7 +101,8 @@ class Sheet:
             self.health = wp.zeros(1, dtype=wp.int32)  # 1 + first step with a non-finite or runaway membrane
             self.inhibition_drive = wp.zeros(1, dtype=float)
             self.inhibition_current = wp.zeros(1, dtype=float)
-            cap = next_power_of_two(max(1 << 16, 16 * n))
+            # the log holds at least two graph blocks of full steps, so nothing wraps unread
+            cap = next_power_of_two(max(1 << 16, 16 * n, 2 * GRAPH_BLOCK_MAX * max(1024, n // 16)))
             self.log = K.SpikeLog()
             self.log.cell = wp.zeros(cap, dtype=wp.int32)
             self.log.step = wp.zeros(cap, dtype=wp.int32)
@@ -390,7 +392,7 @@ class Sheet:
             end = head if k == 1 else int(starts[(s + 1) % self.ring_steps])
             self._counts[s % self.ring_steps] = end - int(starts[s % self.ring_steps]) if "deliver" in self._cmds else 0
 
-    def run(self, steps: int, until: Callable[[], bool] | None = None, block: int = 200) -> int:
+    def run(self, steps: int, until: Callable[[], bool] | None = None, block: int = GRAPH_BLOCK_MAX) -> int:
         """Advance up to `steps` steps; stop early once `until()` is true (checked after every
         step in eager mode, after every block of `block` steps in graph mode). Returns the
         number of steps taken."""
@@ -400,6 +402,7 @@ class Sheet:
                 if until is not None and until():
                     return k + 1
             return steps
+        block = min(block, GRAPH_BLOCK_MAX)
         done = 0
         while steps - done >= block:
             interrupt.check()
@@ -428,7 +431,8 @@ class Sheet:
             return -1
         if not self.graph_mode:
             return self._last_active
-        return int(self.log.step.numpy()[(self._head - 1) % self.log.capacity])
+        k = (self._head - 1) % self.log.capacity
+        return int(self.log.step[k : k + 1].numpy()[0])
 
     def check_health(self) -> None:
         """Raise NumericalError if a membrane went non-finite or ran away since the last check."""
@@ -448,13 +452,22 @@ class Sheet:
             return
         cap = self.log.capacity
         if self._head - self._drained > cap:
-            raise RuntimeError("spike log overflow: drain more often")
-        idx = np.arange(self._drained, self._head) % cap
-        cells = self.log.cell.numpy()[idx]
-        steps = self.log.step.numpy()[idx]
+            raise PlanningError("the spike log overflowed before it was read: fewer spikes per step or a larger log")
+        cells = self._log_range(self.log.cell, self._drained, self._head)
+        steps = self._log_range(self.log.step, self._drained, self._head)
         order = np.lexsort((cells, steps))
         self.spike_sink(cells[order], steps[order])
         self._drained = self._head
+
+    def _log_range(self, array: wp.array, first: int, last: int) -> np.ndarray:
+        """Events first..last-1 of a log array, copying only those (the ring may wrap once)."""
+        cap = self.log.capacity
+        a, b = first % cap, last % cap
+        if last - first == 0:
+            return np.zeros(0, np.int32)
+        if a < b:
+            return array[a:b].numpy()
+        return np.concatenate([array[a:cap].numpy(), array[0:b].numpy()])
 
     def sync_clock(self) -> None:
         """Mark the current head as drained/consumed (after a reset between trials)."""
