@@ -1,0 +1,77 @@
+"""Arenas made by code, for testing the planner on maps it was not tuned on."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wavewarp.arena import Arena
+from wavewarp.geodesic import geodesic_field
+
+
+def rect(x0, y0, x1, y1) -> list:
+    return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+
+
+def room_with_pillars(seed: int, width=1.6, height=1.0, pillars=4):
+    """A room with non-overlapping rectangular pillars, a target and starts far from it."""
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    while len(obstacles) < pillars:
+        w, h = rng.uniform(0.08, 0.3, size=2)
+        x, y = rng.uniform(0.15, width - 0.15 - w), rng.uniform(0.15, height - 0.15 - h)
+        box = (x - 0.08, y - 0.08, x + w + 0.08, y + h + 0.08)  # keep a gap between pillars
+        if all(box[2] < o[0][0] or box[0] > o[1][0] or box[3] < o[0][1] or box[1] > o[2][1] for o in obstacles):
+            obstacles.append(rect(x, y, x + w, y + h))
+    arena = Arena.from_lists([rect(0, 0, width, height)], obstacles)
+    return arena, *_target_and_starts(arena, rng)
+
+
+def corridor_maze(seed: int, cols=4, rows=3, cell=0.4, corridor=0.16):
+    """Corridors along a random spanning tree of a cols x rows grid of junctions."""
+    rng = np.random.default_rng(seed)
+    seen, edges, stack = {(0, 0)}, [], [(0, 0)]
+    while stack:
+        c = stack[-1]
+        nxt = [(c[0] + dx, c[1] + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
+               if 0 <= c[0] + dx < cols and 0 <= c[1] + dy < rows and (c[0] + dx, c[1] + dy) not in seen]
+        if not nxt:
+            stack.pop()
+            continue
+        n = nxt[rng.integers(len(nxt))]
+        seen.add(n)
+        edges.append((c, n))
+        stack.append(n)
+    half = corridor / 2
+    free = []
+    for (a, b) in edges:
+        (x0, y0), (x1, y1) = sorted([a, b])
+        free.append(rect(x0 * cell - half, y0 * cell - half, x1 * cell + half, y1 * cell + half))
+    arena = Arena.from_lists(free)
+    return arena, *_target_and_starts(arena, rng)
+
+
+def _target_and_starts(arena: Arena, rng, starts=3):
+    r = arena.fine_raster
+    free = r.centers()[r.mask]
+    # keep away from walls: points whose 8 neighbours at 0.05 are free too
+    ring = 0.05 * np.array([[np.cos(a), np.sin(a)] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)])
+    ok = np.all([arena.contains(free + d) for d in ring], axis=0)
+    free = free[ok]
+    target = free[rng.integers(len(free))]
+    d = geodesic_field(arena, target[None]).at(free)
+    far = free[d > 0.6 * np.nanmax(d[np.isfinite(d)])]
+    return target, far[rng.choice(len(far), size=min(starts, len(far)), replace=False)]
+
+
+def scenario_text(name: str, arena: Arena, target, starts, seed: int) -> str:
+    def poly(p):
+        return "[" + ", ".join(f"[{x:.4f}, {y:.4f}]" for x, y in p) + "]"
+
+    lines = [f'name = "{name}"', f"seed = {seed}", "[arena]",
+             "free = [" + ", ".join(poly(p) for p in arena.free) + "]"]
+    if arena.obstacles:
+        lines.append("obstacles = [" + ", ".join(poly(p) for p in arena.obstacles) + "]")
+    lines += ["[[targets]]", f"position = [{target[0]:.4f}, {target[1]:.4f}]"]
+    for s in starts:
+        lines += ["[[starts]]", f"position = [{s[0]:.4f}, {s[1]:.4f}]"]
+    return "\n".join(lines) + "\n"
