@@ -134,8 +134,9 @@ class PlaceCellParameters:
     jitter: float = 0.25
     """Standard deviation of the Gaussian jitter of each centre, in cell spacings. [tuned]"""
     field_sigma: float = 2.5
-    """Receptive-field width sigma, in cell spacings. [tuned: under global inhibition the cells
-    that fire at once while exploring cover ~25-50 cells, the paper's footprint]"""
+    """Receptive-field width sigma, in cell spacings. [tuned: within 1.5 sigma a field holds
+    ~45 cells, inside the paper's 25-50; under global inhibition 10-16 of them fire in any
+    10-20 ms of exploration (measured on the T-maze); 1.5 spacings left cells silent]"""
 
 
 @dataclass(frozen=True, kw_only=True)
