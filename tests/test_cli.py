@@ -82,3 +82,29 @@ def test_missing_scenario_and_bad_device(tmp_path):
     assert proc.returncode == 2 and "no such file or built-in scenario" in proc.stderr
     proc = wavewarp("run", str(DATA / "tiny.toml"), "--device", "tpu", "--out", str(tmp_path))
     assert proc.returncode == 2 and "--device" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_progress_is_silent_when_not_a_terminal(tmp_path):
+    proc = wavewarp("run", str(DATA / "tiny.toml"), "--out", str(tmp_path), "--no-record")
+    assert proc.returncode == 0
+    assert "\r" not in proc.stderr and "%" not in proc.stderr
+    assert "1/1 trials reached a target" in proc.stdout
+
+
+def test_progress_on_a_terminal_shows_model_time_and_spike_rate():
+    import io
+
+    from wavewarp.progress import Progress
+
+    out = io.StringIO()
+    p = Progress(enabled=True, stream=out)
+    p.begin("wave")
+    p.update(500, 1000, model_ms=100.0, spikes=1234)
+    p.end("(done)")
+    text = out.getvalue()
+    assert "wave" in text and "50.0%" in text and "0.10 s model" in text and "spikes/s" in text
+    quiet = io.StringIO()
+    q = Progress(enabled=None, stream=quiet)  # a StringIO is not a terminal
+    q.begin("wave")
+    q.update(1, 2, model_ms=1.0, spikes=1)
+    assert quiet.getvalue() == ""
