@@ -18,7 +18,8 @@ class Progress:
 
     def begin(self, label: str) -> None:
         self._label = label
-        self._started = self._last = time.perf_counter()
+        self._started = time.perf_counter()
+        self._last = 0.0  # the first update always draws
 
     def update(self, done: float, total: float, model_ms: float | None = None, spikes: int | None = None) -> None:
         if not self.enabled:
