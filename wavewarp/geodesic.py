@@ -123,7 +123,3 @@ def geodesic_field(arena: Arena, sources: np.ndarray, cell: float | None = None,
     field = np.full(mask.shape, np.inf)
     field.ravel()[free] = dist[:n]
     return GeodesicField(raster, field)
-
-
-def shortest_path_length(arena: Arena, a, b) -> float:
-    return float(geodesic_field(arena, np.asarray(a)[None]).at(np.asarray(b)[None])[0])

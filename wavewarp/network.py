@@ -469,6 +469,3 @@ class Sheet:
             return array[a:b].numpy()
         return np.concatenate([array[a:cap].numpy(), array[0:b].numpy()])
 
-    def sync_clock(self) -> None:
-        """Mark the current head as drained/consumed (after a reset between trials)."""
-        self._drained = self._head
