@@ -63,12 +63,12 @@ def bench_size(n: int, device: str, navigate: bool = True) -> BenchRow:
     wp.synchronize_device(device)
     t0 = time.perf_counter()
     step0 = sheet.step_index
-    head0 = sheet._head
+    head0 = sheet.spikes_so_far
     res = run_wave(sheet, cells, target, params)
     wp.synchronize_device(device)
     t1 = time.perf_counter()
     wave_steps = sheet.step_index - step0
-    spikes = sheet._head - head0
+    spikes = sheet.spikes_so_far - head0
     nav_steps, nav_seconds = 0, 0.0
     if navigate:
         nav = Navigator(sheet, arena, cells, target, params)

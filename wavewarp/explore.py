@@ -135,9 +135,9 @@ def explore(
                 path_dev = wp.array(path.astype(np.float32), dtype=wp.vec2)
             sheet.begin_phase(phase, bump_center=path_dev)
             sheet.add_event_launch(pair_cmd)
-            head = sheet._head
+            head = sheet.spikes_so_far
             sheet.run(steps)
-            spikes += sheet._head - head
+            spikes += sheet.spikes_so_far - head
             spent += chunk_ms
             elapsed += chunk_ms
             if progress is not None:

@@ -101,7 +101,7 @@ def svf(arena, positions, vectors, targets, path: Path, focus=None, spacing: flo
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5))
     _svf_axes(ax, arena, positions, vectors, targets)
-    scale = np.percentile(np.linalg.norm(vectors, axis=1), 90) * 40 if len(vectors) else 1.0
+    scale = _arrow_scale(vectors)
     if focus is not None and spacing:
         x0, x1, y0, y1 = _inset_box(arena, np.asarray(focus), spacing)
         ins = ax.inset_axes([1.02, 0.05, 0.45, 0.45])
@@ -116,9 +116,14 @@ def svf(arena, positions, vectors, targets, path: Path, focus=None, spacing: flo
     save(fig, path)
 
 
+def _arrow_scale(vectors) -> float:
+    """One arrow length for a figure: 40 times the 90th percentile of the SVF's lengths."""
+    return np.percentile(np.linalg.norm(vectors, axis=1), 90) * 40 if len(vectors) else 1.0
+
+
 def _svf_axes(ax, arena, positions, vectors, targets, shown=700):
     draw_arena(ax, arena)
-    scale = np.percentile(np.linalg.norm(vectors, axis=1), 90) * 40 if len(vectors) else 1.0
+    scale = _arrow_scale(vectors)
     pick = np.random.default_rng(0).permutation(len(positions))[:shown]
     ax.quiver(*positions[pick].T, *vectors[pick].T, angles="xy", scale_units="xy", scale=scale / arena.size * 1.5,
               width=0.0025, color="k")

@@ -103,9 +103,9 @@ class Navigator:
             s = status if status is not None else agent.status.numpy()
             return bool(s[0] >= 0)
 
-        head = sheet._head
+        head = sheet.spikes_so_far
         steps = sheet.run(self.max_steps, until=arrived, block=200)
-        spikes = sheet._head - head
+        spikes = sheet.spikes_so_far - head
         sheet.check_health()
         s = agent.status.numpy()
         reached = int(s[0]) if s[0] >= 0 else None

@@ -317,6 +317,11 @@ class Sheet:
         self._fixed.append(launch)
         self._graph = None
 
+    @property
+    def spikes_so_far(self) -> int:
+        """Spikes logged since the sheet was made (as of the last completed step)."""
+        return self._head
+
     # ---- the step ----------------------------------------------------------------------------
     def _read_head(self) -> int:
         if self._head_view is not None:

@@ -75,9 +75,9 @@ class Planner:
 
     def _tick(self, label: str):
         dt = self.params.neuron.dt
-        head0 = self.sheet._head
+        head0 = self.sheet.spikes_so_far
         return lambda done, total: self.progress.update(done, total, model_ms=done * dt,
-                                                        spikes=self.sheet._head - head0)
+                                                        spikes=self.sheet.spikes_so_far - head0)
 
     def _phase(self, name: str) -> None:
         self.sheet.drain()
@@ -148,7 +148,7 @@ class Planner:
             self.wave_speed = float("nan")  # only reported; nothing depends on it
         self.svf = synaptic_vector_field(self.cells.positions, self.exploration.pre, res.weights_after,
                                          res.weights_before)
-        self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf, res.first_spike_ms)
+        self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf)
         self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, self.exploration.pre)
         return res
 

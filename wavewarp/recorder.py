@@ -85,7 +85,7 @@ class NullRecorder:
 
     def wave_done(self, step: int, first_spike_ms: np.ndarray) -> None: ...
 
-    def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray, first_spike_ms: np.ndarray) -> None: ...
+    def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray) -> None: ...
 
     def basins(self, step: int, positions: np.ndarray, basin: np.ndarray, pre: np.ndarray) -> None: ...
 
@@ -248,7 +248,7 @@ class RerunRecorder(NullRecorder):
             self.rec.log(f"{name}/first_spike", self._rr.Points2D(pos, colors=colormap(first_spike_ms),
                                                                   radii=0.45 * self._spacing))
 
-    def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray, first_spike_ms: np.ndarray) -> None:
+    def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray) -> None:
         self._flush()
         self._at(step)
         rr = self._rr
