@@ -1,17 +1,28 @@
 """Warp kernels of wavewarp: one neuron per thread, one synapse per thread for plasticity.
 
-Imported only as `wavewarp.kernels`; nothing here imports the host package.
+A step is three launches: `integrate_cells` (Eq. 1-3, 6), then `propagate_spikes` (Eq. 3, 7-8)
+or `accumulate_coactivity` (exploration), then `end_step` (Eq. 4-6, 10-11, the clock and the
+stop condition). Imported only as `wavewarp.kernels`; nothing here imports the host package.
 """
 
 from .coactivity import PairTable, accumulate_coactivity
-from .inhibition import Inhibition, end_step
-from .navigation import Agent, FreeSpace, move_agent
-from .neuron import Drive, NeuronParams, SpikeLog, integrate_neurons
-from .stdp import StdpParams, decay_weights, stdp_on_post, stdp_on_pre
-from .synapse import Synapses, deliver_spikes, expire_spikes
+from .inhibition import Inhibition
+from .navigation import Agent, FreeSpace
+from .neuron import Drive, NeuronParams, catch_up_cells, integrate_cells
+from .noise import BOX_MULLER, UNIFORM4
+from .state import ActiveSet, CellState, SpikeLog, Trials
+from .step import Control, end_step
+from .stdp import StdpParams
+from .svf import accumulate_svf, finish_svf
+from .synapse import Synapses, Transmission, decay_weights, propagate_spikes
 
 __all__ = [
+    "BOX_MULLER",
+    "UNIFORM4",
+    "ActiveSet",
     "Agent",
+    "CellState",
+    "Control",
     "Drive",
     "FreeSpace",
     "Inhibition",
@@ -20,13 +31,14 @@ __all__ = [
     "SpikeLog",
     "StdpParams",
     "Synapses",
+    "Transmission",
+    "Trials",
     "accumulate_coactivity",
+    "accumulate_svf",
+    "catch_up_cells",
     "decay_weights",
-    "deliver_spikes",
     "end_step",
-    "expire_spikes",
-    "integrate_neurons",
-    "move_agent",
-    "stdp_on_post",
-    "stdp_on_pre",
+    "finish_svf",
+    "integrate_cells",
+    "propagate_spikes",
 ]

@@ -8,9 +8,8 @@ Amounts are fixed point, so the table's contents do not depend on thread order.
 
 import warp as wp
 
-from .events import event_cell, step_event_range
 from .fixed_point import to_fixed
-from .neuron import SpikeLog
+from .state import SpikeLog, event_cell, step_event_range
 
 wp.set_module_options({"enable_backward": False})
 
@@ -54,22 +53,24 @@ def accumulate_coactivity(
     window_steps: int,
     step_ms: float,
     tau_ms: float,
+    since: int,
+    threads: int,
 ):
-    k = wp.tid()
+    tid = wp.tid()
     step = clock[0]
     first, count = step_event_range(log, step, step)
-    if k >= count:
-        return
-    me = first + wp.int64(k)
-    i = event_cell(log, me)
-    oldest = wp.max(step - window_steps, 0)
-    e = log.step_start[oldest % log.ring_steps]
-    while e < me:
-        j = event_cell(log, e)
-        if j != i:
-            lag = float(step - log.step[int(e % wp.int64(log.capacity))]) * step_ms
-            lo = wp.min(i, j)
-            hi = wp.max(i, j)
-            key = wp.int64(lo) * wp.int64(table.cell_count) + wp.int64(hi)
-            pair_table_add(table, key, to_fixed(wp.exp(-lag / tau_ms)))
-        e += wp.int64(1)
+    oldest = wp.max(step - window_steps, since)  # spikes of this phase only
+    window_first = log.step_start[oldest % log.ring_steps]
+    for k in range(tid, count, threads):
+        me = first + wp.int64(k)
+        i = event_cell(log, me)
+        e = window_first
+        while e < me:
+            j = event_cell(log, e)
+            if j != i:
+                lag = float(step - log.step[int(e % wp.int64(log.capacity))]) * step_ms
+                lo = wp.min(i, j)
+                hi = wp.max(i, j)
+                key = wp.int64(lo) * wp.int64(table.cell_count) + wp.int64(hi)
+                pair_table_add(table, key, to_fixed(wp.exp(-lag / tau_ms)))
+            e += wp.int64(1)

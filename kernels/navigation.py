@@ -1,16 +1,15 @@
-"""The agent (Eq. 10-11): every spike of the step pulls it towards that cell's place-field centre.
+"""The agent (Eq. 10-11), one per trial: this step's spikes have pulled it towards their cells'
+place-field centres (summed in fixed point by `integrate_cells`), and it moves.
 
-One thread: the spikes of a step are few. Eq. 11 with inertia M and linear damping c,
-M x'' + c x' = F, where Eq. 10's delta pulses of force give velocity kicks a_F (x_j - x_a) / M.
-Walls are the external force of Eq. 11: a move into an obstacle keeps only the component along
-the wall (or stops). Forces are summed in fixed point so the order of spikes does not matter.
+Eq. 11 with inertia M and linear damping c, M x'' + c x' = F, where Eq. 10's delta pulses of
+force give velocity kicks a_F (x_j - x_a) / M. Walls are the external force of Eq. 11: a move
+into an obstacle keeps only the component along the wall (or stops).
 """
 
 import warp as wp
 
-from .events import event_cell, step_event_range
-from .fixed_point import FIXED_TO_FLOAT, to_fixed
-from .neuron import SpikeLog
+from .fixed_point import FIXED_TO_FLOAT
+from .state import Trials
 
 wp.set_module_options({"enable_backward": False})
 
@@ -26,17 +25,19 @@ class FreeSpace:
 
 @wp.struct
 class Agent:
-    position: wp.array(dtype=wp.vec2)  # [1] arena units
-    velocity: wp.array(dtype=wp.vec2)  # [1] arena units per ms
+    enabled: int  # 0: no agent in this phase
+    position: wp.array(dtype=wp.vec2)  # [B] arena units
+    velocity: wp.array(dtype=wp.vec2)  # [B] arena units per ms
     kick_per_spike: float  # a_F / M, per ms, times the step: velocity gained per unit displacement
     damping_decay: float  # exp(-c dt / M)
     step_ms: float
     targets: wp.array(dtype=wp.vec2)  # [T]
     goal_radius2: float  # squared arena units
-    status: wp.array(dtype=wp.int32)  # [2] reached target (-1: none yet), step reached
-    trajectory: wp.array(dtype=wp.vec2)  # sampled positions
+    status: wp.array(dtype=wp.int32)  # [2B] reached target (-1: none yet), trial step reached
+    trajectory: wp.array(dtype=wp.vec2)  # [B * samples] positions every sample_steps
+    samples: int  # trajectory samples per trial
     sample_steps: int
-    first_step: int  # step at which the trial began
+    time_limit_steps: int  # a trial stops (timeout) after this many steps
 
 
 @wp.func
@@ -49,27 +50,14 @@ def is_free(space: FreeSpace, x: wp.vec2):
     return space.free[iy, ix] != wp.uint8(0)
 
 
-@wp.kernel
-def move_agent(
-    clock: wp.array(dtype=wp.int32),
-    log: SpikeLog,
-    cell_position: wp.array(dtype=wp.vec2),
-    agent: Agent,
-    space: FreeSpace,
-):
-    if agent.status[0] >= 0:
-        return
-    step = clock[0]
-    x = agent.position[0]
-    first, count = step_event_range(log, step, step)
-    fx = wp.int64(0)
-    fy = wp.int64(0)
-    for k in range(count):
-        d = cell_position[event_cell(log, first + wp.int64(k))] - x  # Eq. 10
-        fx += to_fixed(d[0])
-        fy += to_fixed(d[1])
-    pull = wp.vec2(float(fx) * FIXED_TO_FLOAT, float(fy) * FIXED_TO_FLOAT)
-    v = agent.velocity[0] * agent.damping_decay + pull * agent.kick_per_spike  # Eq. 11
+@wp.func
+def move_agent(agent: Agent, space: FreeSpace, trials: Trials, b: int, trial_step: int):
+    """Returns True when the trial ends in this step (a target reached, or the time limit)."""
+    x = agent.position[b]
+    pull = wp.vec2(float(trials.force[2 * b]) * FIXED_TO_FLOAT, float(trials.force[2 * b + 1]) * FIXED_TO_FLOAT)
+    trials.force[2 * b] = wp.int64(0)
+    trials.force[2 * b + 1] = wp.int64(0)
+    v = agent.velocity[b] * agent.damping_decay + pull * agent.kick_per_spike  # Eq. 11
     nx = x + v * agent.step_ms
     if not is_free(space, nx):
         slide_x = wp.vec2(nx[0], x[1])
@@ -83,14 +71,17 @@ def move_agent(
         else:
             nx = x
             v = wp.vec2(0.0, 0.0)
-    agent.position[0] = nx
-    agent.velocity[0] = v
-    elapsed = step - agent.first_step
-    if elapsed % agent.sample_steps == 0:
-        agent.trajectory[elapsed // agent.sample_steps] = nx
+    agent.position[b] = nx
+    agent.velocity[b] = v
+    if trial_step % agent.sample_steps == 0:
+        agent.trajectory[b * agent.samples + trial_step // agent.sample_steps] = nx
     for t in range(agent.targets.shape[0]):
         d = agent.targets[t] - nx
         if wp.dot(d, d) <= agent.goal_radius2:
-            agent.status[0] = t
-            agent.status[1] = step
-            return
+            agent.status[2 * b] = t
+            agent.status[2 * b + 1] = trial_step
+            return True
+    if trial_step + 1 >= agent.time_limit_steps:
+        agent.status[2 * b + 1] = trial_step
+        return True
+    return False

@@ -3,12 +3,20 @@
 Each step integrates the adapting leaky integrate-and-fire membrane with exponential Euler
 (exact for inputs held constant over the step), applies the supralinear dendritic summation of
 Eq. 3 to the event-driven synaptic state, and appends the cells that cross threshold to the
-spike log: a ring of (cell, step) events shared by every later kernel of the step.
+spike log. A spike also counts towards its trial's inhibition (Eq. 4) and, while navigating,
+adds its pull on the agent (Eq. 10).
+
+`integrate_cells` is a grid-stride loop over either every slot (dense) or the active set (lazy).
+A quiet cell (no active input, not refractory, not driven, no noise) changes only by exact
+exponential decays, so the lazy path skips it and `catch_up` applies the closed form of those
+decays when an input next reaches it.
 """
 
 import warp as wp
 
-from .fixed_point import FIXED_TO_FLOAT
+from .fixed_point import FIXED_TO_FLOAT, to_fixed
+from .noise import cell_noise_bits, trial_noise_key, unit_normal
+from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, push_active
 
 wp.set_module_options({"enable_backward": False})
 
@@ -17,7 +25,7 @@ MEMBRANE_LIMIT = wp.constant(1.0e4)  # mV: far beyond any physiological drive; s
 
 @wp.struct
 class NeuronParams:
-    """Per-run constants of the neuron model; decay factors are precomputed for the step dt."""
+    """Per-phase constants of the neuron model; decay factors are precomputed for the step dt."""
 
     dt: float  # ms
     r_m: float  # membrane resistance, MOhm (mV per nA)
@@ -33,7 +41,9 @@ class NeuronParams:
     b_syn: float  # Eq. 3 steepness per active input
     supralinear: int  # 1: Eq. 3, 0: linear summation a_syn * sum w i
     stdp_decay: float  # exp(-dt / tau_stdp), spike-trace decay for Eq. 7-8
-    noise_std: float  # nA, standard deviation of i_ns drawn each step
+    noise_std: float  # nA, standard deviation of i_ns drawn each step (0: off)
+    noise_generator: int  # see noise.py
+    synaptic: int  # 0: the phase transmits nothing, synaptic state stays untouched
     seed: int
     osc_amplitude: float  # nA, subthreshold sinusoidal drive
     osc_omega: float  # rad per ms
@@ -41,44 +51,26 @@ class NeuronParams:
 
 @wp.struct
 class Drive:
-    """Sensory input: a Gaussian bump around one moving point plus per-cell timed exciters."""
+    """Sensory input: a Gaussian bump around one point per trial plus per-cell timed exciters."""
 
-    center: wp.array(dtype=wp.vec2)  # position of the animal or agent, arena units: [1], or one per step
-    center_follows_clock: int  # 1: center[step - center_step0] (a precomputed path), 0: center[0]
-    center_step0: int
+    center: wp.array(dtype=wp.vec2)  # arena units: [B] (one per trial) or a path [S]
+    center_on_path: int  # 1: center[trial step % S], a path the animal walks; 0: center[b]
     amplitude: float  # nA at the bump's centre (0 switches the bump off)
     inv_two_sigma2: float  # 1 / (2 sigma^2), per squared arena unit
     cutoff2: float  # squared radius beyond which the bump is zero
     cell_amplitude: wp.array(dtype=float)  # [N] nA of the exciter on each cell
     cell_on_step: wp.array(dtype=wp.int32)  # [N] first step the exciter is on
     cell_off_step: wp.array(dtype=wp.int32)  # [N] first step it is off again
-
-
-@wp.struct
-class SpikeLog:
-    """Ring of spike events; `head[0]` counts every spike ever appended.
-
-    `step_start[s % ring_steps]` holds the head at the start of step s, so the spikes of a recent
-    step s are the events [step_start[s], step_start[s + 1]) (the current step ends at `head`).
-    """
-
-    cell: wp.array(dtype=wp.int32)
-    step: wp.array(dtype=wp.int32)
-    head: wp.array(dtype=wp.int64)
-    capacity: int
-    step_start: wp.array(dtype=wp.int64)
-    ring_steps: int
-    overflow: wp.array(dtype=wp.int32)  # [1] set when a step had more spikes than step_capacity
-    step_capacity: int  # spikes per step the fixed-size (graph) launches handle
+    pull: int  # 1: each spike adds x_j - center[b] to its trial's force (Eq. 10)
 
 
 @wp.func
-def sensory_current(drive: Drive, x: wp.vec2, i: int, step: int):
+def sensory_current(drive: Drive, x: wp.vec2, b: int, i: int, step: int, trial_step: int):
     current = float(0.0)
     if drive.amplitude != 0.0:
-        k = int(0)
-        if drive.center_follows_clock != 0:
-            k = wp.clamp(step - drive.center_step0, 0, drive.center.shape[0] - 1)
+        k = b
+        if drive.center_on_path != 0:
+            k = trial_step % drive.center.shape[0]
         d = x - drive.center[k]
         r2 = wp.dot(d, d)
         if r2 < drive.cutoff2:
@@ -99,86 +91,171 @@ def synaptic_current(p: NeuronParams, syn_sum: float, active_inputs: int):
 
 
 @wp.func
-def append_spike(log: SpikeLog, cell: int, step: int):
-    slot = wp.atomic_add(log.head, 0, wp.int64(1))
-    k = int(slot % wp.int64(log.capacity))
-    log.cell[k] = cell
-    log.step[k] = step
+def catch_up(p: NeuronParams, cells: CellState, c: int, k: int):
+    """Advance a quiet cell by k steps at once: the closed form of the step recursion with no input
+    but its own adaptation, u_{n+1} - u_r = a (u_n - u_r) - (1 - a) R ca_n, ca_{n+1} = b ca_n:
+    u_k - u_r = a^k (u_0 - u_r) - (1 - a) R ca_0 (a^k - b^k) / (a - b). Float64 inside."""
+    kf = wp.float64(k)
+    a = wp.float64(p.membrane_decay)
+    bd = wp.float64(p.ca_decay)
+    ak = wp.pow(a, kf)
+    bk = wp.pow(bd, kf)
+    ca0 = wp.float64(cells.ca[c])
+    ur = wp.float64(p.u_rest)
+    g = kf * wp.pow(a, kf - wp.float64(1.0))
+    if wp.abs(a - bd) > wp.float64(1.0e-12):
+        g = (ak - bk) / (a - bd)
+    u = ur + ak * (wp.float64(cells.u[c]) - ur) - (wp.float64(1.0) - a) * wp.float64(p.r_m) * ca0 * g
+    cells.u[c] = float(u)
+    cells.ca[c] = float(ca0 * bk)
+    ks = float(k)
+    cells.syn_sum[c] = cells.syn_sum[c] * wp.pow(p.syn_decay, ks)
+    cells.syn_trace[c] = cells.syn_trace[c] * wp.pow(p.syn_decay, ks)
+    cells.stdp_trace[c] = cells.stdp_trace[c] * wp.pow(p.stdp_decay, ks)
 
 
-@wp.kernel
-def integrate_neurons(
+@wp.func
+def stay_if_busy(act: ActiveSet, cells: CellState, c: int, step: int):
+    """In the lazy path, list the cell for the next step while it is refractory or has active
+    inputs; otherwise it leaves the active set until an input reaches it."""
+    if act.enabled != 0:
+        act.flag[c] = 0
+        if cells.refractory[c] > 0 or cells.active_inputs[c] > 0:
+            push_active(act, c, step)
+
+
+@wp.func
+def update_cell(
     p: NeuronParams,
     drive: Drive,
-    clock: wp.array(dtype=wp.int32),
-    inhibition_current: wp.array(dtype=float),
+    cells: CellState,
+    trials: Trials,
+    act: ActiveSet,
+    step: int,
+    c: int,
+    b: int,
+    i: int,
+    trial_step: int,
+    inhibition: float,
+    noise_key: wp.uint64,
     cell_position: wp.array(dtype=wp.vec2),
-    u: wp.array(dtype=float),
-    ca: wp.array(dtype=float),
-    refractory: wp.array(dtype=wp.int32),
-    syn_sum: wp.array(dtype=float),
-    syn_arrival: wp.array(dtype=wp.int64),
-    active_inputs: wp.array(dtype=wp.int32),
-    syn_trace: wp.array(dtype=float),
-    stdp_trace: wp.array(dtype=float),
-    last_spike_step: wp.array(dtype=wp.int32),
-    prev_spike_step: wp.array(dtype=wp.int32),
-    first_spike_step: wp.array(dtype=wp.int32),
-    spike_total: wp.array(dtype=wp.int32),
     log: SpikeLog,
     health: wp.array(dtype=wp.int32),
 ):
-    i = wp.tid()
-    step = clock[0]
+    if act.enabled != 0:
+        last = cells.last_update[c]
+        if last < step - 1:
+            catch_up(p, cells, c, step - 1 - last)
+        cells.last_update[c] = step
 
-    # Synaptic state: weights delivered during the previous step arrive now (one-step delay).
-    s = syn_sum[i] * p.syn_decay + float(syn_arrival[i]) * FIXED_TO_FLOAT
-    syn_arrival[i] = wp.int64(0)
-    syn_sum[i] = s
+    current = float(0.0)
+    if p.synaptic != 0:
+        # Synaptic state: weights delivered during the previous step arrive now (one-step delay).
+        s = cells.syn_sum[c] * p.syn_decay + float(cells.syn_arrival[c]) * FIXED_TO_FLOAT
+        cells.syn_arrival[c] = wp.int64(0)
+        cells.syn_sum[c] = s
+        current = synaptic_current(p, s, cells.active_inputs[c])
+        # Traces of this cell's own spikes before this step. syn_trace is the current i_j its
+        # synapses carry now (a spike in step n is felt from step n + 1); stdp_trace is the
+        # exp(-lag / tau_stdp) sum that Eq. 7 integrates.
+        y = cells.syn_trace[c] * p.syn_decay
+        z = cells.stdp_trace[c]
+        if cells.last_spike_step[c] == step - 1:
+            y += 1.0
+            z += 1.0
+        cells.syn_trace[c] = y
+        cells.stdp_trace[c] = z * p.stdp_decay
 
-    # Traces of this cell's own spikes before this step. syn_trace is the current i_j its
-    # synapses carry now (a spike in step n is felt from step n + 1); stdp_trace is the
-    # exp(-lag / tau_stdp) sum that Eq. 7 integrates.
-    spiked_last_step = last_spike_step[i] == step - 1
-    y = syn_trace[i] * p.syn_decay
-    z = stdp_trace[i]
-    if spiked_last_step:
-        y += 1.0
-        z += 1.0
-    syn_trace[i] = y
-    stdp_trace[i] = z * p.stdp_decay
-
-    current = sensory_current(drive, cell_position[i], i, step)
-    current += synaptic_current(p, s, active_inputs[i])
-    current -= inhibition_current[0]  # Eq. 6
-    current -= ca[i]  # adaptation, Eq. 1
+    x = cell_position[i]
+    current += sensory_current(drive, x, b, i, step, trial_step)
+    current -= inhibition  # Eq. 6
+    ca = cells.ca[c]
+    current -= ca  # adaptation, Eq. 1
     if p.noise_std > 0.0:
-        rng = wp.rand_init(int(wp.rand_init(p.seed, step)), i)
-        current += p.noise_std * wp.randn(rng)
+        current += p.noise_std * unit_normal(cell_noise_bits(noise_key, i), p.noise_generator)
     if p.osc_amplitude != 0.0:
-        current += p.osc_amplitude * wp.sin(p.osc_omega * float(step) * p.dt)
+        current += p.osc_amplitude * wp.sin(p.osc_omega * float(trial_step) * p.dt)
 
-    ca[i] = ca[i] * p.ca_decay  # Eq. 2
-
-    if refractory[i] > 0:
-        refractory[i] = refractory[i] - 1
-        u[i] = p.u_reset
+    ca = ca * p.ca_decay  # Eq. 2
+    if cells.refractory[c] > 0:
+        cells.ca[c] = ca
+        cells.refractory[c] = cells.refractory[c] - 1
+        cells.u[c] = p.u_reset
+        stay_if_busy(act, cells, c, step)
         return
 
     # Eq. 1 integrated exactly over the step for the input held constant.
     u_inf = p.u_rest + p.r_m * current
-    v = u_inf + (u[i] - u_inf) * p.membrane_decay
+    v = u_inf + (cells.u[c] - u_inf) * p.membrane_decay
     if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
         wp.atomic_max(health, 0, step + 1)  # the host stops the run and says where
         v = p.u_reset
     if v >= p.threshold:
         v = p.u_reset
-        refractory[i] = p.refractory_steps
-        ca[i] = ca[i] + p.ca_increment
-        prev_spike_step[i] = last_spike_step[i]
-        last_spike_step[i] = step
-        if spike_total[i] == 0:
-            first_spike_step[i] = step
-        spike_total[i] = spike_total[i] + 1
-        append_spike(log, i, step)
-    u[i] = v
+        cells.refractory[c] = p.refractory_steps
+        ca = ca + p.ca_increment
+        cells.prev_spike_step[c] = cells.last_spike_step[c]
+        cells.last_spike_step[c] = step
+        if cells.spike_total[c] == 0:
+            cells.first_spike_step[c] = step
+        cells.spike_total[c] = cells.spike_total[c] + 1
+        append_spike(log, c, step)
+        wp.atomic_add(trials.spikes, b, 1)
+        if drive.pull != 0:
+            d = x - drive.center[b]  # Eq. 10
+            wp.atomic_add(trials.force, 2 * b, to_fixed(d[0]))
+            wp.atomic_add(trials.force, 2 * b + 1, to_fixed(d[1]))
+    cells.ca[c] = ca
+    cells.u[c] = v
+    stay_if_busy(act, cells, c, step)
+
+
+@wp.kernel
+def integrate_cells(
+    p: NeuronParams,
+    drive: Drive,
+    cells: CellState,
+    trials: Trials,
+    act: ActiveSet,
+    clock: wp.array(dtype=wp.int32),
+    cell_position: wp.array(dtype=wp.vec2),
+    log: SpikeLog,
+    health: wp.array(dtype=wp.int32),
+    threads: int,
+):
+    tid = wp.tid()
+    step = clock[0]
+    n = cells.cell_count
+    if act.enabled == 0:
+        for b in range(trials.count):
+            if trials.done[b] == 0:
+                trial_step = trials.steps[b]
+                key = trial_noise_key(p.seed, trials.key[b], trial_step)
+                inhibition = trials.inhibition_current[b]
+                for i in range(tid, n, threads):
+                    update_cell(p, drive, cells, trials, act, step, b * n + i, b, i, trial_step, inhibition, key,
+                                cell_position, log, health)
+    else:
+        base = (step % 2) * act.capacity
+        for k in range(tid, act.count[step % 2], threads):
+            c = act.cells[base + k]
+            b = int(0)
+            i = c
+            if trials.count > 1:  # an integer division only for batches
+                b = c // n
+                i = c - b * n
+            if trials.done[b] == 0:
+                trial_step = trials.steps[b]
+                update_cell(p, drive, cells, trials, act, step, c, b, i, trial_step, trials.inhibition_current[b],
+                            trial_noise_key(p.seed, trials.key[b], trial_step), cell_position, log, health)
+
+
+@wp.kernel
+def catch_up_cells(p: NeuronParams, cells: CellState, clock: wp.array(dtype=wp.int32)):
+    """Bring every quiet slot up to the last completed step, so the state can be read."""
+    c = wp.tid()
+    done = clock[0] - 1
+    last = cells.last_update[c]
+    if last < done:
+        catch_up(p, cells, c, done - last)
+        cells.last_update[c] = done

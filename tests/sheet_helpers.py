@@ -13,7 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from wavewarp.network import PhaseSettings, Sheet
+from wavewarp.kernel_params import PhaseSettings
+from wavewarp.sheet import Sheet
 from wavewarp.params import ModelParameters
 
 PULSE_NA = 5000.0

@@ -1,5 +1,5 @@
-"""Graph mode (captured blocks of fixed-size launches, CUDA's default) gives exactly the
-results of eager stepping (the CPU's default): here both run on the CPU."""
+"""Captured blocks of steps (a `wp.capture_while` replay, the default) give exactly the results
+of eager stepping, launch by launch: here both run on the CPU."""
 
 import numpy as np
 import pytest
@@ -9,55 +9,66 @@ from wavewarp.cells import place_cells
 from wavewarp.device import init_warp
 from wavewarp.explore import knn_connectivity
 from wavewarp.navigate import Navigator
-from wavewarp.network import Sheet
 from wavewarp.params import ModelParameters
+from wavewarp.sheet import Sheet
 from wavewarp.wave import run_wave
 
 ARENA = Arena.from_lists([[[0, 0], [1, 0], [1, 0.3], [0.3, 0.3], [0.3, 0.8], [0, 0.8]]])
+TARGET = np.array([[0.15, 0.7]])
 
 
-def build(graph: bool, params: ModelParameters):
+def build(graph: bool, params: ModelParameters, arena=ARENA):
     init_warp()
-    rng = np.random.default_rng(4)
-    cells = place_cells(ARENA, params.cells, rng)
+    cells = place_cells(arena, params.cells, np.random.default_rng(4))
     sheet = Sheet(cells.positions, params, "cpu", 4, cells.spacing)
     sheet.graph_mode = graph
-    sheet.step_capacity = 256
-    pre = knn_connectivity(ARENA, cells, params.synapse.inputs_per_cell).pre
+    pre = knn_connectivity(arena, cells, params.synapse.inputs_per_cell).pre
     sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
     return cells, sheet
 
 
 @pytest.fixture(scope="module")
 def both():
-    params = ModelParameters().replace(cells={"cell_count": 400}, navigate={"noise": False, "time_limit": 1500.0})
+    params = ModelParameters().replace(cells={"cell_count": 400}, navigate={"time_limit": 1500.0})
     out = {}
     for graph in (False, True):
         cells, sheet = build(graph, params)
-        wave = run_wave(sheet, cells, np.array([[0.15, 0.7]]), params)
-        sheet.step_index = sheet.step_index  # the trial below starts wherever the wave ended
-        nav = Navigator(sheet, ARENA, cells, np.array([[0.15, 0.7]]), params)
-        out[graph] = (wave, nav.run(np.array([0.9, 0.15])), sheet)
+        wave = run_wave(sheet, cells, TARGET, params, block=37)  # blocks that end mid-wave
+        nav = Navigator(sheet, ARENA, cells, TARGET, params)
+        trials = nav.run_batch(np.array([[0.9, 0.15], [0.5, 0.2]]))
+        out[graph] = (wave, trials, sheet)
     return out
 
 
 def test_same_wave(both):
-    (we, _, _), (wg, _, _) = both[False], both[True]
+    (we, _, se), (wg, _, sg) = both[False], both[True]
     np.testing.assert_array_equal(we.first_spike_ms, wg.first_spike_ms)
     np.testing.assert_array_equal(we.weights_after, wg.weights_after)
     np.testing.assert_array_equal(we.spike_total, wg.spike_total)
+    np.testing.assert_array_equal(we.svf, wg.svf)
+    assert se.step_index == sg.step_index  # the device-side stop ended both at the same step
 
 
-def test_same_trial(both):
+def test_same_trials(both):
     (_, te, _), (_, tg, _) = both[False], both[True]
-    assert te.reached_target == tg.reached_target == 0
-    np.testing.assert_array_equal(te.trajectory, tg.trajectory)
-    assert te.time_ms == tg.time_ms
+    assert [t.reached_target for t in te] == [t.reached_target for t in tg] == [0, 0]
+    for a, b in zip(te, tg):
+        np.testing.assert_array_equal(a.trajectory, b.trajectory)
+        assert a.time_ms == b.time_ms
 
 
-def test_graph_mode_refuses_to_drop_spikes():
-    params = ModelParameters().replace(cells={"cell_count": 400})
-    cells, sheet = build(True, params)
-    sheet.step_capacity = 2  # the exciters alone fire more than two cells in a step
-    with pytest.raises(RuntimeError, match="spikes in one step"):
-        run_wave(sheet, cells, np.array([[0.15, 0.7]]), params)
+def test_a_step_with_thousands_of_spikes():
+    """Every cell of a 3000-cell sheet is excited in the same step: the event kernels read the
+    count on the device and loop over it, so no per-step capacity exists to exceed (the former
+    graph mode stopped at 1024 spikes a step)."""
+    params = ModelParameters().replace(cells={"cell_count": 3000}, wave={"exciter_radius": 100.0})
+    results = {}
+    for graph in (False, True):
+        cells, sheet = build(graph, params, Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]]))
+        res = run_wave(sheet, cells, np.array([[0.5, 0.5]]), params)
+        results[graph] = res, cells
+    (eager, cells), (graph, _) = results[False], results[True]
+    assert np.sum(eager.first_spike_ms == np.nanmin(eager.first_spike_ms)) == cells.count > 1024
+    np.testing.assert_array_equal(eager.first_spike_ms, graph.first_spike_ms)
+    np.testing.assert_array_equal(eager.weights_after, graph.weights_after)
+    assert np.abs(eager.weights_after - eager.weights_before).max() > 0.01  # STDP acted on the burst

@@ -5,7 +5,8 @@ import pytest
 
 from wavewarp.cells import PlaceCells
 from wavewarp.device import init_warp
-from wavewarp.network import NumericalError, Sheet
+from wavewarp.errors import NumericalError
+from wavewarp.sheet import Sheet
 from wavewarp.params import ModelParameters
 from wavewarp.wave import run_wave
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .cells import PlaceCells
-from .network import PlanningError
+from .errors import PlanningError
 from .wave import WaveResult
 
 

@@ -20,7 +20,7 @@ from .cells import PlaceCells, place_cells
 from .device import init_warp, resolve_device
 from .explore import knn_connectivity
 from .navigate import Navigator
-from .network import Sheet
+from .sheet import Sheet
 from .params import ModelParameters
 from .wave import run_wave
 

@@ -211,7 +211,7 @@ def cmd_run(args) -> int:
     from .recorder import NullRecorder, RerunRecorder
 
     from . import interrupt
-    from .network import PlanningError
+    from .errors import PlanningError
     import dataclasses
 
     try:

@@ -20,7 +20,11 @@ from scipy.spatial import cKDTree
 from . import kernels as K
 from .arena import Arena
 from .cells import PlaceCells
-from .network import PhaseSettings, PlanningError, Sheet, next_power_of_two
+from .errors import PlanningError
+from .kernel_params import PhaseSettings
+from .sheet import Sheet
+from .state import next_power_of_two
+from .stepper import Coactivity
 from .params import ModelParameters
 from .wander import Walker
 
@@ -86,6 +90,10 @@ def explore(
         table.cell_count = cells.count
         table.overflow = wp.zeros(1, dtype=wp.int32)
 
+    chunk_ms = 2000.0
+    steps = int(round(chunk_ms / dt))
+    with wp.ScopedDevice(sheet.device):
+        path_dev = wp.zeros(steps, dtype=wp.vec2)  # one buffer for the whole phase, refilled per chunk
     sheet.reset()
     phase = PhaseSettings(
         name="explore",
@@ -96,23 +104,15 @@ def explore(
         adaptation_scale=e.adaptation_scale,
         bump_amplitude=e.drive,
         bump_sigma=params.cells.field_sigma,
-        bump_follows_clock=True,
+        bump_on_path=True,
     )
     window_steps = int(e.pair_window * e.pair_tau / dt)
-    pair_cmd = wp.launch(
-        K.accumulate_coactivity,
-        dim=1,
-        inputs=[sheet.clock, sheet.log, table, window_steps, dt, e.pair_tau],
-        device=sheet.device,
-        record_cmd=True,
-    )
+    sheet.begin_phase(phase, center=path_dev, coactivity=Coactivity(table, window_steps, e.pair_tau))
 
     def under_explored(fired: np.ndarray) -> bool:
         """Some cell never fired, or too many fired fewer than `min_spikes` times."""
         return fired.min() == 0 or np.mean(fired < e.min_spikes) > e.sparse_fraction
 
-    chunk_ms = 2000.0
-    steps = int(round(chunk_ms / dt))
     paths = []
     elapsed = 0.0
     spikes = 0
@@ -131,12 +131,9 @@ def explore(
             path = np.stack([np.interp(t, t_coarse, coarse_path[:, k]) for k in range(2)], axis=1)
             last = coarse_path[-1]
             paths.append(path)
-            with wp.ScopedDevice(sheet.device):
-                path_dev = wp.array(path.astype(np.float32), dtype=wp.vec2)
-            sheet.begin_phase(phase, bump_center=path_dev)
-            sheet.add_event_launch(pair_cmd)
+            path_dev.assign(path.astype(np.float32))
             head = sheet.spikes_so_far
-            sheet.run(steps)
+            sheet.run(steps, block=steps // 4)
             spikes += sheet.spikes_so_far - head
             spent += chunk_ms
             elapsed += chunk_ms

@@ -1,6 +1,9 @@
 """Phase 3, navigation (d = 0): tonic input at the agent's position; each spike pulls the agent
 towards its cell's place-field centre (Eq. 10), the agent moves with inertia and damping (Eq. 11).
 
+Every start runs as its own trial of one batch over the same weights, in one launch per kernel
+per step: one wave serves every start, as the paper says. A trial's noise depends only on its key
+and its own step count, so a trial gives the same trajectory alone or in any batch.
 A trial ends when the agent is within the goal radius of a target, or at the time limit, when it
 is a timeout with `reached_target = None`, never a success.
 """
@@ -8,7 +11,7 @@ is a timeout with `reached_target = None`, never a success.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,8 +20,11 @@ import warp as wp
 from . import kernels as K
 from .arena import Arena
 from .cells import PlaceCells
-from .network import PhaseSettings, Sheet
+from .kernel_params import PhaseSettings
 from .params import ModelParameters
+from .sheet import Sheet
+from .state import SheetState
+from .stepper import StopRule, Stepper
 
 
 @dataclass
@@ -36,7 +42,7 @@ class Trial:
 
 
 class Navigator:
-    """Device buffers for the agent; one `run` per start."""
+    """Runs batches of trials on a sheet's network after its wave."""
 
     def __init__(self, sheet: Sheet, arena: Arena, cells: PlaceCells, targets: np.ndarray, params: ModelParameters):
         self.sheet = sheet
@@ -45,26 +51,15 @@ class Navigator:
         dt = params.neuron.dt
         self.sample_steps = max(1, int(round(nav.sample_every / dt)))
         self.max_steps = int(nav.time_limit / dt)
+        self.targets = np.asarray(targets, np.float32).reshape(-1, 2)
+        self.goal_radius = nav.goal_radius * cells.spacing
         raster = arena.raster(cells.spacing / 4.0)
         with wp.ScopedDevice(sheet.device):
             space = K.FreeSpace()
             space.free = wp.array(raster.mask.astype(np.uint8), dtype=wp.uint8)
             space.origin = wp.vec2(*raster.origin.astype(np.float32))
             space.inv_cell = 1.0 / raster.cell
-            self.space = space
-            agent = K.Agent()
-            agent.position = wp.zeros(1, dtype=wp.vec2)
-            agent.velocity = wp.zeros(1, dtype=wp.vec2)
-            agent.kick_per_spike = nav.force_gain * dt
-            agent.damping_decay = math.exp(-nav.damping * dt)
-            agent.step_ms = dt
-            agent.targets = wp.array(np.asarray(targets, np.float32).reshape(-1, 2), dtype=wp.vec2)
-            agent.goal_radius2 = (nav.goal_radius * cells.spacing) ** 2
-            agent.status = wp.zeros(2, dtype=wp.int32)
-            agent.trajectory = wp.zeros(self.max_steps // self.sample_steps + 2, dtype=wp.vec2)
-            agent.sample_steps = self.sample_steps
-            agent.first_step = 0
-            self.agent = agent
+        self.space = space
         self.phase = PhaseSettings(
             name="navigate",
             polarity=0.0,
@@ -76,42 +71,65 @@ class Navigator:
             bump_sigma=nav.drive_sigma,
         )
 
-    def run(self, start, progress: Callable[[int, int], None] | None = None) -> Trial:
-        sheet, agent = self.sheet, self.agent
-        sheet.reset()
-        start = np.asarray(start, np.float32)
-        agent.position.assign(start.reshape(1, 2))
-        agent.velocity.zero_()
-        agent.status.assign(np.array([-1, -1], np.int32))
-        agent.first_step = sheet.step_index
-        sheet.begin_phase(self.phase, bump_center=agent.position)
-        move = wp.launch(
-            K.move_agent,
-            dim=1,
-            inputs=[sheet.clock, sheet.log, sheet.cell_position, agent, self.space],
-            device=sheet.device,
-            record_cmd=True,
-        )
-        sheet.add_step_launch(move)
-        status = agent.status.numpy() if not sheet.device.is_cuda else None
-        first = sheet.step_index
+    def _agent(self, starts: np.ndarray) -> K.Agent:
+        nav, dt, b = self.params.navigate, self.params.neuron.dt, len(starts)
+        samples = self.max_steps // self.sample_steps + 2
+        with wp.ScopedDevice(self.sheet.device):
+            a = K.Agent()
+            a.enabled = 1
+            a.position = wp.array(starts.astype(np.float32), dtype=wp.vec2)
+            a.velocity = wp.zeros(b, dtype=wp.vec2)
+            a.kick_per_spike = nav.force_gain * dt
+            a.damping_decay = math.exp(-nav.damping * dt)
+            a.step_ms = dt
+            a.targets = wp.array(self.targets, dtype=wp.vec2)
+            a.goal_radius2 = self.goal_radius ** 2
+            a.status = wp.array(np.tile(np.array([-1, -1], np.int32), b), dtype=wp.int32)
+            a.trajectory = wp.zeros(b * samples, dtype=wp.vec2)
+            a.samples = samples
+            a.sample_steps = self.sample_steps
+            a.time_limit_steps = self.max_steps
+        return a
 
-        def arrived() -> bool:
-            done = sheet.step_index - first
-            if progress is not None and done % 1000 == 0:
-                progress(done, self.max_steps)
-            s = status if status is not None else agent.status.numpy()
-            return bool(s[0] >= 0)
+    def run(self, start, progress: Callable[[int, int], None] | None = None, key: int = 0) -> Trial:
+        """One trial from `start` (a batch of one)."""
+        return self.run_batch([start], progress=progress, keys=[key])[0]
 
-        head = sheet.spikes_so_far
-        steps = sheet.run(self.max_steps, until=arrived, block=200)
-        spikes = sheet.spikes_so_far - head
-        sheet.check_health()
-        s = agent.status.numpy()
-        reached = int(s[0]) if s[0] >= 0 else None
-        end_step = int(s[1]) - agent.first_step + 1 if reached is not None else steps
-        samples = (end_step - 1) // self.sample_steps + 1
-        traj = agent.trajectory.numpy()[:samples].astype(np.float64)
-        final = agent.position.numpy()[0].astype(np.float64)
-        traj = np.vstack([start.astype(np.float64)[None], traj, final[None]])
-        return Trial(start.astype(np.float64), reached, end_step * self.params.neuron.dt, traj, spikes)
+    def run_batch(self, starts: Sequence, progress: Callable[[int, int], None] | None = None,
+                  keys: Sequence[int] | None = None) -> list[Trial]:
+        """All `starts` at once, trial k with noise key keys[k] (default: k)."""
+        sheet = self.sheet
+        starts = np.asarray(starts, np.float64).reshape(-1, 2)
+        b = len(starts)
+        keys = np.arange(b) if keys is None else np.asarray(keys)
+        state = SheetState(sheet.network, batch=b)
+        stepper = Stepper(sheet.network, state, sheet.stepper.stop_check)
+        stepper.graph_mode = sheet.graph_mode
+        n = sheet.cell_count
+        sink = sheet.spike_sink
+        if sink is not None:
+            stepper.spike_sink = lambda slots, steps: sink(slots % n, steps)
+        stepper.set_clock(sheet.step_index)
+        stepper.reset(keys)
+        agent = self._agent(starts)
+        stepper.begin_phase(self.phase, center=agent.position, agent=(agent, self.space))
+        first = stepper.step_index
+        if progress is not None:
+            stepper.observers.append(lambda now: progress(now - first, self.max_steps))
+        steps = stepper.run(self.max_steps + 1, block=1000, rule=StopRule(all_trials_done=True))
+        stepper.drain()
+        stepper.check_health()
+        sheet.stepper.set_clock(stepper.step_index)
+        status = agent.status.numpy().reshape(b, 2)
+        traj = agent.trajectory.numpy().reshape(b, agent.samples, 2).astype(np.float64)
+        final = agent.position.numpy().astype(np.float64)
+        slot_spikes = state.cells.spike_total.numpy().reshape(b, n).sum(axis=1)
+        trials = []
+        dt = self.params.neuron.dt
+        for k in range(b):
+            reached = int(status[k, 0]) if status[k, 0] >= 0 else None
+            end_step = int(status[k, 1]) + 1 if status[k, 1] >= 0 else steps
+            samples = (end_step - 1) // self.sample_steps + 1
+            path = np.vstack([starts[k][None], traj[k, :samples], final[k][None]])
+            trials.append(Trial(starts[k].copy(), reached, end_step * dt, path, int(slot_spikes[k])))
+        return trials

@@ -46,6 +46,12 @@ class NeuronParameters:
     noise_std: float = math.sqrt(5.0)
     """Standard deviation of the background current i_ns, nA, drawn independently each step.
     [paper: "variance 5 nA"]. Phases switch it on or off."""
+    noise_generator: str = "uniform4"
+    """How each step's noise sample is drawn: "uniform4", the scaled sum of four uniforms (exact
+    variance, tails cut at 3.5 sigma; the membrane averages ~100 samples, so its noise is
+    Gaussian to a few parts in a thousand), or "box-muller", an exact Gaussian, ~8x dearer on
+    the CPU. [choice: measured 4 ns against 33 ns a sample on one CPU core, where noise in every
+    cell every step was most of the exploration's cost]"""
 
     @property
     def tau_m(self) -> float:
@@ -193,6 +199,11 @@ class WaveParameters:
     """Upper bound on the wave phase, ms; it ends earlier once the sheet is quiet. [choice]"""
     quiet_after: float = 30.0
     """The wave is over after this long without a spike, ms. [choice]"""
+    lazy: bool = True
+    """With noise off, integrate only the cells that have input (or are refractory or driven)
+    and bring quiet cells up to date by the exact closed form of their decays when input next
+    reaches them. false integrates every cell every step: the dense reference. [choice: the same
+    spike steps for >= 99.9 % of cells, none more than one step apart (tests/test_lazy.py)]"""
     noise: bool = False
     """Background noise during the wave. [choice: off by default, as in the tests; the paper's
     noise experiments switch it on]"""

@@ -16,11 +16,12 @@ from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
 from .explore import Exploration, explore, knn_connectivity
 from .navigate import Navigator, Trial
-from .network import PlanningError, Sheet
+from . import interrupt
+from .errors import PlanningError
+from .sheet import Sheet
 from .progress import Progress
 from .recorder import NullRecorder
 from .scenario import Scenario
-from .svf import synaptic_vector_field
 from .wave import WaveResult, run_wave
 
 
@@ -65,7 +66,8 @@ class Planner:
         self.progress = progress or Progress(enabled=False)
         self.phase_seconds: dict[str, float] = {}
         self.cells = place_cells(scenario.arena, self.params.cells, self.rng)
-        self.sheet = Sheet(self.cells.positions, self.params, self.device, self.seed, self.cells.spacing)
+        self.sheet = Sheet(self.cells.positions, self.params, self.device, self.seed, self.cells.spacing,
+                           stop_check=interrupt.check)
         self.recorder.begin(scenario.arena, self.cells, scenario.target_positions, np.array(scenario.starts),
                             self.params.neuron.dt)
         if self.recorder.wants_spikes:
@@ -127,11 +129,11 @@ class Planner:
         every = int(round(self.recorder.options.adaptation_every_ms / self.params.neuron.dt))
         if every > 0:
             def sample(step: int) -> None:
-                if step % every == 0:
-                    self.recorder.adaptation(step, self.sheet.ca.numpy())
+                self.recorder.adaptation(step, self.sheet.ca.numpy())
             self.sheet.observers.append(sample)
         try:
-            res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick("wave"))
+            res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick("wave"),
+                           block=every if every > 0 else 2000)
         finally:
             if every > 0:
                 self.sheet.observers.remove(sample)
@@ -146,8 +148,7 @@ class Planner:
             self.wave_speed = self._speed(res, best)
         except PlanningError:
             self.wave_speed = float("nan")  # only reported; nothing depends on it
-        self.svf = synaptic_vector_field(self.cells.positions, self.exploration.pre, res.weights_after,
-                                         res.weights_before)
+        self.svf = res.svf
         self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf)
         self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, self.exploration.pre)
         return res
@@ -159,25 +160,30 @@ class Planner:
         return bool(np.isfinite(self.wave_result.first_spike_ms[near]).any())
 
     def navigate(self) -> list[TrialOutcome]:
+        """Every start reached by the wave navigates at once, as one batch of trials (trial k's
+        noise is keyed to k, so it does not depend on which other starts run with it)."""
         t = time.perf_counter()
         nav = Navigator(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params)
+        starts = [np.asarray(s, float) for s in self.scenario.starts]
+        reachable = [k for k, s in enumerate(starts) if self.start_reached_by_wave(s)]
+        self._phase("navigate")
+        first_step = self.sheet.step_index
+        trials = {}
+        if reachable:
+            ran = nav.run_batch([starts[k] for k in reachable], self._tick("navigate"), keys=reachable)
+            trials = dict(zip(reachable, ran))
         out = []
-        dt = self.params.neuron.dt
-        for k, start in enumerate(self.scenario.starts):
-            self._phase("navigate")
-            if not self.start_reached_by_wave(start):
-                s = np.asarray(start, float)
-                trial = Trial(s, None, 0.0, np.vstack([s, s]), 0)
-                out.append(TrialOutcome(trial, "unreachable"))
-                self.progress.end(f"(start {k}: unreachable)")
+        for k, s in enumerate(starts):
+            if k not in trials:
+                out.append(TrialOutcome(Trial(s, None, 0.0, np.vstack([s, s]), 0), "unreachable"))
                 continue
-            first_step = self.sheet.step_index
-            trial = nav.run(start, self._tick("navigate"))
-            self.sheet.drain()
-            self.recorder.trial(k, first_step, nav.sample_steps, trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory)
-            outcome = "reached" if trial.reached_target is not None else "timeout"
-            out.append(TrialOutcome(trial, outcome))
-            self.progress.end(f"(start {k}: {outcome} in {trial.time_ms / 1000:.2f} s)")
+            trial = trials[k]
+            self.recorder.trial(k, first_step, nav.sample_steps,
+                                trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory)
+            out.append(TrialOutcome(trial, "reached" if trial.reached_target is not None else "timeout"))
+        self.sheet.drain()
+        summary = ", ".join(f"start {k}: {o.outcome}" for k, o in enumerate(out))
+        self.progress.end(f"({summary})")
         self.phase_seconds["navigate"] = time.perf_counter() - t
         return out
 

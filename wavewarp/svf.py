@@ -42,3 +42,26 @@ def synaptic_vector_field(
     nz = den > 0
     out[nz] = num[nz] / den[nz, None]
     return out
+
+
+def device_svf(network, weights_before, mode: str = "change") -> np.ndarray:
+    """[N, 2] SVF computed on the network's device from its current weights (Eq. 9), the same
+    field as `synaptic_vector_field`; `weights_before` is a device copy of the weights before the
+    wave (used with mode "change")."""
+    import warp as wp
+
+    from . import kernels as K
+
+    if mode not in MODES:
+        raise ValueError(f"unknown SVF mode {mode!r}; expected one of {MODES}")
+    n, m = network.cell_count, network.inputs_per_cell
+    syn = network.synapses
+    with wp.ScopedDevice(network.device):
+        num = wp.zeros(2 * n, dtype=wp.int64)
+        den = wp.zeros(n, dtype=wp.int64)
+        out = wp.zeros(n, dtype=wp.vec2)
+        wp.launch(K.accumulate_svf, dim=n * m,
+                  inputs=[syn.pre, syn.w, weights_before, m, 1 if mode == "change" else 0, network.cell_position,
+                          1.0 / network.spacing, num, den])
+        wp.launch(K.finish_svf, dim=n, inputs=[num, den, network.spacing, out])
+    return out.numpy().astype(np.float64)

@@ -246,6 +246,7 @@ def free_grid_points(arena, h: float, nx: int, ny: int, need: int) -> int:
 CHOICES = {
     ("synapse", "summation"): ("supralinear", "linear"),
     ("explore", "connectivity"): ("spiking", "knn"),
+    ("neuron", "noise_generator"): ("uniform4", "box-muller"),
 }
 
 STEP_LIMIT = 200_000_000

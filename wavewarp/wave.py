@@ -1,8 +1,10 @@
 """Phase 2, the wave (d = -1): exciters near each target start a single-spike front; reverse
-STDP along its path leaves the synaptic vector field.
+STDP along its path leaves the synaptic vector field, computed on the device (Eq. 9).
 
 Several targets start together, or delayed by their reward difference (paper, "multiple targets
 and values"): a target k starts (R_max - R_k) / (C v) later, quantised to whole steps.
+With noise off the wave runs lazily (only cells with input are integrated; see stepper.py),
+and it ends on the device once the sheet has been quiet for `quiet_after`.
 """
 
 from __future__ import annotations
@@ -11,10 +13,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import warp as wp
 
 from .cells import PlaceCells
-from .network import PhaseSettings, Sheet
+from .kernel_params import PhaseSettings
 from .params import ModelParameters
+from .sheet import Sheet
+from .stepper import StopRule
+from .svf import device_svf
 
 
 @dataclass
@@ -23,8 +29,9 @@ class WaveResult:
     """[N] time of each cell's first spike after the wave started, ms (NaN: never fired)."""
     spike_total: np.ndarray
     """[N] spikes of each cell during the wave."""
-    weights_before: np.ndarray
-    weights_after: np.ndarray
+    weights_before: np.ndarray | None
+    """[N, m] weights before the wave (None when not kept)."""
+    weights_after: np.ndarray | None
     adaptation: np.ndarray
     """[N] i_Ca of each cell when the wave ended, nA (the paper's Fig. 2C-D)."""
     duration_ms: float
@@ -35,6 +42,10 @@ class WaveResult:
     """Onset of each target's exciter, ms after the wave began."""
     exciter_ms: float = 0.0
     """How long each exciter was on, ms."""
+    svf: np.ndarray | None = None
+    """[N, 2] Eq. 9 over the wave's weight change, arena units (None for a probe wave)."""
+    steps: int = 0
+    """Steps simulated."""
 
     @property
     def fired_fraction(self) -> float:
@@ -61,8 +72,11 @@ def run_wave(
     start_ms: np.ndarray | None = None,
     progress: Callable[[int, int], None] | None = None,
     plastic: bool = True,
+    keep_weights: bool = True,
+    block: int = 2000,
 ) -> WaveResult:
-    """Send one wave. `plastic=False` (d = 0) leaves the weights alone: a probe wave."""
+    """Send one wave. `plastic=False` (d = 0) leaves the weights alone: a probe wave.
+    `keep_weights=False` copies only the SVF and the spike times to the host."""
     w = params.wave
     dt = params.neuron.dt
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
@@ -74,6 +88,7 @@ def run_wave(
     off = np.zeros(cells.count, np.int32)
     sources = []
     onset_steps = np.round(start_ms / dt).astype(int)
+    exciter_steps = max(1, int(round(w.exciter_duration / dt)))
     for k, target in enumerate(targets):
         chosen = exciter_cells(cells, target, w.exciter_radius)
         sources.append(chosen)
@@ -81,36 +96,44 @@ def run_wave(
         fresh = amp[chosen] == 0  # a cell shared by two exciters keeps the earlier one
         amp[chosen[fresh]] = w.exciter_current
         on[chosen[fresh]] = first
-        off[chosen[fresh]] = first + max(1, int(round(w.exciter_duration / dt)))
+        off[chosen[fresh]] = first + exciter_steps
     sheet.set_exciters(amp, on, off)
-    weights_before = sheet.weights()
-    phase = PhaseSettings(name="wave", polarity=-1.0 if plastic else 0.0, noise=w.noise, inhibition=w.inhibition)
+    weights_before = sheet.weights() if keep_weights else None
+    w_before_dev = wp.clone(sheet.synapses.w) if plastic else None
+    phase = PhaseSettings(name="wave", polarity=-1.0 if plastic else 0.0, noise=w.noise, inhibition=w.inhibition,
+                          lazy=w.lazy)
     sheet.begin_phase(phase)
     max_steps = int(w.max_duration / dt)
-    quiet_steps = int(w.quiet_after / dt)
-    last_exciter = int(off.max())
-
-    def over() -> bool:
-        now = sheet.step_index
-        if progress is not None:
+    rule = StopRule(quiet_steps=int(w.quiet_after / dt), last_exciter=int(off.max()))
+    tick = None
+    if progress is not None:
+        def tick(now: int) -> None:
             progress(now - t0, max_steps)
-        return now > last_exciter and now - max(sheet.last_activity_step(), last_exciter) > quiet_steps
-
-    sheet.run(max_steps, until=over, block=100)
+        sheet.observers.append(tick)
+    try:
+        steps = sheet.run(max_steps, block=block, rule=rule)
+    finally:
+        if tick is not None:
+            sheet.observers.remove(tick)
     last = sheet.last_activity_step()
     last_spike = last - t0 if last >= 0 else -1
     sheet.check_health()
-    sheet.set_exciters(np.zeros(cells.count), np.zeros(cells.count), np.zeros(cells.count))
+    svf = device_svf(sheet.network, w_before_dev) if plastic else None
     first = sheet.first_spike_step.numpy().astype(np.float64)
     first_ms = np.where(first >= 0, (first - t0 + 1) * dt, np.nan)
-    return WaveResult(
+    result = WaveResult(
         first_spike_ms=first_ms,
         spike_total=sheet.spike_total.numpy().copy(),
         weights_before=weights_before,
-        weights_after=sheet.weights(),
+        weights_after=sheet.weights() if keep_weights else None,
         adaptation=sheet.ca.numpy().copy(),
         duration_ms=(last_spike + 1) * dt,
         source_cells=sources,
         start_ms=onset_steps * dt,
-        exciter_ms=max(1, int(round(w.exciter_duration / dt))) * dt,
+        exciter_ms=exciter_steps * dt,
+        svf=svf,
+        steps=steps,
     )
+    zeros = np.zeros(cells.count)
+    sheet.set_exciters(zeros, zeros, zeros)
+    return result

@@ -1,0 +1,108 @@
+"""The end of a step: per-trial inhibition and agent, then the sheet's clock, the spike log's
+step ring, the active set, and the phase's stop condition, all on the device.
+
+`Control.running` is the condition of a captured `wp.capture_while` loop: it drops to 0 when the
+phase's stop condition holds or the host's block of steps is used up, so a captured run needs no
+host read per step.
+"""
+
+import warp as wp
+
+from .inhibition import Inhibition, update_inhibition
+from .navigation import Agent, FreeSpace, move_agent
+from .neuron import Drive
+from .state import ActiveSet, SpikeLog, Trials, push_active
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.struct
+class Control:
+    running: wp.array(dtype=wp.int32)  # [1] loop condition: 1 while the block goes on
+    done: wp.array(dtype=wp.int32)  # [1] 1 once the phase's stop condition held
+    block_left: wp.array(dtype=wp.int32)  # [1] steps left in the host's block
+    stop_at: wp.array(dtype=wp.int32)  # [1] the run ends before this step in any case
+    wait_quiet: int  # 1: end once the sheet has been quiet for quiet_steps after last_exciter
+    quiet_steps: int
+    last_exciter: int
+    last_activity: wp.array(dtype=wp.int32)  # [1] latest step with a spike in this phase (-1: none)
+    wait_trials: int  # 1: end once every trial has finished
+    finished: wp.array(dtype=wp.int32)  # [2] trials that finished in a step of each parity
+    finished_total: wp.array(dtype=wp.int32)  # [1]
+    exciter_cells: wp.array(dtype=wp.int32)  # [E] cells with an exciter (listed in the active set when on)
+    exciter_first: int  # first step any exciter is on
+    exciter_end: int  # first step after which none is
+
+
+@wp.func
+def list_exciters(ctl: Control, drive: Drive, act: ActiveSet, step: int):
+    nxt = step + 1
+    if act.enabled != 0 and nxt >= ctl.exciter_first and nxt < ctl.exciter_end:
+        for e in range(ctl.exciter_cells.shape[0]):
+            c = ctl.exciter_cells[e]
+            if nxt >= drive.cell_on_step[c] and nxt < drive.cell_off_step[c]:
+                push_active(act, c, step)
+
+
+@wp.func
+def stop_condition(ctl: Control, trials: Trials, step: int):
+    nxt = step + 1
+    done = nxt >= ctl.stop_at[0]
+    if ctl.wait_quiet != 0:
+        quiet_since = wp.max(ctl.last_activity[0], ctl.last_exciter)
+        if nxt > ctl.last_exciter and nxt - quiet_since > ctl.quiet_steps:
+            done = True
+    if ctl.wait_trials != 0:
+        prev = (step + 1) % 2  # trials that finished last step; none writes there now
+        total = ctl.finished_total[0] + ctl.finished[prev]
+        ctl.finished_total[0] = total
+        ctl.finished[prev] = 0
+        if total >= trials.count:
+            done = True
+    return done
+
+
+@wp.kernel
+def end_step(
+    clock: wp.array(dtype=wp.int32),
+    log: SpikeLog,
+    trials: Trials,
+    inh: Inhibition,
+    agent: Agent,
+    space: FreeSpace,
+    drive: Drive,
+    act: ActiveSet,
+    ctl: Control,
+):
+    b = wp.tid()
+    step = clock[0]
+    if trials.done[b] == 0:
+        update_inhibition(inh, trials, b, trials.spikes[b])
+        trial_step = trials.steps[b]
+        if agent.enabled != 0:
+            if move_agent(agent, space, trials, b, trial_step):
+                trials.done[b] = 1
+                wp.atomic_add(ctl.finished, step % 2, 1)
+        trials.steps[b] = trial_step + 1
+    trials.spikes[b] = 0
+    if b != 0:
+        return
+
+    head = log.head[0]
+    if head > log.step_start[step % log.ring_steps]:
+        ctl.last_activity[0] = step
+    # the slot of step + 1 - ring_steps is reused now: every event still needed must fit
+    if head - log.step_start[(step + 2) % log.ring_steps] > wp.int64(log.capacity):
+        log.overflow[0] = 1
+    log.step_start[(step + 1) % log.ring_steps] = head
+    if act.enabled != 0:
+        act.count[step % 2] = 0
+        list_exciters(ctl, drive, act, step)
+    if stop_condition(ctl, trials, step):
+        ctl.done[0] = 1
+        ctl.running[0] = 0
+    left = ctl.block_left[0] - 1
+    ctl.block_left[0] = left
+    if left <= 0:
+        ctl.running[0] = 0
+    clock[0] = step + 1

@@ -1,0 +1,63 @@
+"""The lazy (active-set) wave against the dense reference that integrates every cell every step.
+
+A quiet cell changes only by exact decays, which the lazy path applies in closed form when input
+next reaches it; x * decay^k may differ from k multiplications in the last bits, so the issue's
+tolerance applies: the same spike step for >= 99.9 % of cells, none more than one step apart,
+and weights to 1e-6 wherever pre- and postsynaptic spike steps agree.
+"""
+
+import numpy as np
+import pytest
+
+from wavewarp.cells import place_cells
+from wavewarp.explore import knn_connectivity
+from wavewarp.scenario import load_scenario
+from wavewarp.sheet import Sheet
+from wavewarp.wave import run_wave
+
+
+def _wave(name: str, lazy: bool):
+    sc = load_scenario(name)
+    params = sc.params.replace(wave={"lazy": lazy, "noise": False})
+    cells = place_cells(sc.arena, params.cells, np.random.default_rng(sc.seed))
+    sheet = Sheet(cells.positions, params, "cpu", sc.seed, cells.spacing)
+    pre = knn_connectivity(sc.arena, cells, params.synapse.inputs_per_cell).pre
+    sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
+    res = run_wave(sheet, cells, sc.target_positions, params)
+    return res, pre, sheet.stepper.lazy
+
+
+@pytest.fixture(scope="module", params=["t-maze", "three-targets"])
+def both(request):
+    return {lazy: _wave(request.param, lazy) for lazy in (False, True)}
+
+
+def test_the_lazy_path_ran_and_the_dense_did_not(both):
+    assert both[True][2] is True and both[False][2] is False
+
+
+def test_same_spike_steps(both):
+    dense, lazy = both[False][0], both[True][0]
+    assert dense.fired_fraction == 1.0  # guard: the whole sheet took part
+    a, b = dense.first_spike_ms, lazy.first_spike_ms
+    same = (a == b) | (np.isnan(a) & np.isnan(b))
+    assert same.mean() >= 0.999
+    assert np.nanmax(np.abs(a - b)) <= 0.2 + 1e-9  # at most one step of dt = 0.2 ms
+    np.testing.assert_array_equal(dense.spike_total, lazy.spike_total)
+
+
+def test_same_weights_where_spike_steps_agree(both):
+    (dense, pre, _), (lazy, _, _) = both[False], both[True]
+    t_d, t_l = dense.first_spike_ms, lazy.first_spike_ms
+    agree_cell = (t_d == t_l)
+    post = np.repeat(np.arange(len(pre)), pre.shape[1]).reshape(pre.shape)
+    ok = (pre >= 0) & agree_cell[post] & agree_cell[np.maximum(pre, 0)]
+    assert ok.sum() > 0.99 * (pre >= 0).sum()
+    changed = np.abs(dense.weights_after - dense.weights_before) > 1e-3
+    assert changed[ok].mean() > 0.5  # guard: STDP really rewrote these synapses
+    np.testing.assert_allclose(lazy.weights_after[ok], dense.weights_after[ok], rtol=0, atol=1e-6)
+
+
+def test_same_svf(both):
+    dense, lazy = both[False][0], both[True][0]
+    np.testing.assert_allclose(lazy.svf, dense.svf, atol=1e-5)

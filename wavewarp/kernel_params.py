@@ -1,0 +1,129 @@
+"""What a phase switches, and the kernel-parameter structs built from `ModelParameters` for it:
+one function per struct, so each derived constant (a decay factor, a step count) is computed in
+one place."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import kernels as K
+from .params import ModelParameters
+
+NOISE_GENERATORS = {"uniform4": 0, "box-muller": 1}
+
+
+@dataclass(frozen=True)
+class PhaseSettings:
+    """What a phase switches: plasticity polarity, noise, inhibition gate, synaptic gain, drive."""
+
+    name: str
+    polarity: float = 0.0
+    noise: bool = False
+    inhibition: bool = False
+    synaptic_gain: float = 1.0
+    adaptation_scale: float = 1.0
+    transmit: bool = True
+    bump_amplitude: float = 0.0
+    bump_sigma: float = 1.0
+    bump_on_path: bool = False
+    """The bump follows a path (one point per step of the trial) instead of one point per trial."""
+    lazy: bool = True
+    """Let quiet cells be updated lazily where the phase allows it (see `allows_lazy`)."""
+
+
+def active_steps(params: ModelParameters) -> int:
+    """Steps an input stays active (H(i_j) = 1 in Eq. 3) after its latest spike."""
+    return max(1, int(round(params.synapse.active_ms / params.neuron.dt)))
+
+
+def refractory_steps(params: ModelParameters) -> int:
+    return int(round(params.neuron.refractory / params.neuron.dt))
+
+
+def allows_lazy(phase: PhaseSettings, params: ModelParameters) -> bool:
+    """A quiet cell changes only by exact decays when nothing drives every cell: no noise, no
+    oscillation, no inhibition, no sensory bump, no weight decay, and Eq. 3's supralinear sum
+    (which is exactly 0 without an active input)."""
+    return (
+        phase.lazy
+        and not phase.noise
+        and not (phase.inhibition and params.inhibition.gain != 0.0)
+        and phase.bump_amplitude == 0.0
+        and params.oscillation.amplitude == 0.0
+        and params.synapse.summation == "supralinear"
+        and params.stdp.decay == 0.0
+    )
+
+
+def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int) -> K.NeuronParams:
+    n, s, dt = params.neuron, params.synapse, params.neuron.dt
+    p = K.NeuronParams()
+    p.dt = dt
+    p.r_m = n.resistance
+    p.u_rest = n.u_rest
+    p.threshold = n.threshold
+    p.u_reset = n.u_reset
+    p.membrane_decay = math.exp(-dt / n.tau_m)
+    p.refractory_steps = refractory_steps(params)
+    p.ca_decay = math.exp(-dt / n.tau_ca)
+    p.ca_increment = n.ca_increment * phase.adaptation_scale
+    p.syn_decay = math.exp(-dt / s.tau_syn)
+    p.a_syn = s.a_syn * phase.synaptic_gain
+    p.b_syn = s.b_syn
+    p.supralinear = 1 if s.summation == "supralinear" else 0
+    p.stdp_decay = math.exp(-dt / params.stdp.tau)
+    p.noise_std = n.noise_std if phase.noise else 0.0
+    p.noise_generator = NOISE_GENERATORS[n.noise_generator]
+    p.seed = seed
+    p.synaptic = 1 if phase.transmit else 0
+    p.osc_amplitude = params.oscillation.amplitude
+    p.osc_omega = 2.0 * math.pi * params.oscillation.frequency / 1000.0
+    return p
+
+
+def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude, exciter_on, exciter_off,
+                 pull: bool) -> K.Drive:
+    d = K.Drive()
+    d.center = center
+    d.center_on_path = 1 if phase.bump_on_path else 0
+    d.amplitude = phase.bump_amplitude
+    sigma = phase.bump_sigma * spacing
+    d.inv_two_sigma2 = 1.0 / (2.0 * sigma * sigma)
+    d.cutoff2 = (4.0 * sigma) ** 2
+    d.cell_amplitude = exciter_amplitude
+    d.cell_on_step = exciter_on
+    d.cell_off_step = exciter_off
+    d.pull = 1 if pull else 0
+    return d
+
+
+def inhibition_params(params: ModelParameters, phase: PhaseSettings) -> K.Inhibition:
+    inh = params.inhibition
+    p = K.Inhibition()
+    p.decay = math.exp(-params.neuron.dt / inh.tau)
+    p.increment = inh.increment
+    p.threshold = inh.threshold
+    p.gain = inh.gain if phase.inhibition else 0.0
+    return p
+
+
+def stdp_params(params: ModelParameters, phase: PhaseSettings) -> K.StdpParams:
+    st, dt = params.stdp, params.neuron.dt
+    p = K.StdpParams()
+    p.polarity = phase.polarity
+    p.amplitude_causal = st.amplitude_causal
+    p.amplitude_anticausal = st.amplitude_anticausal
+    p.w_min = st.w_min
+    p.decay_per_step = st.decay * dt
+    p.syn_decay = math.exp(-dt / params.synapse.tau_syn)
+    p.stdp_decay = math.exp(-dt / st.tau)
+    return p
+
+
+def transmission_params(params: ModelParameters, phase: PhaseSettings, deliver_since: int) -> K.Transmission:
+    t = K.Transmission()
+    t.active_steps = active_steps(params)
+    t.deliver_since = deliver_since
+    t.plastic = 1 if phase.polarity != 0.0 else 0
+    return t

@@ -1,0 +1,372 @@
+"""The step loop: one phase's launches over a network and a state, driven eagerly or captured.
+
+One step, in order (the schedule every phase shares):
+  1. integrate_cells       every slot (dense) or the active set (lazy): Eq. 1-3, 6; spikes go to
+                           the spike log, to their trial's spike count and, navigating, its force
+  2. propagate_spikes      the synapses of this step's spikes: delivery, STDP (Eq. 7-8) and
+     or accumulate_coactivity   expiry of inputs; or, exploring, the spike pairs
+  (2b. decay_weights       every synapse, only when Eq. 7's a != 0)
+  3. end_step              per trial: inhibition (Eq. 4-6), the agent (Eq. 10-11); then the clock,
+                           the log's step ring, the active set and the stop condition
+Every kernel reads this step's spike count from the device, so no step needs the host.
+
+Two drivers, the same launches and bit-identical results:
+- captured (default on the CPU and on CUDA): a block of steps runs as one `wp.capture_while`
+  replay that stops on the device when the phase's stop condition holds or the block is used;
+  the host reads two integers per block;
+- eager (`graph_mode = False`, or `step()`): the launches one step at a time, for tests and
+  for stepping from Python.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from . import kernels as K
+from .errors import NumericalError, PlanningError
+from .kernel_params import (
+    PhaseSettings,
+    allows_lazy,
+    drive_params,
+    inhibition_params,
+    neuron_params,
+    stdp_params,
+    transmission_params,
+)
+from .network import Network
+from .state import SheetState
+
+FAR_FUTURE = (1 << 31) - 1
+CUDA_EVENT_THREADS = 1 << 16
+"""Threads of a grid-stride launch over a step's events or active cells on CUDA (one on the CPU,
+where a launch is a serial loop anyway)."""
+
+
+@dataclass(frozen=True)
+class StopRule:
+    """When a run of steps ends on its own, besides its step budget."""
+
+    quiet_steps: int | None = None
+    """End once no cell has fired for this many steps after `last_exciter` (the wave)."""
+    last_exciter: int = 0
+    all_trials_done: bool = False
+    """End once every trial of the batch has finished (navigation)."""
+
+
+@dataclass
+class Coactivity:
+    """Exploration's pair table and window, for `accumulate_coactivity`."""
+
+    table: K.PairTable
+    window_steps: int
+    tau_ms: float
+
+
+class Stepper:
+    """Launches of one phase at a time over (network, state)."""
+
+    def __init__(self, network: Network, state: SheetState, stop_check: Callable[[], None] | None = None):
+        self.network = network
+        self.state = state
+        self.stop_check = stop_check
+        """Called between blocks of steps (and before each eager step); raises to stop a run."""
+        self.device = network.device
+        self.params = network.params
+        self.graph_mode = True
+        """Replay captured blocks of steps (default) instead of launching step by step."""
+        self.step_index = 0
+        """The global step: a host copy of state.clock after the last completed step."""
+        self.spike_sink: Callable[[np.ndarray, np.ndarray], None] | None = None
+        """Receives (cell slots, steps) of logged spikes, sorted by step then slot."""
+        self.observers: list[Callable[[int], None]] = []
+        """Called with the step index after every block of steps (every step when eager)."""
+        self.phase: PhaseSettings | None = None
+        self.lazy = False
+        self._head = 0
+        self._drained = 0
+        self._phase_head = 0
+        self._deliver_since: int | None = 0
+        self._launches: list[wp.Launch] = []
+        self._graph = None
+        self._graph_key = None
+        self._stop_key = None
+        self._head_view = None if self.device.is_cuda else state.log.head.numpy()
+        with wp.ScopedDevice(self.device):
+            ctl = K.Control()
+            ctl.running = wp.zeros(1, dtype=wp.int32)
+            ctl.done = wp.zeros(1, dtype=wp.int32)
+            ctl.block_left = wp.zeros(1, dtype=wp.int32)
+            ctl.stop_at = wp.full(1, FAR_FUTURE, dtype=wp.int32)
+            ctl.last_activity = wp.full(1, -1, dtype=wp.int32)
+            ctl.finished = wp.zeros(2, dtype=wp.int32)
+            ctl.finished_total = wp.zeros(1, dtype=wp.int32)
+            ctl.exciter_cells = wp.zeros(0, dtype=wp.int32)
+            self.ctl = ctl
+            self._no_center = wp.zeros(1, dtype=wp.vec2)
+            self._no_agent, self._no_space = self._disabled_agent()
+        self._end_inputs: list | None = None
+
+    # ---- phases ------------------------------------------------------------------------------
+    def begin_phase(self, phase: PhaseSettings, *, center: wp.array | None = None,
+                    agent: tuple[K.Agent, K.FreeSpace] | None = None, coactivity: Coactivity | None = None) -> None:
+        """Build the launches of a phase. `center` is the sensory bump's position array (one per
+        trial, or a path when the phase's bump is on a path); `agent` moves with the spikes."""
+        net, st, p = self.network, self.state, self.params
+        self.phase = phase
+        syn = net.synapses
+        transmit = phase.transmit and syn is not None
+        if not transmit:
+            # nothing is delivered in this phase, so nothing may expire later: drop the
+            # synaptic state of earlier deliveries with it (the kernels leave it alone meanwhile)
+            for a in (st.cells.active_inputs, st.cells.syn_sum, st.cells.syn_arrival, st.cells.syn_trace,
+                      st.cells.stdp_trace):
+                a.zero_()
+            self._deliver_since = None
+        elif self._deliver_since is None:
+            self._deliver_since = self.step_index
+        if phase.polarity != 0.0 and st.batch != 1:
+            raise ValueError("plasticity needs a single trial: trials of a batch share the weights")
+        self.lazy = allows_lazy(phase, p)
+        st.active.enabled = 1 if self.lazy else 0
+        if self.lazy:  # outside a lazy run every cell is up to date
+            st.cells.last_update.fill_(self.step_index - 1)
+        cuda = self.device.is_cuda
+        slots = st.slot_count
+        event_threads = CUDA_EVENT_THREADS if cuda else 1
+        drive = drive_params(phase, net.spacing, center if center is not None else self._no_center,
+                             st.exciter_amplitude, st.exciter_on, st.exciter_off, pull=agent is not None)
+        ctl = self.ctl
+        if self.lazy:
+            amp = st.exciter_amplitude.numpy()
+            cells = np.flatnonzero(amp != 0).astype(np.int32)
+            on, off = st.exciter_on.numpy()[cells], st.exciter_off.numpy()[cells]
+            ctl.exciter_cells = wp.array(cells, dtype=wp.int32, device=self.device)
+            ctl.exciter_first = int(on.min()) if len(cells) else FAR_FUTURE
+            ctl.exciter_end = int(off.max()) if len(cells) else FAR_FUTURE
+            self._seed_active_set()
+        d = self.device
+        integrate_threads = (slots if not self.lazy else min(slots, CUDA_EVENT_THREADS)) if cuda else 1
+        nprm = neuron_params(p, phase, net.seed)
+        self._catch_up = wp.launch(K.catch_up_cells, dim=slots, inputs=[nprm, st.cells, st.clock], device=d,
+                                   record_cmd=True)
+        launches = [wp.launch(
+            K.integrate_cells, dim=integrate_threads,
+            inputs=[nprm, drive, st.cells, st.trials, st.active, st.clock,
+                    net.cell_position, st.log, st.health, integrate_threads],
+            device=d, record_cmd=True)]
+        if transmit:
+            sp = stdp_params(p, phase)
+            launches.append(wp.launch(
+                K.propagate_spikes, dim=event_threads,
+                inputs=[st.clock, st.log, syn, st.cells, st.active, sp,
+                        transmission_params(p, phase, self._deliver_since), event_threads],
+                device=d, record_cmd=True))
+            if p.stdp.decay != 0.0:
+                launches.append(wp.launch(K.decay_weights, dim=net.cell_count * net.inputs_per_cell,
+                                          inputs=[st.clock, syn, st.cells, sp], device=d, record_cmd=True))
+        if coactivity is not None:
+            threads = (1 << 12) if cuda else 1
+            launches.append(wp.launch(
+                K.accumulate_coactivity, dim=threads,
+                inputs=[st.clock, st.log, coactivity.table, coactivity.window_steps, p.neuron.dt,
+                        coactivity.tau_ms, self.step_index, threads],
+                device=d, record_cmd=True))
+        agent_struct, space = agent if agent is not None else (self._no_agent, self._no_space)
+        self._end_inputs = [st.clock, st.log, st.trials, inhibition_params(p, phase), agent_struct, space, drive,
+                            st.active]
+        self._launches = launches
+        self._end = None
+        self._graph = None
+        ctl.last_activity.fill_(-1)
+        ctl.finished.zero_()
+        ctl.finished_total.zero_()
+        self._phase_head = self._head
+        self._stop_key = None
+        self._set_stop(None, StopRule())
+
+    def _seed_active_set(self) -> None:
+        """List the slots that are not quiet now, for the first lazy step."""
+        st, step = self.state, self.step_index
+        c = st.cells
+        on = st.exciter_on.numpy()
+        off = st.exciter_off.numpy()
+        amp = st.exciter_amplitude.numpy()
+        excited = np.tile((amp != 0) & (on <= step) & (step < off), st.batch)
+        busy = (c.refractory.numpy() > 0) | (c.active_inputs.numpy() > 0) | (c.syn_arrival.numpy() != 0) | excited
+        slots = np.flatnonzero(busy).astype(np.int32)
+        cells = np.zeros(2 * st.slot_count, np.int32)
+        cells[(step % 2) * st.slot_count + np.arange(len(slots))] = slots
+        count = np.zeros(2, np.int32)
+        count[step % 2] = len(slots)
+        flag = np.zeros(st.slot_count, np.int32)
+        flag[slots] = 1
+        st.active.cells.assign(cells)
+        st.active.count.assign(count)
+        st.active.flag.assign(flag)
+
+    def _set_stop(self, max_steps: int | None, rule: StopRule) -> None:
+        ctl = self.ctl
+        ctl.stop_at.fill_(FAR_FUTURE if max_steps is None else self.step_index + int(max_steps))
+        if rule == self._stop_key:
+            return
+        ctl.wait_quiet = 1 if rule.quiet_steps is not None else 0
+        ctl.quiet_steps = int(rule.quiet_steps or 0)
+        ctl.last_exciter = int(rule.last_exciter)
+        ctl.wait_trials = 1 if rule.all_trials_done else 0
+        self._stop_key = rule
+        self._end = wp.launch(K.end_step, dim=self.state.batch, inputs=self._end_inputs + [ctl],
+                              device=self.device, record_cmd=True)
+        self._graph = None
+
+    def _launch_step(self) -> None:
+        for launch in self._launches:
+            launch.launch()
+        self._end.launch()
+
+    def _capture(self) -> None:
+        with wp.ScopedCapture(device=self.device) as capture:
+            wp.capture_while(self.ctl.running, self._launch_step)
+        self._graph = capture.graph
+
+    def reset(self, keys: np.ndarray | None = None) -> None:
+        """Every cell at rest (see SheetState.reset); spikes before now are never expired."""
+        self.check_health()
+        self.state.reset(self.step_index, keys)
+        self._deliver_since = self.step_index
+
+    def set_clock(self, step: int) -> None:
+        """Continue at global `step` (e.g. after another state's phase ran meanwhile)."""
+        st = self.state
+        st.clock.fill_(int(step))
+        k = int(step) % st.log.ring_steps
+        st.log.step_start[k:k + 1].fill_(self._read_head())
+        self.step_index = int(step)
+        self._deliver_since = self.step_index
+
+    # ---- running -----------------------------------------------------------------------------
+    def step(self) -> int:
+        """Advance one step eagerly; returns the number of spikes in it."""
+        if self.stop_check is not None:
+            self.stop_check()
+        self.ctl.block_left.fill_(1 << 30)
+        self._launch_step()
+        if self.lazy:
+            self._catch_up.launch()
+        head = self._read_head()
+        count = head - self._head
+        self._after_steps(1, head)
+        return count
+
+    def run(self, max_steps: int, *, block: int = 1000, rule: StopRule = StopRule()) -> int:
+        """Advance up to `max_steps` steps, in blocks of at most `block`, ending early by `rule`.
+        Returns the number of steps taken."""
+        ctl = self.ctl
+        ctl.done.zero_()
+        first = self.step_index
+        self._set_stop(max_steps, rule)
+        while self.step_index - first < max_steps:
+            if self.stop_check is not None:
+                self.stop_check()
+            steps = min(block, max_steps - (self.step_index - first))
+            ctl.block_left.fill_(steps)
+            ctl.running.fill_(1)
+            if self.graph_mode:
+                if self._graph is None:
+                    self._capture()
+                wp.capture_launch(self._graph)
+            else:
+                running = ctl.running.numpy() if not self.device.is_cuda else None
+                for _ in range(steps):
+                    self._launch_step()
+                    if int((running if running is not None else ctl.running.numpy())[0]) == 0:
+                        break
+            now = int(self.state.clock.numpy()[0])
+            self._after_steps(now - self.step_index, self._read_head())
+            if int(ctl.done.numpy()[0]):
+                break
+        if self.lazy:
+            self._catch_up.launch()
+        return self.step_index - first
+
+    def _read_head(self) -> int:
+        if self._head_view is not None:
+            return int(self._head_view[0])
+        return int(self.state.log.head.numpy()[0])
+
+    def _after_steps(self, steps: int, head: int) -> None:
+        self.step_index += steps
+        self._head = head
+        if int(self.state.log.overflow.numpy()[0]):
+            raise PlanningError("the spike log overflowed: more spikes within the active window than it holds")
+        if self.spike_sink is not None and head - self._drained >= self.state.log.capacity // 4:
+            self.drain()
+        self.check_health()
+        for observe in self.observers:
+            observe(self.step_index)
+
+    # ---- reading back ------------------------------------------------------------------------
+    @property
+    def spikes_so_far(self) -> int:
+        """Spikes logged since the state was made (as of the last completed step)."""
+        return self._head
+
+    def last_activity_step(self) -> int:
+        """Step of the most recent spike in this phase (-1: none yet)."""
+        return int(self.ctl.last_activity.numpy()[0])
+
+    def check_health(self) -> None:
+        """Raise NumericalError if a membrane went non-finite or ran away since the last check."""
+        bad = int(self.state.health.numpy()[0])
+        if bad:
+            phase = self.phase.name if self.phase else "?"
+            dt = self.params.neuron.dt
+            raise NumericalError(
+                f"numerical blow-up in the {phase} phase at step {bad - 1} ({(bad - 1) * dt:.1f} ms): a membrane "
+                f"potential became non-finite or exceeded 1e4 mV; likely cause: dt too large for the time constants, "
+                f"or weights, gains or drives too strong"
+            )
+
+    def drain(self) -> None:
+        """Hand the spikes logged since the last drain to `spike_sink`."""
+        if self.spike_sink is None or self._head == self._drained:
+            self._drained = self._head
+            return
+        cap = self.state.log.capacity
+        if self._head - self._drained > cap:
+            raise PlanningError("the spike log overflowed before it was read: run shorter blocks of steps")
+        cells = self._log_range(self.state.log.cell, self._drained, self._head)
+        steps = self._log_range(self.state.log.step, self._drained, self._head)
+        order = np.lexsort((cells, steps))
+        self.spike_sink(cells[order], steps[order])
+        self._drained = self._head
+
+    def _log_range(self, array: wp.array, first: int, last: int) -> np.ndarray:
+        """Events first..last-1 of a log array, copying only those (the ring may wrap once)."""
+        cap = self.state.log.capacity
+        a, b = first % cap, last % cap
+        if last - first == 0:
+            return np.zeros(0, np.int32)
+        if a < b:
+            return array[a:b].numpy()
+        return np.concatenate([array[a:cap].numpy(), array[0:b].numpy()])
+
+    def _disabled_agent(self) -> tuple[K.Agent, K.FreeSpace]:
+        a = K.Agent()
+        a.enabled = 0
+        a.position = wp.zeros(1, dtype=wp.vec2)
+        a.velocity = wp.zeros(1, dtype=wp.vec2)
+        a.targets = wp.zeros(1, dtype=wp.vec2)
+        a.status = wp.zeros(2, dtype=wp.int32)
+        a.trajectory = wp.zeros(1, dtype=wp.vec2)
+        a.samples = 1
+        a.sample_steps = 1
+        a.time_limit_steps = FAR_FUTURE
+        s = K.FreeSpace()
+        s.free = wp.zeros((1, 1), dtype=wp.uint8)
+        s.origin = wp.vec2(0.0, 0.0)
+        s.inv_cell = 1.0
+        return a, s
