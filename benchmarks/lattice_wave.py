@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from wavewarp.cells import PlaceCells  # noqa: E402
 from wavewarp.device import init_warp  # noqa: E402
-from wavewarp.network import Sheet  # noqa: E402
+from wavewarp.sheet import Sheet  # noqa: E402
 from wavewarp.params import ModelParameters  # noqa: E402
 from wavewarp.wave import run_wave  # noqa: E402
 

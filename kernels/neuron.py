@@ -40,6 +40,7 @@ class NeuronParams:
     a_syn: float  # Eq. 3 gain (dimensionless; weights carry nA)
     b_syn: float  # Eq. 3 steepness per active input
     supralinear: int  # 1: Eq. 3, 0: linear summation a_syn * sum w i
+    gain_table: wp.array(dtype=float)  # [m + 1] a_syn tanh(b_syn k) for k active inputs (Eq. 3)
     stdp_decay: float  # exp(-dt / tau_stdp), spike-trace decay for Eq. 7-8
     noise_std: float  # nA, standard deviation of i_ns drawn each step (0: off)
     noise_generator: int  # see noise.py
@@ -86,7 +87,7 @@ def synaptic_current(p: NeuronParams, syn_sum: float, active_inputs: int):
     if syn_sum == 0.0:
         return 0.0
     if p.supralinear != 0:
-        return p.a_syn * wp.tanh(p.b_syn * float(active_inputs)) * syn_sum
+        return p.gain_table[wp.min(active_inputs, p.gain_table.shape[0] - 1)] * syn_sum
     return p.a_syn * syn_sum
 
 
@@ -119,9 +120,12 @@ def stay_if_busy(act: ActiveSet, cells: CellState, c: int, step: int):
     """In the lazy path, list the cell for the next step while it is refractory or has active
     inputs; otherwise it leaves the active set until an input reaches it."""
     if act.enabled != 0:
-        act.flag[c] = 0
         if cells.refractory[c] > 0 or cells.active_inputs[c] > 0:
-            push_active(act, c, step)
+            # only this thread lists c during integration: no compare-and-swap needed
+            nxt = (step + 1) % 2
+            act.cells[nxt * act.capacity + wp.atomic_add(act.count, nxt, 1)] = c
+        else:
+            act.flag[c] = 0
 
 
 @wp.func
@@ -241,13 +245,16 @@ def integrate_cells(
             c = act.cells[base + k]
             b = int(0)
             i = c
-            if trials.count > 1:  # an integer division only for batches
+            if c >= n:  # an integer division only in batches
                 b = c // n
                 i = c - b * n
             if trials.done[b] == 0:
                 trial_step = trials.steps[b]
+                key = wp.uint64(0)
+                if p.noise_std > 0.0:
+                    key = trial_noise_key(p.seed, trials.key[b], trial_step)
                 update_cell(p, drive, cells, trials, act, step, c, b, i, trial_step, trials.inhibition_current[b],
-                            trial_noise_key(p.seed, trials.key[b], trial_step), cell_position, log, health)
+                            key, cell_position, log, health)
 
 
 @wp.kernel

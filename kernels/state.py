@@ -114,7 +114,7 @@ def trace_now(act: ActiveSet, trace: wp.array(dtype=float), last_update: wp.arra
     """A spike trace of slot c at `step`, decayed from its last update if the cell is quiet
     (lazy path only; in the dense path every cell is up to date)."""
     x = trace[c]
-    if act.enabled != 0:
+    if act.enabled != 0 and x != 0.0:
         k = step - last_update[c]
         if k > 0:
             x = x * wp.pow(decay, float(k))

@@ -29,16 +29,16 @@ class Control:
     wait_trials: int  # 1: end once every trial has finished
     finished: wp.array(dtype=wp.int32)  # [2] trials that finished in a step of each parity
     finished_total: wp.array(dtype=wp.int32)  # [1]
-    exciter_cells: wp.array(dtype=wp.int32)  # [E] cells with an exciter (listed in the active set when on)
-    exciter_first: int  # first step any exciter is on
-    exciter_end: int  # first step after which none is
+    exciter_cells: wp.array(dtype=wp.int32)  # [N] cells with an exciter (listed in the active set when on)
+    exciter_count: wp.array(dtype=wp.int32)  # [1] how many of exciter_cells are used
+    exciter_window: wp.array(dtype=wp.int32)  # [2] first step any exciter is on, first step none is
 
 
 @wp.func
 def list_exciters(ctl: Control, drive: Drive, act: ActiveSet, step: int):
     nxt = step + 1
-    if act.enabled != 0 and nxt >= ctl.exciter_first and nxt < ctl.exciter_end:
-        for e in range(ctl.exciter_cells.shape[0]):
+    if act.enabled != 0 and nxt >= ctl.exciter_window[0] and nxt < ctl.exciter_window[1]:
+        for e in range(ctl.exciter_count[0]):
             c = ctl.exciter_cells[e]
             if nxt >= drive.cell_on_step[c] and nxt < drive.cell_off_step[c]:
                 push_active(act, c, step)

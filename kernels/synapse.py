@@ -41,16 +41,25 @@ class Transmission:
 
 
 @wp.func
+def trial_base(c: int, n: int):
+    """Slot of cell 0 of c's trial (an integer division only in batches)."""
+    base = int(0)
+    if c >= n:
+        base = (c // n) * n
+    return base
+
+
+@wp.func
 def deliver(syn: Synapses, cells: CellState, act: ActiveSet, sp: StdpParams, tr: Transmission,
             step: int, c: int, slot: int):
     n = cells.cell_count
-    b = c // n
-    i = c - b * n
+    base = trial_base(c, n)
+    i = c - base
     start = syn.out_start[i]
     if slot >= syn.out_start[i + 1] - start:
         return
     s = syn.out_synapse[start + slot]
-    post = b * n + s // syn.inputs_per_cell
+    post = base + s // syn.inputs_per_cell
     w0 = syn.w[s]
     arrival = to_fixed(w0)
     if step - cells.prev_spike_step[c] > tr.active_steps:
@@ -71,12 +80,12 @@ def deliver(syn: Synapses, cells: CellState, act: ActiveSet, sp: StdpParams, tr:
 @wp.func
 def learn_on_post(syn: Synapses, cells: CellState, act: ActiveSet, sp: StdpParams, step: int, c: int, r: int):
     n = cells.cell_count
-    b = c // n
-    s = (c - b * n) * syn.inputs_per_cell + r
+    base = trial_base(c, n)
+    s = (c - base) * syn.inputs_per_cell + r
     pre = syn.pre[s]
     if pre < 0:
         return
-    pc = b * n + pre
+    pc = base + pre
     if cells.last_spike_step[pc] == step:
         return  # the presynaptic spike's thread applies both rules
     w0 = syn.w[s]
@@ -92,12 +101,12 @@ def expire(syn: Synapses, cells: CellState, old: int, c: int, slot: int):
     if cells.last_spike_step[c] != old:
         return  # a newer spike keeps the input active
     n = cells.cell_count
-    b = c // n
-    i = c - b * n
+    base = trial_base(c, n)
+    i = c - base
     start = syn.out_start[i]
     if slot >= syn.out_start[i + 1] - start:
         return
-    post = b * n + syn.out_synapse[start + slot] // syn.inputs_per_cell
+    post = base + syn.out_synapse[start + slot] // syn.inputs_per_cell
     wp.atomic_add(cells.active_inputs, post, -1)
 
 
@@ -126,6 +135,25 @@ def propagate_spikes(
     count_old = int(0)
     if old >= tr.deliver_since:
         first_old, count_old = step_event_range(log, old, step)
+    if threads == 1:
+        # one CPU thread: walk each spike's synapses directly (no index arithmetic per item)
+        for k in range(count):
+            c = event_cell(log, first + wp.int64(k))
+            base = trial_base(c, cells.cell_count)
+            degree = syn.out_start[c - base + 1] - syn.out_start[c - base]
+            for slot in range(degree):
+                deliver(syn, cells, act, sp, tr, step, c, slot)
+            if tr.plastic != 0:
+                for r in range(m):
+                    learn_on_post(syn, cells, act, sp, step, c, r)
+        for k in range(count_old):
+            c = event_cell(log, first_old + wp.int64(k))
+            if cells.last_spike_step[c] == old:
+                base = trial_base(c, cells.cell_count)
+                degree = syn.out_start[c - base + 1] - syn.out_start[c - base]
+                for slot in range(degree):
+                    expire(syn, cells, old, c, slot)
+        return
     total = n_out + n_in + count_old * d
     for e in range(tid, total, threads):
         if e < n_out:

@@ -1,16 +1,21 @@
-"""`wavewarp bench`: wall time of the wave and of navigation on open square sheets of growing size.
+"""`wavewarp bench`: build, wave + STDP + SVF, and batched navigation on open square sheets of
+growing size, timed apart, optionally beside Brian2 and a scipy Dijkstra on the same graph.
 
 Each size builds a square arena with N place cells and the line-of-sight kNN connectivity
-(exploration is not timed here: its cost is set by the model time it needs), sends one wave from
-a corner with noise off, then runs one navigation trial for a fixed model time. Times exclude
-kernel compilation (a warm-up wave on the smallest sheet runs first). Every number printed is
-measured in this run, on the device named.
+(exploration is not timed: its cost is set by the model time it needs), sends one wave from a
+corner with noise off (the bench sets `wave.max_duration` so that the largest sheets finish),
+then navigates a batch of starts for a fixed model time. Times exclude kernel compilation (a
+warm-up on the smallest sheet runs first). Every number is measured in this run, on the device
+named; the baselines run on this machine's CPU.
 """
 
 from __future__ import annotations
 
+import json
+import math
+import resource
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import warp as wp
@@ -20,9 +25,13 @@ from .cells import PlaceCells, place_cells
 from .device import init_warp, resolve_device
 from .explore import knn_connectivity
 from .navigate import Navigator
-from .sheet import Sheet
 from .params import ModelParameters
+from .sheet import Sheet
 from .wave import run_wave
+
+TARGET = np.array([[0.02, 0.02]])
+NAV_STARTS = np.array([[0.9, 0.9], [0.5, 0.9], [0.9, 0.5], [0.5, 0.5]])
+NAV_MS = 200.0
 
 
 @dataclass
@@ -30,68 +39,158 @@ class BenchRow:
     device: str
     cells: int
     synapses: int
-    wave_steps: int
-    wave_seconds: float
-    wave_spikes: int
-    nav_steps: int
-    nav_seconds: float
+    steps: int
+    """Simulated steps of the wave."""
     fired_fraction: float
+    wave_s: float
+    """Wave + STDP + SVF, with the copies of the SVF and first-spike times to the host."""
+    us_per_step: float
+    navigate_s: float
+    navigate_steps: int
+    navigate_trials: int
+    build_s: float
+    synaptic_events_per_s: float
+    """Spike deliveries (spikes x out-degree) of the wave per second of wave_s."""
+    peak_host_mb: float
+    peak_device_mb: float | None
+    brian2_cpp_wave_s: float | None = None
+    brian2_cpp_compile_s: float | None = None
+    brian2_cython_wave_s: float | None = None
+    dijkstra_s: float | None = None
 
-    @property
-    def wave_us_per_step(self) -> float:
-        return 1e6 * self.wave_seconds / max(1, self.wave_steps)
 
-    @property
-    def nav_us_per_step(self) -> float:
-        return 1e6 * self.nav_seconds / max(1, self.nav_steps)
+def bench_params(n: int) -> ModelParameters:
+    """The bench's parameters: noise off in the wave, a limit long enough for a corner wave."""
+    side_ms = 2.0 * math.sqrt(2.0 * n) / 0.4  # the diagonal at a front speed of >= 0.4 spacings/ms
+    return ModelParameters().replace(
+        cells={"cell_count": n},
+        wave={"noise": False, "max_duration": side_ms + 200.0},
+        navigate={"time_limit": NAV_MS},
+    )
 
 
-def square_sheet(n: int, device: str, seed: int = 0) -> tuple[Arena, PlaceCells, Sheet, ModelParameters]:
-    params = ModelParameters().replace(cells={"cell_count": n}, navigate={"time_limit": 200.0})
+def build_sheet(n: int, device: str, seed: int = 0) -> tuple[Arena, PlaceCells, Sheet, ModelParameters, np.ndarray]:
+    params = bench_params(n)
     arena = Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]])
-    rng = np.random.default_rng(seed)
-    cells = place_cells(arena, params.cells, rng)
+    cells = place_cells(arena, params.cells, np.random.default_rng(seed))
     sheet = Sheet(cells.positions, params, device, seed, cells.spacing)
-    ex = knn_connectivity(arena, cells, params.synapse.inputs_per_cell)
-    sheet.set_synapses(ex.pre, np.where(ex.pre >= 0, params.synapse.weight, 0.0))
-    return arena, cells, sheet, params
+    pre = knn_connectivity(arena, cells, params.synapse.inputs_per_cell).pre
+    sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
+    return arena, cells, sheet, params, pre
 
 
-def bench_size(n: int, device: str, navigate: bool = True) -> BenchRow:
-    arena, cells, sheet, params = square_sheet(n, device)
-    target = np.array([[0.05, 0.05]])
-    wp.synchronize_device(device)
+def peak_device_mb(device: str) -> float | None:
+    if not device.startswith("cuda"):
+        return None
+    try:
+        return wp.get_mempool_used_mem_high(device) / 2**20
+    except Exception:  # older Warp or no mempool
+        return None
+
+
+def bench_size(n: int, device: str, navigate: bool = True) -> tuple[BenchRow, dict]:
     t0 = time.perf_counter()
-    step0 = sheet.step_index
-    head0 = sheet.spikes_so_far
-    res = run_wave(sheet, cells, target, params)
+    arena, cells, sheet, params, pre = build_sheet(n, device)
+    wp.synchronize_device(device)
+    build_s = time.perf_counter() - t0
     wp.synchronize_device(device)
     t1 = time.perf_counter()
-    wave_steps = sheet.step_index - step0
-    spikes = sheet.spikes_so_far - head0
-    nav_steps, nav_seconds = 0, 0.0
+    res = run_wave(sheet, cells, TARGET, params, keep_weights=False, block=1 << 20)
+    wp.synchronize_device(device)
+    wave_s = time.perf_counter() - t1
+    degree = np.bincount(pre[pre >= 0], minlength=cells.count)
+    events = float(np.sum(res.spike_total * degree))
+    nav_s, nav_steps, trials = 0.0, 0, 0
     if navigate:
-        nav = Navigator(sheet, arena, cells, target, params)
+        nav = Navigator(sheet, arena, cells, TARGET, params)
         s0 = sheet.step_index
         t2 = time.perf_counter()
-        nav.run(np.array([0.9, 0.9]))
+        nav.run_batch(NAV_STARTS)
         wp.synchronize_device(device)
-        nav_seconds = time.perf_counter() - t2
-        nav_steps = sheet.step_index - s0
-    return BenchRow(device, cells.count, int(sheet.synapses.pre.shape[0]), wave_steps, t1 - t0, spikes, nav_steps,
-                    nav_seconds, res.fired_fraction)
+        nav_s = time.perf_counter() - t2
+        nav_steps, trials = sheet.step_index - s0, len(NAV_STARTS)
+    row = BenchRow(
+        device=str(wp.get_device(device)), cells=cells.count, synapses=int((pre >= 0).sum()), steps=res.steps,
+        fired_fraction=res.fired_fraction, wave_s=wave_s, us_per_step=1e6 * wave_s / max(1, res.steps),
+        navigate_s=nav_s, navigate_steps=nav_steps, navigate_trials=trials, build_s=build_s,
+        synaptic_events_per_s=events / wave_s, peak_host_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        peak_device_mb=peak_device_mb(device))
+    sheet_data = {"positions": cells.positions, "pre": pre, "weight": params.synapse.weight,
+                  "exciters": res.source_cells[0], "duration_ms": res.steps * params.neuron.dt,
+                  "first_spike_ms": res.first_spike_ms}
+    return row, sheet_data
 
 
-def run_bench(device: str, sizes: list[int], navigate: bool = True, echo=print) -> list[BenchRow]:
+def dijkstra_seconds(positions: np.ndarray, pre: np.ndarray, sources: np.ndarray) -> float:
+    """One scipy Dijkstra from the exciter cells over the synapse graph (edge length: distance
+    between centres); the time of the call alone."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    n, m = pre.shape
+    post = np.repeat(np.arange(n), m)
+    src = pre.reshape(-1)
+    ok = src >= 0
+    length = np.linalg.norm(positions[post[ok]] - positions[src[ok]], axis=1)
+    graph = csr_matrix((length, (src[ok], post[ok])), shape=(n, n))
+    t = time.perf_counter()
+    dijkstra(graph, directed=True, indices=sources, min_only=True)
+    return time.perf_counter() - t
+
+
+def load_baselines():
+    """benchmarks/baselines.py of a source checkout (the baselines are not part of the package)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "baselines.py"
+    if not path.exists():
+        raise RuntimeError("--baselines runs from a source checkout (benchmarks/baselines.py not found)")
+    spec = importlib.util.spec_from_file_location("wavewarp_baselines", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    if not module.brian2_available():
+        raise RuntimeError("--baselines needs Brian2: pip install '.[bench]'")
+    return module
+
+
+def fitted_exponent(rows: list[BenchRow], low: int = 0, high: int = 1 << 62) -> float | None:
+    use = [r for r in rows if low <= r.cells <= high]
+    if len(use) < 2:
+        return None
+    x = np.log([r.cells for r in use])
+    y = np.log([r.wave_s for r in use])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: bool = False,
+              json_path: str | None = None, echo=print) -> list[BenchRow]:
     init_warp()
     device = resolve_device(device)
     bench_size(min(sizes), device, navigate)  # compile and warm up
+    base = load_baselines() if baselines else None
     rows = []
-    echo(f"{'device':<8} {'cells':>9} {'wave steps':>10} {'wave s':>8} {'us/step':>8} {'spikes':>9} "
-         f"{'fired':>6} {'nav us/step':>11}")
+    echo(f"{'device':<8} {'cells':>9} {'steps':>6} {'wave s':>8} {'us/step':>8} {'fired':>6} {'nav s':>7} "
+         f"{'build s':>7} {'Mev/s':>7} {'brian2 cpp':>10} {'cython':>8} {'dijkstra':>8}")
     for n in sizes:
-        r = bench_size(n, device, navigate)
-        rows.append(r)
-        echo(f"{r.device:<8} {r.cells:>9} {r.wave_steps:>10} {r.wave_seconds:>8.3f} {r.wave_us_per_step:>8.1f} "
-             f"{r.wave_spikes:>9} {r.fired_fraction:>6.3f} {r.nav_us_per_step:>11.1f}")
+        row, data = bench_size(n, device, navigate)
+        if base is not None:
+            row.dijkstra_s = min(dijkstra_seconds(data["positions"], data["pre"], data["exciters"]) for _ in range(3))
+            row.brian2_cpp_wave_s, row.brian2_cpp_compile_s = base.brian2_wave_seconds(data, "cpp_standalone")
+            row.brian2_cython_wave_s, _ = base.brian2_wave_seconds(data, "cython")
+        rows.append(row)
+
+        def fmt(x):
+            return f"{x:.3f}" if x is not None else "-"
+        echo(f"{row.device:<8} {row.cells:>9} {row.steps:>6} {row.wave_s:>8.3f} {row.us_per_step:>8.1f} "
+             f"{row.fired_fraction:>6.3f} {row.navigate_s:>7.3f} {row.build_s:>7.2f} "
+             f"{row.synaptic_events_per_s / 1e6:>7.2f} {fmt(row.brian2_cpp_wave_s):>10} "
+             f"{fmt(row.brian2_cython_wave_s):>8} {fmt(row.dijkstra_s):>8}")
+    exponent = fitted_exponent(rows)
+    if exponent is not None:
+        echo(f"wave time grows as N^{exponent:.2f} over {rows[0].cells}-{rows[-1].cells} cells")
+    if json_path:
+        out = {"results": [asdict(r) for r in rows], "wave_exponent": exponent}
+        with open(json_path, "w") as f:
+            json.dump(out, f, indent=1)
     return rows

@@ -50,6 +50,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--device", default="cpu")
     bench.add_argument("--sizes", default="2000,8000,32000", help="comma-separated cell counts")
     bench.add_argument("--no-nav", action="store_true", help="time the wave only")
+    bench.add_argument("--baselines", action="store_true",
+                       help="also time Brian2 (C++ standalone and cython) and a scipy Dijkstra on the same graph "
+                            "(pip install '.[bench]')")
+    bench.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the results as JSON")
     check = sub.add_parser("check", help="validate a scenario without running it")
     check.add_argument("scenario", help="a .toml file or a built-in name")
     sub.add_parser("list", help="list the built-in scenarios")
@@ -163,7 +167,12 @@ def cmd_bench(args) -> int:
     except ValueError as e:
         print(f"wavewarp: --device: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    run_bench(device, sizes, navigate=not args.no_nav)
+    try:
+        run_bench(device, sizes, navigate=not args.no_nav, baselines=args.baselines,
+                  json_path=str(args.json) if args.json else None)
+    except RuntimeError as e:
+        print(f"wavewarp: bench: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
     return EXIT_OK
 
 

@@ -7,6 +7,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+import warp as wp
+
 from . import kernels as K
 from .params import ModelParameters
 
@@ -56,9 +59,14 @@ def allows_lazy(phase: PhaseSettings, params: ModelParameters) -> bool:
     )
 
 
-def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int) -> K.NeuronParams:
+def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, device) -> K.NeuronParams:
     n, s, dt = params.neuron, params.synapse, params.neuron.dt
     p = K.NeuronParams()
+    # Eq. 3's gain for each possible count of active inputs (at most m), in float32 as the kernel
+    # would compute it; a cell counts at most m active inputs
+    k = np.arange(s.inputs_per_cell + 1, dtype=np.float32)
+    gain = np.float32(s.a_syn * phase.synaptic_gain) * np.tanh(np.float32(s.b_syn) * k)
+    p.gain_table = wp.array(gain.astype(np.float32), dtype=float, device=device)
     p.dt = dt
     p.r_m = n.resistance
     p.u_rest = n.u_rest

@@ -65,6 +65,7 @@ class Sheet:
 
     def set_exciters(self, amplitude: np.ndarray, on_step: np.ndarray, off_step: np.ndarray) -> None:
         self.state.set_exciters(amplitude, on_step, off_step)
+        self.stepper.exciters_changed()
 
     # ---- stepping ------------------------------------------------------------------------------
     def begin_phase(self, phase: PhaseSettings, **kw) -> None:

@@ -104,7 +104,9 @@ class Stepper:
             ctl.last_activity = wp.full(1, -1, dtype=wp.int32)
             ctl.finished = wp.zeros(2, dtype=wp.int32)
             ctl.finished_total = wp.zeros(1, dtype=wp.int32)
-            ctl.exciter_cells = wp.zeros(0, dtype=wp.int32)
+            ctl.exciter_cells = wp.zeros(network.cell_count, dtype=wp.int32)
+            ctl.exciter_count = wp.zeros(1, dtype=wp.int32)
+            ctl.exciter_window = wp.zeros(2, dtype=wp.int32)
             self.ctl = ctl
             self._no_center = wp.zeros(1, dtype=wp.vec2)
             self._no_agent, self._no_space = self._disabled_agent()
@@ -141,16 +143,10 @@ class Stepper:
                              st.exciter_amplitude, st.exciter_on, st.exciter_off, pull=agent is not None)
         ctl = self.ctl
         if self.lazy:
-            amp = st.exciter_amplitude.numpy()
-            cells = np.flatnonzero(amp != 0).astype(np.int32)
-            on, off = st.exciter_on.numpy()[cells], st.exciter_off.numpy()[cells]
-            ctl.exciter_cells = wp.array(cells, dtype=wp.int32, device=self.device)
-            ctl.exciter_first = int(on.min()) if len(cells) else FAR_FUTURE
-            ctl.exciter_end = int(off.max()) if len(cells) else FAR_FUTURE
             self._seed_active_set()
         d = self.device
         integrate_threads = (slots if not self.lazy else min(slots, CUDA_EVENT_THREADS)) if cuda else 1
-        nprm = neuron_params(p, phase, net.seed)
+        nprm = neuron_params(p, phase, net.seed, self.device)
         self._catch_up = wp.launch(K.catch_up_cells, dim=slots, inputs=[nprm, st.cells, st.clock], device=d,
                                    record_cmd=True)
         launches = [wp.launch(
@@ -188,9 +184,24 @@ class Stepper:
         self._stop_key = None
         self._set_stop(None, StopRule())
 
+    def exciters_changed(self) -> None:
+        """The host set new exciters: in the lazy path, list the cells they drive."""
+        if self.lazy:
+            self._seed_active_set()
+
     def _seed_active_set(self) -> None:
-        """List the slots that are not quiet now, for the first lazy step."""
+        """List the slots that are not quiet now for the next lazy step, and the exciter cells
+        that `end_step` lists while they are on."""
         st, step = self.state, self.step_index
+        amp = st.exciter_amplitude.numpy()
+        exc = np.flatnonzero(amp != 0).astype(np.int32)
+        on_all, off_all = st.exciter_on.numpy(), st.exciter_off.numpy()
+        cells_buf = np.zeros(self.network.cell_count, np.int32)
+        cells_buf[:len(exc)] = exc
+        self.ctl.exciter_cells.assign(cells_buf)
+        self.ctl.exciter_count.assign(np.array([len(exc)], np.int32))
+        window = [int(on_all[exc].min()), int(off_all[exc].max())] if len(exc) else [FAR_FUTURE, FAR_FUTURE]
+        self.ctl.exciter_window.assign(np.array(window, np.int32))
         c = st.cells
         on = st.exciter_on.numpy()
         off = st.exciter_off.numpy()
