@@ -16,7 +16,7 @@ import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT, to_fixed
 from .noise import cell_noise_bits, trial_noise_key, unit_normal
-from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, push_active
+from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike
 
 wp.set_module_options({"enable_backward": False})
 
@@ -62,33 +62,17 @@ class Drive:
     cell_amplitude: wp.array(dtype=float)  # [N] nA of the exciter on each cell
     cell_on_step: wp.array(dtype=wp.int32)  # [N] first step the exciter is on
     cell_off_step: wp.array(dtype=wp.int32)  # [N] first step it is off again
+    exciter_window: wp.array(dtype=wp.int32)  # [2] first step any exciter is on, first step none is
     pull: int  # 1: each spike adds x_j - center[b] to its trial's force (Eq. 10)
 
 
 @wp.func
-def sensory_current(drive: Drive, x: wp.vec2, b: int, i: int, step: int, trial_step: int):
-    current = float(0.0)
-    if drive.amplitude != 0.0:
-        k = b
-        if drive.center_on_path != 0:
-            k = trial_step % drive.center.shape[0]
-        d = x - drive.center[k]
-        r2 = wp.dot(d, d)
-        if r2 < drive.cutoff2:
-            current = drive.amplitude * wp.exp(-r2 * drive.inv_two_sigma2)
-    if step >= drive.cell_on_step[i] and step < drive.cell_off_step[i]:
-        current += drive.cell_amplitude[i]
-    return current
-
-
-@wp.func
-def synaptic_current(p: NeuronParams, syn_sum: float, active_inputs: int):
-    """Eq. 3: i_syn = a_syn tanh(b_syn * #active inputs) * sum_j w_j i_j."""
-    if syn_sum == 0.0:
-        return 0.0
-    if p.supralinear != 0:
-        return p.gain_table[wp.min(active_inputs, p.gain_table.shape[0] - 1)] * syn_sum
-    return p.a_syn * syn_sum
+def bump_current(amplitude: float, inv_two_sigma2: float, cutoff2: float, d: wp.vec2):
+    """The Gaussian receptive field's drive at offset d from the bump's centre."""
+    r2 = wp.dot(d, d)
+    if r2 < cutoff2:
+        return amplitude * wp.exp(-r2 * inv_two_sigma2)
+    return 0.0
 
 
 @wp.func
@@ -116,102 +100,16 @@ def catch_up(p: NeuronParams, cells: CellState, c: int, k: int):
 
 
 @wp.func
-def stay_if_busy(act: ActiveSet, cells: CellState, c: int, step: int):
-    """In the lazy path, list the cell for the next step while it is refractory or has active
-    inputs; otherwise it leaves the active set until an input reaches it."""
-    if act.enabled != 0:
-        if cells.refractory[c] > 0 or cells.active_inputs[c] > 0:
-            # only this thread lists c during integration: no compare-and-swap needed
-            nxt = (step + 1) % 2
-            act.cells[nxt * act.capacity + wp.atomic_add(act.count, nxt, 1)] = c
-        else:
-            act.flag[c] = 0
-
-
-@wp.func
-def update_cell(
-    p: NeuronParams,
-    drive: Drive,
-    cells: CellState,
-    trials: Trials,
-    act: ActiveSet,
-    step: int,
-    c: int,
-    b: int,
-    i: int,
-    trial_step: int,
-    inhibition: float,
-    noise_key: wp.uint64,
-    cell_position: wp.array(dtype=wp.vec2),
-    log: SpikeLog,
-    health: wp.array(dtype=wp.int32),
-):
-    if act.enabled != 0:
-        last = cells.last_update[c]
-        if last < step - 1:
-            catch_up(p, cells, c, step - 1 - last)
-        cells.last_update[c] = step
-
-    current = float(0.0)
-    if p.synaptic != 0:
-        # Synaptic state: weights delivered during the previous step arrive now (one-step delay).
-        s = cells.syn_sum[c] * p.syn_decay + float(cells.syn_arrival[c]) * FIXED_TO_FLOAT
-        cells.syn_arrival[c] = wp.int64(0)
-        cells.syn_sum[c] = s
-        current = synaptic_current(p, s, cells.active_inputs[c])
-        # Traces of this cell's own spikes before this step. syn_trace is the current i_j its
-        # synapses carry now (a spike in step n is felt from step n + 1); stdp_trace is the
-        # exp(-lag / tau_stdp) sum that Eq. 7 integrates.
-        y = cells.syn_trace[c] * p.syn_decay
-        z = cells.stdp_trace[c]
-        if cells.last_spike_step[c] == step - 1:
-            y += 1.0
-            z += 1.0
-        cells.syn_trace[c] = y
-        cells.stdp_trace[c] = z * p.stdp_decay
-
-    x = cell_position[i]
-    current += sensory_current(drive, x, b, i, step, trial_step)
-    current -= inhibition  # Eq. 6
-    ca = cells.ca[c]
-    current -= ca  # adaptation, Eq. 1
-    if p.noise_std > 0.0:
-        current += p.noise_std * unit_normal(cell_noise_bits(noise_key, i), p.noise_generator)
-    if p.osc_amplitude != 0.0:
-        current += p.osc_amplitude * wp.sin(p.osc_omega * float(trial_step) * p.dt)
-
-    ca = ca * p.ca_decay  # Eq. 2
-    if cells.refractory[c] > 0:
-        cells.ca[c] = ca
-        cells.refractory[c] = cells.refractory[c] - 1
-        cells.u[c] = p.u_reset
-        stay_if_busy(act, cells, c, step)
-        return
-
-    # Eq. 1 integrated exactly over the step for the input held constant.
-    u_inf = p.u_rest + p.r_m * current
-    v = u_inf + (cells.u[c] - u_inf) * p.membrane_decay
-    if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
-        wp.atomic_max(health, 0, step + 1)  # the host stops the run and says where
-        v = p.u_reset
-    if v >= p.threshold:
-        v = p.u_reset
-        cells.refractory[c] = p.refractory_steps
-        ca = ca + p.ca_increment
-        cells.prev_spike_step[c] = cells.last_spike_step[c]
-        cells.last_spike_step[c] = step
-        if cells.spike_total[c] == 0:
-            cells.first_spike_step[c] = step
-        cells.spike_total[c] = cells.spike_total[c] + 1
-        append_spike(log, c, step)
-        wp.atomic_add(trials.spikes, b, 1)
-        if drive.pull != 0:
-            d = x - drive.center[b]  # Eq. 10
-            wp.atomic_add(trials.force, 2 * b, to_fixed(d[0]))
-            wp.atomic_add(trials.force, 2 * b + 1, to_fixed(d[1]))
-    cells.ca[c] = ca
-    cells.u[c] = v
-    stay_if_busy(act, cells, c, step)
+def trial_of(c: int, n: int, inv_n: wp.float64):
+    """Trial b of slot c = b n + i without an integer division: a float64 estimate, corrected."""
+    b = int(0)
+    if c >= n:
+        b = int(wp.float64(c) * inv_n)
+        if b * n > c:
+            b -= 1
+        elif (b + 1) * n <= c:
+            b += 1
+    return b
 
 
 @wp.kernel
@@ -227,34 +125,121 @@ def integrate_cells(
     health: wp.array(dtype=wp.int32),
     threads: int,
 ):
+    # The loop body is written out here rather than in a function: on the CPU a function call
+    # copies its struct arguments, which cost more than the update itself.
     tid = wp.tid()
     step = clock[0]
     n = cells.cell_count
-    if act.enabled == 0:
-        for b in range(trials.count):
-            if trials.done[b] == 0:
-                trial_step = trials.steps[b]
+    inv_n = wp.float64(1.0) / wp.float64(n)
+    lazy = act.enabled != 0
+    cur = step % 2
+    total = trials.count * n
+    if lazy:
+        total = act.count[cur]
+    nxt = (step + 1) % 2
+    exciters_on = step >= drive.exciter_window[0] and step < drive.exciter_window[1]
+    known_b = int(-1)
+    trial_step = int(0)
+    inhibition = float(0.0)
+    key = wp.uint64(0)
+    done = int(0)
+    for k in range(tid, total, threads):
+        c = k
+        if lazy:
+            c = act.cells[cur * act.capacity + k]
+        b = trial_of(c, n, inv_n)
+        if b != known_b:
+            known_b = b
+            done = trials.done[b]
+            trial_step = trials.steps[b]
+            inhibition = trials.inhibition_current[b]
+            if p.noise_std > 0.0:
                 key = trial_noise_key(p.seed, trials.key[b], trial_step)
-                inhibition = trials.inhibition_current[b]
-                for i in range(tid, n, threads):
-                    update_cell(p, drive, cells, trials, act, step, b * n + i, b, i, trial_step, inhibition, key,
-                                cell_position, log, health)
-    else:
-        base = (step % 2) * act.capacity
-        for k in range(tid, act.count[step % 2], threads):
-            c = act.cells[base + k]
-            b = int(0)
-            i = c
-            if c >= n:  # an integer division only in batches
-                b = c // n
-                i = c - b * n
-            if trials.done[b] == 0:
-                trial_step = trials.steps[b]
-                key = wp.uint64(0)
-                if p.noise_std > 0.0:
-                    key = trial_noise_key(p.seed, trials.key[b], trial_step)
-                update_cell(p, drive, cells, trials, act, step, c, b, i, trial_step, trials.inhibition_current[b],
-                            key, cell_position, log, health)
+        if done != 0:
+            continue
+        i = c - b * n
+        if lazy:
+            last = cells.last_update[c]
+            if last < step - 1:
+                catch_up(p, cells, c, step - 1 - last)
+            cells.last_update[c] = step
+
+        current = float(0.0)
+        if p.synaptic != 0:
+            # Synaptic state: weights delivered during the previous step arrive now (one-step delay).
+            s = cells.syn_sum[c] * p.syn_decay + float(cells.syn_arrival[c]) * FIXED_TO_FLOAT
+            cells.syn_arrival[c] = wp.int64(0)
+            cells.syn_sum[c] = s
+            if s != 0.0:  # Eq. 3: a_syn tanh(b_syn #active inputs) sum_j w_j i_j
+                if p.supralinear != 0:
+                    current = p.gain_table[wp.min(cells.active_inputs[c], p.gain_table.shape[0] - 1)] * s
+                else:
+                    current = p.a_syn * s
+            # Traces of this cell's own spikes before this step. syn_trace is the current i_j its
+            # synapses carry now (a spike in step n is felt from step n + 1); stdp_trace is the
+            # exp(-lag / tau_stdp) sum that Eq. 7 integrates.
+            y = cells.syn_trace[c] * p.syn_decay
+            z = cells.stdp_trace[c]
+            if cells.last_spike_step[c] == step - 1:
+                y += 1.0
+                z += 1.0
+            cells.syn_trace[c] = y
+            cells.stdp_trace[c] = z * p.stdp_decay
+
+        if drive.amplitude != 0.0:
+            j = b
+            if drive.center_on_path != 0:
+                j = trial_step % drive.center.shape[0]
+            current += bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2,
+                                    cell_position[i] - drive.center[j])
+        if exciters_on:
+            if step >= drive.cell_on_step[i] and step < drive.cell_off_step[i]:
+                current += drive.cell_amplitude[i]
+        current -= inhibition  # Eq. 6
+        ca = cells.ca[c]
+        current -= ca  # adaptation, Eq. 1
+        if p.noise_std > 0.0:
+            current += p.noise_std * unit_normal(cell_noise_bits(key, i), p.noise_generator)
+        if p.osc_amplitude != 0.0:
+            current += p.osc_amplitude * wp.sin(p.osc_omega * float(trial_step) * p.dt)
+        ca = ca * p.ca_decay  # Eq. 2
+
+        refractory = cells.refractory[c]
+        v = p.u_reset
+        if refractory > 0:
+            refractory -= 1
+        else:
+            # Eq. 1 integrated exactly over the step for the input held constant.
+            u_inf = p.u_rest + p.r_m * current
+            v = u_inf + (cells.u[c] - u_inf) * p.membrane_decay
+            if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
+                wp.atomic_max(health, 0, step + 1)  # the host stops the run and says where
+                v = p.u_reset
+            if v >= p.threshold:
+                v = p.u_reset
+                refractory = p.refractory_steps
+                ca = ca + p.ca_increment
+                cells.prev_spike_step[c] = cells.last_spike_step[c]
+                cells.last_spike_step[c] = step
+                if cells.spike_total[c] == 0:
+                    cells.first_spike_step[c] = step
+                cells.spike_total[c] = cells.spike_total[c] + 1
+                append_spike(log, c, step)
+                wp.atomic_add(trials.spikes, b, 1)
+                if drive.pull != 0:
+                    d = cell_position[i] - drive.center[b]  # Eq. 10
+                    wp.atomic_add(trials.force, 2 * b, to_fixed(d[0]))
+                    wp.atomic_add(trials.force, 2 * b + 1, to_fixed(d[1]))
+        cells.refractory[c] = refractory
+        cells.ca[c] = ca
+        cells.u[c] = v
+        if lazy:
+            # listed for the next step while refractory or with an active input; only this
+            # thread lists c during integration, so no compare-and-swap is needed
+            if refractory > 0 or cells.active_inputs[c] > 0:
+                act.cells[nxt * act.capacity + wp.atomic_add(act.count, nxt, 1)] = c
+            else:
+                act.flag[c] = 0
 
 
 @wp.kernel

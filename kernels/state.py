@@ -106,16 +106,3 @@ def push_active(act: ActiveSet, c: int, step: int):
             nxt = (step + 1) % 2
             k = wp.atomic_add(act.count, nxt, 1)
             act.cells[nxt * act.capacity + k] = c
-
-
-@wp.func
-def trace_now(act: ActiveSet, trace: wp.array(dtype=float), last_update: wp.array(dtype=wp.int32), c: int,
-              step: int, decay: float):
-    """A spike trace of slot c at `step`, decayed from its last update if the cell is quiet
-    (lazy path only; in the dense path every cell is up to date)."""
-    x = trace[c]
-    if act.enabled != 0 and x != 0.0:
-        k = step - last_update[c]
-        if k > 0:
-            x = x * wp.pow(decay, float(k))
-    return x

@@ -30,12 +30,12 @@ class StdpParams:
 
 
 @wp.func
-def on_pre_spike(p: StdpParams, w: float, z_post: float):
+def on_pre_spike(polarity: float, amplitude_anticausal: float, w_min: float, w: float, z_post: float):
     """Eq. 7-8 for a presynaptic spike: the anti-causal branch, post spikes strictly earlier."""
-    return wp.max(w - p.polarity * p.amplitude_anticausal * z_post, p.w_min)
+    return wp.max(w - polarity * amplitude_anticausal * z_post, w_min)
 
 
 @wp.func
-def on_post_spike(p: StdpParams, w: float, z_pre: float):
+def on_post_spike(polarity: float, amplitude_causal: float, w_min: float, w: float, z_pre: float):
     """Eq. 7-8 for a postsynaptic spike: the causal branch, pre spikes earlier or in this step."""
-    return wp.max(w + p.polarity * p.amplitude_causal * z_pre, p.w_min)
+    return wp.max(w + polarity * amplitude_causal * z_pre, w_min)

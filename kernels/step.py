@@ -45,7 +45,7 @@ def list_exciters(ctl: Control, drive: Drive, act: ActiveSet, step: int):
 
 
 @wp.func
-def stop_condition(ctl: Control, trials: Trials, step: int):
+def stop_condition(ctl: Control, trials: Trials, step: int, trial_step: int):
     nxt = step + 1
     done = nxt >= ctl.stop_at[0]
     if ctl.wait_quiet != 0:
@@ -53,7 +53,7 @@ def stop_condition(ctl: Control, trials: Trials, step: int):
         if nxt > ctl.last_exciter and nxt - quiet_since > ctl.quiet_steps:
             done = True
     if ctl.wait_trials != 0:
-        prev = (step + 1) % 2  # trials that finished last step; none writes there now
+        prev = (trial_step + 1) % 2  # trials that finished last step; none writes there now
         total = ctl.finished_total[0] + ctl.finished[prev]
         ctl.finished_total[0] = total
         ctl.finished[prev] = 0
@@ -74,20 +74,22 @@ def end_step(
     act: ActiveSet,
     ctl: Control,
 ):
+    # Only thread 0 reads or advances the global clock. The trials of a batch start together and
+    # count every step (finished or not), so their step counts agree and give the parity.
     b = wp.tid()
-    step = clock[0]
+    trial_step = trials.steps[b]
     if trials.done[b] == 0:
         update_inhibition(inh, trials, b, trials.spikes[b])
-        trial_step = trials.steps[b]
         if agent.enabled != 0:
             if move_agent(agent, space, trials, b, trial_step):
                 trials.done[b] = 1
-                wp.atomic_add(ctl.finished, step % 2, 1)
-        trials.steps[b] = trial_step + 1
+                wp.atomic_add(ctl.finished, trial_step % 2, 1)
+    trials.steps[b] = trial_step + 1
     trials.spikes[b] = 0
     if b != 0:
         return
 
+    step = clock[0]
     head = log.head[0]
     if head > log.step_start[step % log.ring_steps]:
         ctl.last_activity[0] = step
@@ -98,7 +100,7 @@ def end_step(
     if act.enabled != 0:
         act.count[step % 2] = 0
         list_exciters(ctl, drive, act, step)
-    if stop_condition(ctl, trials, step):
+    if stop_condition(ctl, trials, step, trial_step):
         ctl.done[0] = 1
         ctl.running[0] = 0
     left = ctl.block_left[0] - 1

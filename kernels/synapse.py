@@ -15,7 +15,7 @@ spike, which is i_j above exp(-T_active / tau_syn) of one jump.
 import warp as wp
 
 from .fixed_point import to_fixed
-from .state import ActiveSet, CellState, SpikeLog, event_cell, push_active, step_event_range, trace_now
+from .state import ActiveSet, CellState, SpikeLog, event_cell, step_event_range
 from .stdp import StdpParams, on_post_spike, on_pre_spike
 
 wp.set_module_options({"enable_backward": False})
@@ -50,64 +50,14 @@ def trial_base(c: int, n: int):
 
 
 @wp.func
-def deliver(syn: Synapses, cells: CellState, act: ActiveSet, sp: StdpParams, tr: Transmission,
-            step: int, c: int, slot: int):
-    n = cells.cell_count
-    base = trial_base(c, n)
-    i = c - base
-    start = syn.out_start[i]
-    if slot >= syn.out_start[i + 1] - start:
-        return
-    s = syn.out_synapse[start + slot]
-    post = base + s // syn.inputs_per_cell
-    w0 = syn.w[s]
-    arrival = to_fixed(w0)
-    if step - cells.prev_spike_step[c] > tr.active_steps:
-        wp.atomic_add(cells.active_inputs, post, 1)
-    if tr.plastic != 0:
-        y_pre = cells.syn_trace[c] * sp.syn_decay + 1.0  # i_j next step, this spike included
-        w1 = on_pre_spike(sp, w0, trace_now(act, cells.stdp_trace, cells.last_update, post, step, sp.stdp_decay))
-        arrival += to_fixed((w1 - w0) * y_pre)
-        if cells.last_spike_step[post] == step:
-            w2 = on_post_spike(sp, w1, cells.stdp_trace[c] + 1.0)
-            arrival += to_fixed((w2 - w1) * y_pre)
-            w1 = w2
-        syn.w[s] = w1
-    wp.atomic_add(cells.syn_arrival, post, arrival)
-    push_active(act, post, step)
-
-
-@wp.func
-def learn_on_post(syn: Synapses, cells: CellState, act: ActiveSet, sp: StdpParams, step: int, c: int, r: int):
-    n = cells.cell_count
-    base = trial_base(c, n)
-    s = (c - base) * syn.inputs_per_cell + r
-    pre = syn.pre[s]
-    if pre < 0:
-        return
-    pc = base + pre
-    if cells.last_spike_step[pc] == step:
-        return  # the presynaptic spike's thread applies both rules
-    w0 = syn.w[s]
-    w1 = on_post_spike(sp, w0, trace_now(act, cells.stdp_trace, cells.last_update, pc, step, sp.stdp_decay))
-    syn.w[s] = w1
-    y_next = trace_now(act, cells.syn_trace, cells.last_update, pc, step, sp.syn_decay) * sp.syn_decay
-    if y_next > 0.0:
-        wp.atomic_add(cells.syn_arrival, c, to_fixed((w1 - w0) * y_next))
-
-
-@wp.func
-def expire(syn: Synapses, cells: CellState, old: int, c: int, slot: int):
-    if cells.last_spike_step[c] != old:
-        return  # a newer spike keeps the input active
-    n = cells.cell_count
-    base = trial_base(c, n)
-    i = c - base
-    start = syn.out_start[i]
-    if slot >= syn.out_start[i + 1] - start:
-        return
-    post = base + syn.out_synapse[start + slot] // syn.inputs_per_cell
-    wp.atomic_add(cells.active_inputs, post, -1)
+def decayed(x: float, last_update: int, step: int, decay: float, lazy: int):
+    """A spike trace at `step`, decayed from its last update if the cell is quiet (lazy path
+    only; in the dense path every cell is up to date)."""
+    if lazy != 0 and x != 0.0:
+        k = step - last_update
+        if k > 0:
+            return x * wp.pow(decay, float(k))
+    return x
 
 
 @wp.kernel
@@ -120,53 +70,79 @@ def propagate_spikes(
     sp: StdpParams,
     tr: Transmission,
     threads: int,
+    lanes: int,
 ):
+    """`lanes` threads share each spike, one synapse each; groups of lanes stride over the
+    spikes. On the CPU a single thread (one lane) walks them all. The bodies are written out
+    here: on the CPU a function call copies its struct arguments."""
     tid = wp.tid()
+    lane = tid % lanes
+    group = tid / lanes
+    groups = threads / lanes
     step = clock[0]
-    first, count = step_event_range(log, step, step)
-    d = syn.max_out_degree
+    n = cells.cell_count
     m = syn.inputs_per_cell
-    n_out = count * d
-    n_in = int(0)
-    if tr.plastic != 0:
-        n_in = count * m
-    old = step - tr.active_steps
-    first_old = wp.int64(0)
-    count_old = int(0)
-    if old >= tr.deliver_since:
-        first_old, count_old = step_event_range(log, old, step)
-    if threads == 1:
-        # one CPU thread: walk each spike's synapses directly (no index arithmetic per item)
-        for k in range(count):
-            c = event_cell(log, first + wp.int64(k))
-            base = trial_base(c, cells.cell_count)
-            degree = syn.out_start[c - base + 1] - syn.out_start[c - base]
-            for slot in range(degree):
-                deliver(syn, cells, act, sp, tr, step, c, slot)
+    lazy = act.enabled
+    first, count = step_event_range(log, step, step)
+    for k in range(group, count, groups):
+        c = event_cell(log, first + wp.int64(k))
+        base = trial_base(c, n)
+        start = syn.out_start[c - base]
+        degree = syn.out_start[c - base + 1] - start
+        newly_active = step - cells.prev_spike_step[c] > tr.active_steps
+        y_pre = cells.syn_trace[c] * sp.syn_decay + 1.0  # i_j next step, this spike included
+        z_pre = cells.stdp_trace[c] + 1.0
+        for slot in range(lane, degree, lanes):
+            # delivery (Eq. 3) and the presynaptic rule, plus the postsynaptic one when the target
+            # fired in the same step: this thread then owns the synapse and applies both in order
+            s = syn.out_synapse[start + slot]
+            post = base + s / m
+            w0 = syn.w[s]
+            arrival = to_fixed(w0)
+            if newly_active:
+                wp.atomic_add(cells.active_inputs, post, 1)
             if tr.plastic != 0:
-                for r in range(m):
-                    learn_on_post(syn, cells, act, sp, step, c, r)
-        for k in range(count_old):
+                z_post = decayed(cells.stdp_trace[post], cells.last_update[post], step, sp.stdp_decay, lazy)
+                w1 = on_pre_spike(sp.polarity, sp.amplitude_anticausal, sp.w_min, w0, z_post)
+                arrival += to_fixed((w1 - w0) * y_pre)
+                if cells.last_spike_step[post] == step:
+                    w2 = on_post_spike(sp.polarity, sp.amplitude_causal, sp.w_min, w1, z_pre)
+                    arrival += to_fixed((w2 - w1) * y_pre)
+                    w1 = w2
+                syn.w[s] = w1
+            wp.atomic_add(cells.syn_arrival, post, arrival)
+            if lazy != 0:
+                if wp.atomic_cas(act.flag, post, 0, 1) == 0:
+                    nxt = (step + 1) % 2
+                    act.cells[nxt * act.capacity + wp.atomic_add(act.count, nxt, 1)] = post
+        if tr.plastic != 0:
+            for r in range(lane, m, lanes):
+                # the postsynaptic rule on c's inputs whose presynaptic cell did not fire now
+                s = (c - base) * m + r
+                pre = syn.pre[s]
+                if pre >= 0:
+                    pc = base + pre
+                    if cells.last_spike_step[pc] != step:
+                        last = cells.last_update[pc]
+                        w0 = syn.w[s]
+                        w1 = on_post_spike(sp.polarity, sp.amplitude_causal, sp.w_min, w0,
+                                           decayed(cells.stdp_trace[pc], last, step, sp.stdp_decay, lazy))
+                        syn.w[s] = w1
+                        y_next = decayed(cells.syn_trace[pc], last, step, sp.syn_decay, lazy) * sp.syn_decay
+                        if y_next > 0.0:
+                            wp.atomic_add(cells.syn_arrival, c, to_fixed((w1 - w0) * y_next))
+    old = step - tr.active_steps
+    if old >= tr.deliver_since:
+        # inputs whose active window closes now, unless a newer spike keeps them active
+        first_old, count_old = step_event_range(log, old, step)
+        for k in range(group, count_old, groups):
             c = event_cell(log, first_old + wp.int64(k))
             if cells.last_spike_step[c] == old:
-                base = trial_base(c, cells.cell_count)
-                degree = syn.out_start[c - base + 1] - syn.out_start[c - base]
-                for slot in range(degree):
-                    expire(syn, cells, old, c, slot)
-        return
-    total = n_out + n_in + count_old * d
-    for e in range(tid, total, threads):
-        if e < n_out:
-            k = e // d
-            deliver(syn, cells, act, sp, tr, step, event_cell(log, first + wp.int64(k)), e - k * d)
-        elif e < n_out + n_in:
-            f = e - n_out
-            k = f // m
-            learn_on_post(syn, cells, act, sp, step, event_cell(log, first + wp.int64(k)), f - k * m)
-        else:
-            f = e - n_out - n_in
-            k = f // d
-            expire(syn, cells, old, event_cell(log, first_old + wp.int64(k)), f - k * d)
+                base = trial_base(c, n)
+                start = syn.out_start[c - base]
+                degree = syn.out_start[c - base + 1] - start
+                for slot in range(lane, degree, lanes):
+                    wp.atomic_add(cells.active_inputs, base + syn.out_synapse[start + slot] / m, -1)
 
 
 @wp.kernel

@@ -14,17 +14,19 @@ from wavewarp.params import ModelParameters
 from wavewarp.sheet import Sheet
 from wavewarp.wave import run_wave
 
+from conftest import DEVICES
+
 ARENA = Arena.from_lists([[[0, 0], [1, 0], [1, 0.3], [0.3, 0.3], [0.3, 0.8], [0, 0.8]]])
 TARGET = np.array([[0.15, 0.7]])
 STARTS = np.array([[0.9, 0.15], [0.6, 0.2], [0.15, 0.2]])
 
 
-@pytest.fixture(scope="module")
-def navigator():
+@pytest.fixture(scope="module", params=DEVICES)
+def navigator(request):
     params = ModelParameters().replace(cells={"cell_count": 400}, navigate={"time_limit": 1200.0})
     assert params.navigate.noise
     cells = place_cells(ARENA, params.cells, np.random.default_rng(4))
-    sheet = Sheet(cells.positions, params, "cpu", 4, cells.spacing)
+    sheet = Sheet(cells.positions, params, request.param, 4, cells.spacing)
     pre = knn_connectivity(ARENA, cells, params.synapse.inputs_per_cell).pre
     sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
     run_wave(sheet, cells, TARGET, params)

@@ -1,5 +1,5 @@
 """Captured blocks of steps (a `wp.capture_while` replay, the default) give exactly the results
-of eager stepping, launch by launch: here both run on the CPU."""
+of eager stepping, launch by launch, on each device."""
 
 import numpy as np
 import pytest
@@ -13,26 +13,28 @@ from wavewarp.params import ModelParameters
 from wavewarp.sheet import Sheet
 from wavewarp.wave import run_wave
 
+from conftest import DEVICES
+
 ARENA = Arena.from_lists([[[0, 0], [1, 0], [1, 0.3], [0.3, 0.3], [0.3, 0.8], [0, 0.8]]])
 TARGET = np.array([[0.15, 0.7]])
 
 
-def build(graph: bool, params: ModelParameters, arena=ARENA):
+def build(graph: bool, params: ModelParameters, arena=ARENA, device="cpu"):
     init_warp()
     cells = place_cells(arena, params.cells, np.random.default_rng(4))
-    sheet = Sheet(cells.positions, params, "cpu", 4, cells.spacing)
+    sheet = Sheet(cells.positions, params, device, 4, cells.spacing)
     sheet.graph_mode = graph
     pre = knn_connectivity(arena, cells, params.synapse.inputs_per_cell).pre
     sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
     return cells, sheet
 
 
-@pytest.fixture(scope="module")
-def both():
+@pytest.fixture(scope="module", params=DEVICES)
+def both(request):
     params = ModelParameters().replace(cells={"cell_count": 400}, navigate={"time_limit": 1500.0})
     out = {}
     for graph in (False, True):
-        cells, sheet = build(graph, params)
+        cells, sheet = build(graph, params, device=request.param)
         wave = run_wave(sheet, cells, TARGET, params, block=37)  # blocks that end mid-wave
         nav = Navigator(sheet, ARENA, cells, TARGET, params)
         trials = nav.run_batch(np.array([[0.9, 0.15], [0.5, 0.2]]))
@@ -57,14 +59,14 @@ def test_same_trials(both):
         assert a.time_ms == b.time_ms
 
 
-def test_a_step_with_thousands_of_spikes():
+def test_a_step_with_thousands_of_spikes(device):
     """Every cell of a 3000-cell sheet is excited in the same step: the event kernels read the
     count on the device and loop over it, so no per-step capacity exists to exceed (the former
     graph mode stopped at 1024 spikes a step)."""
     params = ModelParameters().replace(cells={"cell_count": 3000}, wave={"exciter_radius": 100.0})
     results = {}
     for graph in (False, True):
-        cells, sheet = build(graph, params, Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]]))
+        cells, sheet = build(graph, params, Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]]), device)
         res = run_wave(sheet, cells, np.array([[0.5, 0.5]]), params)
         results[graph] = res, cells
     (eager, cells), (graph, _) = results[False], results[True]

@@ -15,12 +15,14 @@ from wavewarp.scenario import load_scenario
 from wavewarp.sheet import Sheet
 from wavewarp.wave import run_wave
 
+from conftest import DEVICES
 
-def _wave(name: str, lazy: bool):
+
+def _wave(name: str, lazy: bool, device: str):
     sc = load_scenario(name)
     params = sc.params.replace(wave={"lazy": lazy, "noise": False})
     cells = place_cells(sc.arena, params.cells, np.random.default_rng(sc.seed))
-    sheet = Sheet(cells.positions, params, "cpu", sc.seed, cells.spacing)
+    sheet = Sheet(cells.positions, params, device, sc.seed, cells.spacing)
     pre = knn_connectivity(sc.arena, cells, params.synapse.inputs_per_cell).pre
     sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
     res = run_wave(sheet, cells, sc.target_positions, params)
@@ -28,8 +30,13 @@ def _wave(name: str, lazy: bool):
 
 
 @pytest.fixture(scope="module", params=["t-maze", "three-targets"])
-def both(request):
-    return {lazy: _wave(request.param, lazy) for lazy in (False, True)}
+def name(request):
+    return request.param
+
+
+@pytest.fixture(scope="module", params=DEVICES)
+def both(request, name):
+    return {lazy: _wave(name, lazy, request.param) for lazy in (False, True)}
 
 
 def test_the_lazy_path_ran_and_the_dense_did_not(both):

@@ -88,16 +88,22 @@ def peak_device_mb(device: str) -> float | None:
         return None
 
 
-def bench_size(n: int, device: str, navigate: bool = True) -> tuple[BenchRow, dict]:
+def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3) -> tuple[BenchRow, dict]:
+    """One size: the build once, the best of `repeats` waves (each from the explored weights),
+    then one batch of navigation trials."""
     t0 = time.perf_counter()
     arena, cells, sheet, params, pre = build_sheet(n, device)
     wp.synchronize_device(device)
     build_s = time.perf_counter() - t0
-    wp.synchronize_device(device)
-    t1 = time.perf_counter()
-    res = run_wave(sheet, cells, TARGET, params, keep_weights=False, block=1 << 20)
-    wp.synchronize_device(device)
-    wave_s = time.perf_counter() - t1
+    explored = sheet.weights()
+    wave_s = math.inf
+    for _ in range(repeats):
+        sheet.set_weights(explored)
+        wp.synchronize_device(device)
+        t1 = time.perf_counter()
+        res = run_wave(sheet, cells, TARGET, params, keep_weights=False, block=1 << 20)
+        wp.synchronize_device(device)
+        wave_s = min(wave_s, time.perf_counter() - t1)
     degree = np.bincount(pre[pre >= 0], minlength=cells.count)
     events = float(np.sum(res.spike_total * degree))
     nav_s, nav_steps, trials = 0.0, 0, 0
@@ -164,10 +170,11 @@ def fitted_exponent(rows: list[BenchRow], low: int = 0, high: int = 1 << 62) -> 
 
 
 def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: bool = False,
-              json_path: str | None = None, echo=print) -> list[BenchRow]:
+              json_path: str | None = None, echo=print, on_row=None) -> list[BenchRow]:
+    """Bench every size; `on_row(row, sheet_data)` sees each size's network (for other baselines)."""
     init_warp()
     device = resolve_device(device)
-    bench_size(min(sizes), device, navigate)  # compile and warm up
+    bench_size(min(sizes), device, navigate, repeats=1)  # compile and warm up
     base = load_baselines() if baselines else None
     rows = []
     echo(f"{'device':<8} {'cells':>9} {'steps':>6} {'wave s':>8} {'us/step':>8} {'fired':>6} {'nav s':>7} "
@@ -179,6 +186,8 @@ def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: b
             row.brian2_cpp_wave_s, row.brian2_cpp_compile_s = base.brian2_wave_seconds(data, "cpp_standalone")
             row.brian2_cython_wave_s, _ = base.brian2_wave_seconds(data, "cython")
         rows.append(row)
+        if on_row is not None:
+            on_row(row, data)
 
         def fmt(x):
             return f"{x:.3f}" if x is not None else "-"

@@ -91,7 +91,7 @@ def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, devi
 
 
 def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude, exciter_on, exciter_off,
-                 pull: bool) -> K.Drive:
+                 exciter_window, pull: bool) -> K.Drive:
     d = K.Drive()
     d.center = center
     d.center_on_path = 1 if phase.bump_on_path else 0
@@ -102,6 +102,7 @@ def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude
     d.cell_amplitude = exciter_amplitude
     d.cell_on_step = exciter_on
     d.cell_off_step = exciter_off
+    d.exciter_window = exciter_window
     d.pull = 1 if pull else 0
     return d
 

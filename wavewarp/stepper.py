@@ -42,6 +42,8 @@ from .state import SheetState
 
 FAR_FUTURE = (1 << 31) - 1
 CUDA_EVENT_THREADS = 1 << 16
+CUDA_LANES = 32
+"""Threads that share one spike's synapses on CUDA (a warp)."""
 """Threads of a grid-stride launch over a step's events or active cells on CUDA (one on the CPU,
 where a launch is a serial loop anyway)."""
 
@@ -140,8 +142,10 @@ class Stepper:
         slots = st.slot_count
         event_threads = CUDA_EVENT_THREADS if cuda else 1
         drive = drive_params(phase, net.spacing, center if center is not None else self._no_center,
-                             st.exciter_amplitude, st.exciter_on, st.exciter_off, pull=agent is not None)
+                             st.exciter_amplitude, st.exciter_on, st.exciter_off, self.ctl.exciter_window,
+                             pull=agent is not None)
         ctl = self.ctl
+        self._list_exciters()
         if self.lazy:
             self._seed_active_set()
         d = self.device
@@ -159,7 +163,8 @@ class Stepper:
             launches.append(wp.launch(
                 K.propagate_spikes, dim=event_threads,
                 inputs=[st.clock, st.log, syn, st.cells, st.active, sp,
-                        transmission_params(p, phase, self._deliver_since), event_threads],
+                        transmission_params(p, phase, self._deliver_since), event_threads,
+                        CUDA_LANES if cuda else 1],
                 device=d, record_cmd=True))
             if p.stdp.decay != 0.0:
                 launches.append(wp.launch(K.decay_weights, dim=net.cell_count * net.inputs_per_cell,
@@ -185,14 +190,16 @@ class Stepper:
         self._set_stop(None, StopRule())
 
     def exciters_changed(self) -> None:
-        """The host set new exciters: in the lazy path, list the cells they drive."""
+        """The host set new exciters: note when they are on, and in the lazy path list the cells
+        they drive."""
+        self._list_exciters()
         if self.lazy:
             self._seed_active_set()
 
-    def _seed_active_set(self) -> None:
-        """List the slots that are not quiet now for the next lazy step, and the exciter cells
-        that `end_step` lists while they are on."""
-        st, step = self.state, self.step_index
+    def _list_exciters(self) -> None:
+        """The exciter cells, which `end_step` lists in the active set while they are on, and the
+        window of steps in which any is on."""
+        st = self.state
         amp = st.exciter_amplitude.numpy()
         exc = np.flatnonzero(amp != 0).astype(np.int32)
         on_all, off_all = st.exciter_on.numpy(), st.exciter_off.numpy()
@@ -202,6 +209,10 @@ class Stepper:
         self.ctl.exciter_count.assign(np.array([len(exc)], np.int32))
         window = [int(on_all[exc].min()), int(off_all[exc].max())] if len(exc) else [FAR_FUTURE, FAR_FUTURE]
         self.ctl.exciter_window.assign(np.array(window, np.int32))
+
+    def _seed_active_set(self) -> None:
+        """List the slots that are not quiet now, for the next lazy step."""
+        st, step = self.state, self.step_index
         c = st.cells
         on = st.exciter_on.numpy()
         off = st.exciter_off.numpy()
