@@ -47,12 +47,12 @@ def time_wave(side: int, device: str) -> dict:
     pos, pre = lattice(side)
     cells = PlaceCells(pos, 1.0)
     sheet = Sheet(pos, params, device, 1, 1.0)
-    sheet.step_capacity = max(1024, 8 * side)
     sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
     wp.synchronize_device(device)
     t = time.perf_counter()
     s0 = sheet.step_index
-    res = run_wave(sheet, cells, np.array([[0.0, 0.0]]), params)
+    res = run_wave(sheet, cells, np.array([[0.0, 0.0]]), params.replace(wave={"max_duration": 10.0 * side}),
+                   keep_weights=False, block=1 << 20)
     wp.synchronize_device(device)
     took = time.perf_counter() - t
     steps = sheet.step_index - s0

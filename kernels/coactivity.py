@@ -54,8 +54,11 @@ def accumulate_coactivity(
     step_ms: float,
     tau_ms: float,
     since: int,
+    live: wp.array(dtype=wp.int32),
     threads: int,
 ):
+    if live[0] == 0:
+        return  # the run ended earlier in this captured block
     tid = wp.tid()
     step = clock[0]
     first, count = step_event_range(log, step, step)

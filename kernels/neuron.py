@@ -16,7 +16,7 @@ import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT, to_fixed
 from .noise import cell_noise_bits, trial_noise_key, unit_normal
-from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike
+from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, list_slot
 
 wp.set_module_options({"enable_backward": False})
 
@@ -123,30 +123,47 @@ def integrate_cells(
     cell_position: wp.array(dtype=wp.vec2),
     log: SpikeLog,
     health: wp.array(dtype=wp.int32),
+    running: wp.array(dtype=wp.int32),
+    live: wp.array(dtype=wp.int32),
     threads: int,
 ):
     # The loop body is written out here rather than in a function: on the CPU a function call
     # copies its struct arguments, which cost more than the update itself.
+    # `running` is the block's loop condition; the rest of this step reads `live`, its copy, since
+    # end_step clears `running` while its own threads still run
     tid = wp.tid()
+    if running[0] == 0:
+        if tid == 0:
+            live[0] = 0
+        return  # the run ended earlier in this captured block
+    if tid == 0:
+        live[0] = 1
     step = clock[0]
     n = cells.cell_count
     inv_n = wp.float64(1.0) / wp.float64(n)
     lazy = act.enabled != 0
     cur = step % 2
-    total = trials.count * n
-    if lazy:
-        total = act.count[cur]
     nxt = (step + 1) % 2
+    first_k = tid
+    stride = threads
+    total = trials.count * n
+    offset = int(0)
+    if lazy:  # each thread serves one sub-list (threads is a multiple of act.lists)
+        r = cur * act.lists + (tid & (act.lists - 1))
+        first_k = tid / act.lists
+        stride = threads / act.lists
+        total = act.count[r]
+        offset = r * act.sub_capacity
     exciters_on = step >= drive.exciter_window[0] and step < drive.exciter_window[1]
     known_b = int(-1)
     trial_step = int(0)
     inhibition = float(0.0)
     key = wp.uint64(0)
     done = int(0)
-    for k in range(tid, total, threads):
+    for k in range(first_k, total, stride):
         c = k
         if lazy:
-            c = act.cells[cur * act.capacity + k]
+            c = act.cells[offset + k]
         b = trial_of(c, n, inv_n)
         if b != known_b:
             known_b = b
@@ -237,7 +254,7 @@ def integrate_cells(
             # listed for the next step while refractory or with an active input; only this
             # thread lists c during integration, so no compare-and-swap is needed
             if refractory > 0 or cells.active_inputs[c] > 0:
-                act.cells[nxt * act.capacity + wp.atomic_add(act.count, nxt, 1)] = c
+                list_slot(act, c, nxt)
             else:
                 act.flag[c] = 0
 

@@ -65,14 +65,18 @@ class SpikeLog:
 class ActiveSet:
     """Cell slots to integrate next step, when a phase lets quiet cells be updated lazily.
 
-    Two lists by step parity: kernels of step n read list n % 2 and push into list (n + 1) % 2.
-    `flag[c]` is 1 while c is in the next list, so a cell is pushed once."""
+    Kernels of step n read the lists of parity n % 2 and push into those of parity (n + 1) % 2.
+    Each parity has `lists` sub-lists (a power of two); slot c always goes to sub-list
+    c % lists, so each holds at most `sub_capacity` slots and pushes spread over `lists`
+    counters instead of contending for one. `flag[c]` is 1 while c is listed for the next step,
+    so a cell is pushed once."""
 
     enabled: int
-    cells: wp.array(dtype=wp.int32)  # [2 * capacity]
-    count: wp.array(dtype=wp.int32)  # [2]
+    lists: int
+    sub_capacity: int  # ceil(B * N / lists)
+    cells: wp.array(dtype=wp.int32)  # [2 * lists * sub_capacity]
+    count: wp.array(dtype=wp.int32)  # [2 * lists]
     flag: wp.array(dtype=wp.int32)  # [B * N]
-    capacity: int
 
 
 @wp.func
@@ -99,10 +103,15 @@ def event_cell(log: SpikeLog, event: wp.int64):
 
 
 @wp.func
+def list_slot(act: ActiveSet, c: int, parity: int):
+    """Append slot c to its sub-list of `parity` (the caller makes sure it is not listed yet)."""
+    r = parity * act.lists + (c & (act.lists - 1))
+    act.cells[r * act.sub_capacity + wp.atomic_add(act.count, r, 1)] = c
+
+
+@wp.func
 def push_active(act: ActiveSet, c: int, step: int):
     """Integrate slot c next step (a no-op when it is already listed or the set is off)."""
     if act.enabled != 0:
         if wp.atomic_cas(act.flag, c, 0, 1) == 0:
-            nxt = (step + 1) % 2
-            k = wp.atomic_add(act.count, nxt, 1)
-            act.cells[nxt * act.capacity + k] = c
+            list_slot(act, c, (step + 1) % 2)

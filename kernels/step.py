@@ -19,6 +19,7 @@ wp.set_module_options({"enable_backward": False})
 @wp.struct
 class Control:
     running: wp.array(dtype=wp.int32)  # [1] loop condition: 1 while the block goes on
+    live: wp.array(dtype=wp.int32)  # [1] running as the current step began (integrate_cells sets it)
     done: wp.array(dtype=wp.int32)  # [1] 1 once the phase's stop condition held
     block_left: wp.array(dtype=wp.int32)  # [1] steps left in the host's block
     stop_at: wp.array(dtype=wp.int32)  # [1] the run ends before this step in any case
@@ -76,6 +77,8 @@ def end_step(
 ):
     # Only thread 0 reads or advances the global clock. The trials of a batch start together and
     # count every step (finished or not), so their step counts agree and give the parity.
+    if ctl.live[0] == 0:
+        return  # the run ended earlier in this captured block
     b = wp.tid()
     trial_step = trials.steps[b]
     if trials.done[b] == 0:
@@ -98,7 +101,8 @@ def end_step(
         log.overflow[0] = 1
     log.step_start[(step + 1) % log.ring_steps] = head
     if act.enabled != 0:
-        act.count[step % 2] = 0
+        for j in range(act.lists):
+            act.count[(step % 2) * act.lists + j] = 0
         list_exciters(ctl, drive, act, step)
     if stop_condition(ctl, trials, step, trial_step):
         ctl.done[0] = 1

@@ -15,7 +15,7 @@ spike, which is i_j above exp(-T_active / tau_syn) of one jump.
 import warp as wp
 
 from .fixed_point import to_fixed
-from .state import ActiveSet, CellState, SpikeLog, event_cell, step_event_range
+from .state import ActiveSet, CellState, SpikeLog, event_cell, list_slot, step_event_range
 from .stdp import StdpParams, on_post_spike, on_pre_spike
 
 wp.set_module_options({"enable_backward": False})
@@ -69,12 +69,15 @@ def propagate_spikes(
     act: ActiveSet,
     sp: StdpParams,
     tr: Transmission,
+    live: wp.array(dtype=wp.int32),
     threads: int,
     lanes: int,
 ):
     """`lanes` threads share each spike, one synapse each; groups of lanes stride over the
     spikes. On the CPU a single thread (one lane) walks them all. The bodies are written out
     here: on the CPU a function call copies its struct arguments."""
+    if live[0] == 0:
+        return  # the run ended earlier in this captured block
     tid = wp.tid()
     lane = tid % lanes
     group = tid / lanes
@@ -113,8 +116,7 @@ def propagate_spikes(
             wp.atomic_add(cells.syn_arrival, post, arrival)
             if lazy != 0:
                 if wp.atomic_cas(act.flag, post, 0, 1) == 0:
-                    nxt = (step + 1) % 2
-                    act.cells[nxt * act.capacity + wp.atomic_add(act.count, nxt, 1)] = post
+                    list_slot(act, post, (step + 1) % 2)
         if tr.plastic != 0:
             for r in range(lane, m, lanes):
                 # the postsynaptic rule on c's inputs whose presynaptic cell did not fire now

@@ -23,7 +23,8 @@ def next_power_of_two(n: int) -> int:
 class SheetState:
     """Device arrays of one batch of trials over a `Network`."""
 
-    def __init__(self, network: Network, batch: int = 1, ring_steps: int = 512, log_capacity: int | None = None):
+    def __init__(self, network: Network, batch: int = 1, ring_steps: int = 512, log_capacity: int | None = None,
+                 active_lists: int | None = None):
         self.network = network
         self.batch = int(batch)
         n = network.cell_count
@@ -70,12 +71,14 @@ class SheetState:
             log.ring_steps = ring_steps
             log.overflow = wp.zeros(1, dtype=wp.int32)
             self.log = log
+            lists = active_lists or (64 if network.device.is_cuda else 1)
             a = K.ActiveSet()
             a.enabled = 0
-            a.cells = wp.zeros(2 * slots, dtype=wp.int32)
-            a.count = wp.zeros(2, dtype=wp.int32)
+            a.lists = lists
+            a.sub_capacity = -(-slots // lists)
+            a.cells = wp.zeros(2 * lists * a.sub_capacity, dtype=wp.int32)
+            a.count = wp.zeros(2 * lists, dtype=wp.int32)
             a.flag = wp.zeros(slots, dtype=wp.int32)
-            a.capacity = slots
             self.active = a
             self.exciter_amplitude = wp.zeros(n, dtype=float)
             """[N] nA of each cell's exciter."""

@@ -42,6 +42,10 @@ from .state import SheetState
 
 FAR_FUTURE = (1 << 31) - 1
 CUDA_EVENT_THREADS = 1 << 16
+CUDA_UNROLL = 4
+"""Steps per iteration of a captured loop on CUDA, to spread the cost of the loop's condition."""
+CUDA_LISTS = 64
+"""Sub-lists of the active set on CUDA, so that pushes contend for 64 counters, not one."""
 CUDA_LANES = 32
 """Threads that share one spike's synapses on CUDA (a warp)."""
 """Threads of a grid-stride launch over a step's events or active cells on CUDA (one on the CPU,
@@ -80,6 +84,8 @@ class Stepper:
         self.params = network.params
         self.graph_mode = True
         """Replay captured blocks of steps (default) instead of launching step by step."""
+        self.steps_per_iteration = CUDA_UNROLL if self.device.is_cuda else 1  # read at creation
+        """Steps in one iteration of the captured loop; steps after the stop are no-ops."""
         self.step_index = 0
         """The global step: a host copy of state.clock after the last completed step."""
         self.spike_sink: Callable[[np.ndarray, np.ndarray], None] | None = None
@@ -100,6 +106,7 @@ class Stepper:
         with wp.ScopedDevice(self.device):
             ctl = K.Control()
             ctl.running = wp.zeros(1, dtype=wp.int32)
+            ctl.live = wp.zeros(1, dtype=wp.int32)
             ctl.done = wp.zeros(1, dtype=wp.int32)
             ctl.block_left = wp.zeros(1, dtype=wp.int32)
             ctl.stop_at = wp.full(1, FAR_FUTURE, dtype=wp.int32)
@@ -149,21 +156,21 @@ class Stepper:
         if self.lazy:
             self._seed_active_set()
         d = self.device
-        integrate_threads = (slots if not self.lazy else min(slots, CUDA_EVENT_THREADS)) if cuda else 1
+        integrate_threads = (slots if not self.lazy else CUDA_EVENT_THREADS) if cuda else 1
         nprm = neuron_params(p, phase, net.seed, self.device)
         self._catch_up = wp.launch(K.catch_up_cells, dim=slots, inputs=[nprm, st.cells, st.clock], device=d,
                                    record_cmd=True)
         launches = [wp.launch(
             K.integrate_cells, dim=integrate_threads,
             inputs=[nprm, drive, st.cells, st.trials, st.active, st.clock,
-                    net.cell_position, st.log, st.health, integrate_threads],
+                    net.cell_position, st.log, st.health, ctl.running, ctl.live, integrate_threads],
             device=d, record_cmd=True)]
         if transmit:
             sp = stdp_params(p, phase)
             launches.append(wp.launch(
                 K.propagate_spikes, dim=event_threads,
                 inputs=[st.clock, st.log, syn, st.cells, st.active, sp,
-                        transmission_params(p, phase, self._deliver_since), event_threads,
+                        transmission_params(p, phase, self._deliver_since), ctl.live, event_threads,
                         CUDA_LANES if cuda else 1],
                 device=d, record_cmd=True))
             if p.stdp.decay != 0.0:
@@ -174,7 +181,7 @@ class Stepper:
             launches.append(wp.launch(
                 K.accumulate_coactivity, dim=threads,
                 inputs=[st.clock, st.log, coactivity.table, coactivity.window_steps, p.neuron.dt,
-                        coactivity.tau_ms, self.step_index, threads],
+                        coactivity.tau_ms, self.step_index, ctl.live, threads],
                 device=d, record_cmd=True))
         agent_struct, space = agent if agent is not None else (self._no_agent, self._no_space)
         self._end_inputs = [st.clock, st.log, st.trials, inhibition_params(p, phase), agent_struct, space, drive,
@@ -220,10 +227,14 @@ class Stepper:
         excited = np.tile((amp != 0) & (on <= step) & (step < off), st.batch)
         busy = (c.refractory.numpy() > 0) | (c.active_inputs.numpy() > 0) | (c.syn_arrival.numpy() != 0) | excited
         slots = np.flatnonzero(busy).astype(np.int32)
-        cells = np.zeros(2 * st.slot_count, np.int32)
-        cells[(step % 2) * st.slot_count + np.arange(len(slots))] = slots
-        count = np.zeros(2, np.int32)
-        count[step % 2] = len(slots)
+        a = st.active
+        cells = np.zeros(2 * a.lists * a.sub_capacity, np.int32)
+        count = np.zeros(2 * a.lists, np.int32)
+        for j in range(a.lists):
+            mine = slots[(slots & (a.lists - 1)) == j]
+            r = (step % 2) * a.lists + j
+            cells[r * a.sub_capacity + np.arange(len(mine))] = mine
+            count[r] = len(mine)
         flag = np.zeros(st.slot_count, np.int32)
         flag[slots] = 1
         st.active.cells.assign(cells)
@@ -249,9 +260,13 @@ class Stepper:
             launch.launch()
         self._end.launch()
 
+    def _launch_steps(self) -> None:
+        for _ in range(self.steps_per_iteration):
+            self._launch_step()
+
     def _capture(self) -> None:
         with wp.ScopedCapture(device=self.device) as capture:
-            wp.capture_while(self.ctl.running, self._launch_step)
+            wp.capture_while(self.ctl.running, self._launch_steps)
         self._graph = capture.graph
 
     def reset(self, keys: np.ndarray | None = None) -> None:
@@ -275,6 +290,7 @@ class Stepper:
         if self.stop_check is not None:
             self.stop_check()
         self.ctl.block_left.fill_(1 << 30)
+        self.ctl.running.fill_(1)
         self._launch_step()
         if self.lazy:
             self._catch_up.launch()
