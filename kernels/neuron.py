@@ -144,119 +144,128 @@ def integrate_cells(
     lazy = act.enabled != 0
     cur = step % 2
     nxt = (step + 1) % 2
-    first_k = tid
-    stride = threads
-    total = trials.count * n
-    offset = int(0)
-    if lazy:  # each thread serves one sub-list (threads is a multiple of act.lists)
-        r = cur * act.lists + (tid & (act.lists - 1))
-        first_k = tid / act.lists
-        stride = threads / act.lists
-        total = act.count[r]
-        offset = r * act.sub_capacity
     exciters_on = step >= drive.exciter_window[0] and step < drive.exciter_window[1]
+    # which sub-lists this thread serves, and its stride within them: with at least as many
+    # threads as sub-lists, one sub-list and a share of it; with fewer, whole sub-lists
+    lists = int(1)
+    if lazy:
+        lists = act.lists
+    j_first = tid
+    j_step = threads
+    k_first = int(0)
+    k_stride = int(1)
+    if threads >= lists:
+        j_first = tid % lists
+        j_step = lists
+        k_first = tid / lists
+        k_stride = threads / lists
     known_b = int(-1)
     trial_step = int(0)
     inhibition = float(0.0)
     key = wp.uint64(0)
     done = int(0)
-    for k in range(first_k, total, stride):
-        c = k
+    for j in range(j_first, lists, j_step):
+        r = cur * lists + j
+        total = trials.count * n
         if lazy:
-            c = act.cells[offset + k]
-        b = trial_of(c, n, inv_n)
-        if b != known_b:
-            known_b = b
-            done = trials.done[b]
-            trial_step = trials.steps[b]
-            inhibition = trials.inhibition_current[b]
+            total = act.count[r]
+        for k in range(k_first, total, k_stride):
+            c = k
+            if lazy:
+                c = act.cells[r * act.sub_capacity + k]
+            b = trial_of(c, n, inv_n)
+            if b != known_b:
+                known_b = b
+                done = trials.done[b]
+                trial_step = trials.steps[b]
+                inhibition = trials.inhibition_current[b]
+                if p.noise_std > 0.0:
+                    key = trial_noise_key(p.seed, trials.key[b], trial_step)
+            if done != 0:
+                continue
+            i = c - b * n
+            if lazy:
+                last = cells.last_update[c]
+                if last < step - 1:
+                    catch_up(p, cells, c, step - 1 - last)
+                cells.last_update[c] = step
+
+            current = float(0.0)
+            if p.synaptic != 0:
+                # Synaptic state: weights delivered during the previous step arrive now (one-step delay).
+                s = cells.syn_sum[c] * p.syn_decay + float(cells.syn_arrival[c]) * FIXED_TO_FLOAT
+                cells.syn_arrival[c] = wp.int64(0)
+                cells.syn_sum[c] = s
+                if s != 0.0:  # Eq. 3: a_syn tanh(b_syn #active inputs) sum_j w_j i_j
+                    if p.supralinear != 0:
+                        current = p.gain_table[wp.min(cells.active_inputs[c], p.gain_table.shape[0] - 1)] * s
+                    else:
+                        current = p.a_syn * s
+                # Traces of this cell's own spikes before this step. syn_trace is the current i_j its
+                # synapses carry now (a spike in step n is felt from step n + 1); stdp_trace is the
+                # exp(-lag / tau_stdp) sum that Eq. 7 integrates.
+                y = cells.syn_trace[c] * p.syn_decay
+                z = cells.stdp_trace[c]
+                if cells.last_spike_step[c] == step - 1:
+                    y += 1.0
+                    z += 1.0
+                cells.syn_trace[c] = y
+                cells.stdp_trace[c] = z * p.stdp_decay
+
+            if drive.amplitude != 0.0:
+                j = b
+                if drive.center_on_path != 0:
+                    j = trial_step % drive.center.shape[0]
+                current += bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2,
+                                        cell_position[i] - drive.center[j])
+            if exciters_on:
+                if step >= drive.cell_on_step[i] and step < drive.cell_off_step[i]:
+                    current += drive.cell_amplitude[i]
+            current -= inhibition  # Eq. 6
+            ca = cells.ca[c]
+            current -= ca  # adaptation, Eq. 1
             if p.noise_std > 0.0:
-                key = trial_noise_key(p.seed, trials.key[b], trial_step)
-        if done != 0:
-            continue
-        i = c - b * n
-        if lazy:
-            last = cells.last_update[c]
-            if last < step - 1:
-                catch_up(p, cells, c, step - 1 - last)
-            cells.last_update[c] = step
+                current += p.noise_std * unit_normal(cell_noise_bits(key, i), p.noise_generator)
+            if p.osc_amplitude != 0.0:
+                current += p.osc_amplitude * wp.sin(p.osc_omega * float(trial_step) * p.dt)
+            ca = ca * p.ca_decay  # Eq. 2
 
-        current = float(0.0)
-        if p.synaptic != 0:
-            # Synaptic state: weights delivered during the previous step arrive now (one-step delay).
-            s = cells.syn_sum[c] * p.syn_decay + float(cells.syn_arrival[c]) * FIXED_TO_FLOAT
-            cells.syn_arrival[c] = wp.int64(0)
-            cells.syn_sum[c] = s
-            if s != 0.0:  # Eq. 3: a_syn tanh(b_syn #active inputs) sum_j w_j i_j
-                if p.supralinear != 0:
-                    current = p.gain_table[wp.min(cells.active_inputs[c], p.gain_table.shape[0] - 1)] * s
-                else:
-                    current = p.a_syn * s
-            # Traces of this cell's own spikes before this step. syn_trace is the current i_j its
-            # synapses carry now (a spike in step n is felt from step n + 1); stdp_trace is the
-            # exp(-lag / tau_stdp) sum that Eq. 7 integrates.
-            y = cells.syn_trace[c] * p.syn_decay
-            z = cells.stdp_trace[c]
-            if cells.last_spike_step[c] == step - 1:
-                y += 1.0
-                z += 1.0
-            cells.syn_trace[c] = y
-            cells.stdp_trace[c] = z * p.stdp_decay
-
-        if drive.amplitude != 0.0:
-            j = b
-            if drive.center_on_path != 0:
-                j = trial_step % drive.center.shape[0]
-            current += bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2,
-                                    cell_position[i] - drive.center[j])
-        if exciters_on:
-            if step >= drive.cell_on_step[i] and step < drive.cell_off_step[i]:
-                current += drive.cell_amplitude[i]
-        current -= inhibition  # Eq. 6
-        ca = cells.ca[c]
-        current -= ca  # adaptation, Eq. 1
-        if p.noise_std > 0.0:
-            current += p.noise_std * unit_normal(cell_noise_bits(key, i), p.noise_generator)
-        if p.osc_amplitude != 0.0:
-            current += p.osc_amplitude * wp.sin(p.osc_omega * float(trial_step) * p.dt)
-        ca = ca * p.ca_decay  # Eq. 2
-
-        refractory = cells.refractory[c]
-        v = p.u_reset
-        if refractory > 0:
-            refractory -= 1
-        else:
-            # Eq. 1 integrated exactly over the step for the input held constant.
-            u_inf = p.u_rest + p.r_m * current
-            v = u_inf + (cells.u[c] - u_inf) * p.membrane_decay
-            if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
-                wp.atomic_max(health, 0, step + 1)  # the host stops the run and says where
-                v = p.u_reset
-            if v >= p.threshold:
-                v = p.u_reset
-                refractory = p.refractory_steps
-                ca = ca + p.ca_increment
-                cells.prev_spike_step[c] = cells.last_spike_step[c]
-                cells.last_spike_step[c] = step
-                if cells.spike_total[c] == 0:
-                    cells.first_spike_step[c] = step
-                cells.spike_total[c] = cells.spike_total[c] + 1
-                append_spike(log, c, step)
-                wp.atomic_add(trials.spikes, b, 1)
-                if drive.pull != 0:
-                    d = cell_position[i] - drive.center[b]  # Eq. 10
-                    wp.atomic_add(trials.force, 2 * b, to_fixed(d[0]))
-                    wp.atomic_add(trials.force, 2 * b + 1, to_fixed(d[1]))
-        cells.refractory[c] = refractory
-        cells.ca[c] = ca
-        cells.u[c] = v
-        if lazy:
-            # listed for the next step while refractory or with an active input; only this
-            # thread lists c during integration, so no compare-and-swap is needed
-            if refractory > 0 or cells.active_inputs[c] > 0:
-                list_slot(act, c, nxt)
+            refractory = cells.refractory[c]
+            v = p.u_reset
+            if refractory > 0:
+                refractory -= 1
             else:
-                act.flag[c] = 0
+                # Eq. 1 integrated exactly over the step for the input held constant.
+                u_inf = p.u_rest + p.r_m * current
+                v = u_inf + (cells.u[c] - u_inf) * p.membrane_decay
+                if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
+                    wp.atomic_max(health, 0, step + 1)  # the host stops the run and says where
+                    v = p.u_reset
+                if v >= p.threshold:
+                    v = p.u_reset
+                    refractory = p.refractory_steps
+                    ca = ca + p.ca_increment
+                    cells.prev_spike_step[c] = cells.last_spike_step[c]
+                    cells.last_spike_step[c] = step
+                    if cells.spike_total[c] == 0:
+                        cells.first_spike_step[c] = step
+                    cells.spike_total[c] = cells.spike_total[c] + 1
+                    append_spike(log, c, step)
+                    wp.atomic_add(trials.spikes, b, 1)
+                    if drive.pull != 0:
+                        d = cell_position[i] - drive.center[b]  # Eq. 10
+                        wp.atomic_add(trials.force, 2 * b, to_fixed(d[0]))
+                        wp.atomic_add(trials.force, 2 * b + 1, to_fixed(d[1]))
+            cells.refractory[c] = refractory
+            cells.ca[c] = ca
+            cells.u[c] = v
+            if lazy:
+                # listed for the next step while refractory or with an active input; only this
+                # thread lists c during integration, so no compare-and-swap is needed
+                if refractory > 0 or cells.active_inputs[c] > 0:
+                    list_slot(act, c, nxt)
+                else:
+                    act.flag[c] = 0
 
 
 @wp.kernel

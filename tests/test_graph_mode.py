@@ -74,3 +74,29 @@ def test_a_step_with_thousands_of_spikes(device):
     np.testing.assert_array_equal(eager.first_spike_ms, graph.first_spike_ms)
     np.testing.assert_array_equal(eager.weights_after, graph.weights_after)
     assert np.abs(eager.weights_after - eager.weights_before).max() > 0.01  # STDP acted on the burst
+
+
+def test_the_cuda_layout_emulated_on_the_cpu():
+    """CUDA's launch layout (many grid-stride threads, lanes sharing a spike's synapses, an
+    active set split in sub-lists, several steps per captured loop iteration) run on the CPU:
+    the same results as the CPU's layout, so CI guards the paths that only CUDA takes."""
+    params = ModelParameters().replace(cells={"cell_count": 400}, navigate={"time_limit": 600.0})
+    runs = []
+    for emulate in (False, True):
+        init_warp()
+        cells = place_cells(ARENA, params.cells, np.random.default_rng(4))
+        sheet = Sheet(cells.positions, params, "cpu", 4, cells.spacing, active_lists=8 if emulate else None)
+        if emulate:
+            st = sheet.stepper
+            st.threads, st.lanes, st.steps_per_iteration = 64, 4, 3
+            assert sheet.state.active.lists == 8
+        pre = knn_connectivity(ARENA, cells, params.synapse.inputs_per_cell).pre
+        sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
+        wave = run_wave(sheet, cells, TARGET, params, block=41)
+        assert sheet.stepper.lazy  # guard: the active set was in use
+        runs.append((wave, sheet.step_index))
+    (a, steps_a), (b, steps_b) = runs
+    assert a.fired_fraction == 1.0
+    np.testing.assert_array_equal(a.first_spike_ms, b.first_spike_ms)
+    np.testing.assert_array_equal(a.weights_after, b.weights_after)
+    assert steps_a == steps_b  # the device-side stop fires at the same step mid-iteration

@@ -23,10 +23,10 @@ class Sheet:
     """Network + state (one trial) + stepper."""
 
     def __init__(self, positions: np.ndarray, params: ModelParameters, device: str, seed: int, spacing: float,
-                 stop_check=None):
+                 stop_check=None, active_lists: int | None = None):
         self.params = params
         self.network = Network(positions, params, device, seed, spacing)
-        self.state = SheetState(self.network)
+        self.state = SheetState(self.network, active_lists=active_lists)
         self.stepper = Stepper(self.network, self.state, stop_check)
         self.active_steps = active_steps(params)
 

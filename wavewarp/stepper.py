@@ -84,8 +84,13 @@ class Stepper:
         self.params = network.params
         self.graph_mode = True
         """Replay captured blocks of steps (default) instead of launching step by step."""
-        self.steps_per_iteration = CUDA_UNROLL if self.device.is_cuda else 1  # read at creation
+        cuda = self.device.is_cuda
+        self.steps_per_iteration = CUDA_UNROLL if cuda else 1
         """Steps in one iteration of the captured loop; steps after the stop are no-ops."""
+        self.threads = CUDA_EVENT_THREADS if cuda else 1
+        """Threads of the grid-stride launches (events, the active set): a multiple of `lanes`."""
+        self.lanes = CUDA_LANES if cuda else 1
+        """Threads that share one spike's synapses."""
         self.step_index = 0
         """The global step: a host copy of state.clock after the last completed step."""
         self.spike_sink: Callable[[np.ndarray, np.ndarray], None] | None = None
@@ -147,7 +152,7 @@ class Stepper:
             st.cells.last_update.fill_(self.step_index - 1)
         cuda = self.device.is_cuda
         slots = st.slot_count
-        event_threads = CUDA_EVENT_THREADS if cuda else 1
+        event_threads = self.threads
         drive = drive_params(phase, net.spacing, center if center is not None else self._no_center,
                              st.exciter_amplitude, st.exciter_on, st.exciter_off, self.ctl.exciter_window,
                              pull=agent is not None)
@@ -156,7 +161,7 @@ class Stepper:
         if self.lazy:
             self._seed_active_set()
         d = self.device
-        integrate_threads = (slots if not self.lazy else CUDA_EVENT_THREADS) if cuda else 1
+        integrate_threads = self.threads if self.lazy or not cuda else slots
         nprm = neuron_params(p, phase, net.seed, self.device)
         self._catch_up = wp.launch(K.catch_up_cells, dim=slots, inputs=[nprm, st.cells, st.clock], device=d,
                                    record_cmd=True)
@@ -171,13 +176,13 @@ class Stepper:
                 K.propagate_spikes, dim=event_threads,
                 inputs=[st.clock, st.log, syn, st.cells, st.active, sp,
                         transmission_params(p, phase, self._deliver_since), ctl.live, event_threads,
-                        CUDA_LANES if cuda else 1],
+                        self.lanes],
                 device=d, record_cmd=True))
             if p.stdp.decay != 0.0:
                 launches.append(wp.launch(K.decay_weights, dim=net.cell_count * net.inputs_per_cell,
                                           inputs=[st.clock, syn, st.cells, sp], device=d, record_cmd=True))
         if coactivity is not None:
-            threads = (1 << 12) if cuda else 1
+            threads = min(self.threads, 1 << 12)
             launches.append(wp.launch(
                 K.accumulate_coactivity, dim=threads,
                 inputs=[st.clock, st.log, coactivity.table, coactivity.window_steps, p.neuron.dt,
