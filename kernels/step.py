@@ -1,5 +1,5 @@
 """The end of a step: per-trial inhibition and agent, then the sheet's clock, the spike log's
-step ring, the active set, and the phase's stop condition, all on the device.
+step ring and the phase's stop condition, all on the device.
 
 `Control.running` is the condition of a captured `wp.capture_while` loop: it drops to 0 when the
 phase's stop condition holds or the host's block of steps is used up, so a captured run needs no
@@ -10,8 +10,7 @@ import warp as wp
 
 from .inhibition import Inhibition, update_inhibition
 from .navigation import Agent, FreeSpace, move_agent
-from .neuron import Drive
-from .state import ActiveSet, SpikeLog, Trials, push_active
+from .state import SpikeLog, Trials
 
 wp.set_module_options({"enable_backward": False})
 
@@ -30,19 +29,9 @@ class Control:
     wait_trials: int  # 1: end once every trial has finished
     finished: wp.array(dtype=wp.int32)  # [2] trials that finished in a step of each parity
     finished_total: wp.array(dtype=wp.int32)  # [1]
-    exciter_cells: wp.array(dtype=wp.int32)  # [N] cells with an exciter (listed in the active set when on)
+    exciter_cells: wp.array(dtype=wp.int32)  # [N] cells with an exciter (propagate_spikes lists them when on)
     exciter_count: wp.array(dtype=wp.int32)  # [1] how many of exciter_cells are used
     exciter_window: wp.array(dtype=wp.int32)  # [2] first step any exciter is on, first step none is
-
-
-@wp.func
-def list_exciters(ctl: Control, drive: Drive, act: ActiveSet, step: int):
-    nxt = step + 1
-    if act.enabled != 0 and nxt >= ctl.exciter_window[0] and nxt < ctl.exciter_window[1]:
-        for e in range(ctl.exciter_count[0]):
-            c = ctl.exciter_cells[e]
-            if nxt >= drive.cell_on_step[c] and nxt < drive.cell_off_step[c]:
-                push_active(act, c, step)
 
 
 @wp.func
@@ -71,8 +60,6 @@ def end_step(
     inh: Inhibition,
     agent: Agent,
     space: FreeSpace,
-    drive: Drive,
-    act: ActiveSet,
     ctl: Control,
 ):
     # Only thread 0 reads or advances the global clock. The trials of a batch start together and
@@ -100,10 +87,6 @@ def end_step(
     if head - log.step_start[(step + 2) % log.ring_steps] > wp.int64(log.capacity):
         log.overflow[0] = 1
     log.step_start[(step + 1) % log.ring_steps] = head
-    if act.enabled != 0:
-        for j in range(act.lists):
-            act.count[(step % 2) * act.lists + j] = 0
-        list_exciters(ctl, drive, act, step)
     if stop_condition(ctl, trials, step, trial_step):
         ctl.done[0] = 1
         ctl.running[0] = 0

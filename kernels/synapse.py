@@ -70,6 +70,11 @@ def propagate_spikes(
     sp: StdpParams,
     tr: Transmission,
     live: wp.array(dtype=wp.int32),
+    ctl_exciter_cells: wp.array(dtype=wp.int32),
+    ctl_exciter_count: wp.array(dtype=wp.int32),
+    ctl_exciter_window: wp.array(dtype=wp.int32),
+    exciter_on: wp.array(dtype=wp.int32),
+    exciter_off: wp.array(dtype=wp.int32),
     threads: int,
     lanes: int,
 ):
@@ -86,6 +91,18 @@ def propagate_spikes(
     n = cells.cell_count
     m = syn.inputs_per_cell
     lazy = act.enabled
+    if lazy != 0:
+        # the active set's bookkeeping, spread over threads: integration is done with the lists
+        # of this step, and cells whose exciter is on next step are listed for it
+        if tid < act.lists:
+            act.count[(step % 2) * act.lists + tid] = 0
+        nxt_step = step + 1
+        if nxt_step >= ctl_exciter_window[0] and nxt_step < ctl_exciter_window[1]:
+            for e in range(tid, ctl_exciter_count[0], threads):
+                c = ctl_exciter_cells[e]
+                if nxt_step >= exciter_on[c] and nxt_step < exciter_off[c]:
+                    if wp.atomic_cas(act.flag, c, 0, 1) == 0:
+                        list_slot(act, c, nxt_step % 2)
     first, count = step_event_range(log, step, step)
     for k in range(group, count, groups):
         c = event_cell(log, first + wp.int64(k))

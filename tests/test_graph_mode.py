@@ -88,7 +88,7 @@ def test_the_cuda_layout_emulated_on_the_cpu():
         sheet = Sheet(cells.positions, params, "cpu", 4, cells.spacing, active_lists=8 if emulate else None)
         if emulate:
             st = sheet.stepper
-            st.threads, st.lanes, st.steps_per_iteration = 64, 4, 3
+            st.threads, st.active_threads, st.lanes, st.steps_per_iteration = 64, 32, 4, 3
             assert sheet.state.active.lists == 8
         pre = knn_connectivity(ARENA, cells, params.synapse.inputs_per_cell).pre
         sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))

@@ -47,9 +47,11 @@ def refractory_steps(params: ModelParameters) -> int:
 def allows_lazy(phase: PhaseSettings, params: ModelParameters) -> bool:
     """A quiet cell changes only by exact decays when nothing drives every cell: no noise, no
     oscillation, no inhibition, no sensory bump, no weight decay, and Eq. 3's supralinear sum
-    (which is exactly 0 without an active input)."""
+    (which is exactly 0 without an active input). The phase must transmit: the synapse kernel
+    keeps the active set's books."""
     return (
         phase.lazy
+        and phase.transmit  # propagate_spikes keeps the active set's books
         and not phase.noise
         and not (phase.inhibition and params.inhibition.gain != 0.0)
         and phase.bump_amplitude == 0.0

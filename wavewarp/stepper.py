@@ -42,6 +42,8 @@ from .state import SheetState
 
 FAR_FUTURE = (1 << 31) - 1
 CUDA_EVENT_THREADS = 1 << 16
+CUDA_ACTIVE_THREADS = 1 << 18
+"""Threads of the lazy integration on CUDA: a front of a 1M-cell sheet keeps ~100k cells busy."""
 CUDA_UNROLL = 4
 """Steps per iteration of a captured loop on CUDA, to spread the cost of the loop's condition."""
 CUDA_LISTS = 64
@@ -88,7 +90,9 @@ class Stepper:
         self.steps_per_iteration = CUDA_UNROLL if cuda else 1
         """Steps in one iteration of the captured loop; steps after the stop are no-ops."""
         self.threads = CUDA_EVENT_THREADS if cuda else 1
-        """Threads of the grid-stride launches (events, the active set): a multiple of `lanes`."""
+        """Threads of the grid-stride launches over events: a multiple of `lanes`."""
+        self.active_threads = CUDA_ACTIVE_THREADS if cuda else 1
+        """Threads of the grid-stride launch over the active set: a multiple of its sub-lists."""
         self.lanes = CUDA_LANES if cuda else 1
         """Threads that share one spike's synapses."""
         self.step_index = 0
@@ -161,7 +165,7 @@ class Stepper:
         if self.lazy:
             self._seed_active_set()
         d = self.device
-        integrate_threads = self.threads if self.lazy or not cuda else slots
+        integrate_threads = self.active_threads if self.lazy or not cuda else slots
         nprm = neuron_params(p, phase, net.seed, self.device)
         self._catch_up = wp.launch(K.catch_up_cells, dim=slots, inputs=[nprm, st.cells, st.clock], device=d,
                                    record_cmd=True)
@@ -175,7 +179,8 @@ class Stepper:
             launches.append(wp.launch(
                 K.propagate_spikes, dim=event_threads,
                 inputs=[st.clock, st.log, syn, st.cells, st.active, sp,
-                        transmission_params(p, phase, self._deliver_since), ctl.live, event_threads,
+                        transmission_params(p, phase, self._deliver_since), ctl.live, ctl.exciter_cells,
+                        ctl.exciter_count, ctl.exciter_window, st.exciter_on, st.exciter_off, event_threads,
                         self.lanes],
                 device=d, record_cmd=True))
             if p.stdp.decay != 0.0:
@@ -189,8 +194,7 @@ class Stepper:
                         coactivity.tau_ms, self.step_index, ctl.live, threads],
                 device=d, record_cmd=True))
         agent_struct, space = agent if agent is not None else (self._no_agent, self._no_space)
-        self._end_inputs = [st.clock, st.log, st.trials, inhibition_params(p, phase), agent_struct, space, drive,
-                            st.active]
+        self._end_inputs = [st.clock, st.log, st.trials, inhibition_params(p, phase), agent_struct, space]
         self._launches = launches
         self._end = None
         self._graph = None
