@@ -1,0 +1,52 @@
+"""`wavewarp bench` as a harness: the JSON it writes has the contract's keys and consistent
+values. No timing is asserted (timings belong in benchmarks/RESULTS.md)."""
+
+import importlib.util
+import json
+
+import pytest
+
+from wavewarp.cli import main
+
+KEYS = {"device", "cells", "synapses", "steps", "fired_fraction", "wave_s", "us_per_step", "navigate_s",
+        "build_s", "brian2_cpp_wave_s", "brian2_cython_wave_s", "dijkstra_s", "synaptic_events_per_s",
+        "peak_host_mb", "peak_device_mb"}
+
+
+def _bench(tmp_path, *extra):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--sizes", "256,400", "--json", str(out), *extra]) == 0
+    return json.loads(out.read_text())
+
+
+def _check_rows(rows):
+    assert [r["cells"] for r in rows] == sorted(r["cells"] for r in rows) and len(rows) == 2
+    for r in rows:
+        assert KEYS <= set(r)
+        assert r["device"] == "cpu"
+        assert r["steps"] > 0 and r["fired_fraction"] == 1.0  # the corner wave crossed the sheet
+        assert r["us_per_step"] == pytest.approx(1e6 * r["wave_s"] / r["steps"])
+        assert r["synapses"] > 20 * r["cells"]
+        assert r["navigate_s"] > 0 and r["build_s"] > 0
+
+
+def test_bench_json_without_baselines(tmp_path):
+    data = _bench(tmp_path)
+    _check_rows(data["results"])
+    for r in data["results"]:
+        assert r["brian2_cpp_wave_s"] is None and r["brian2_cython_wave_s"] is None and r["dijkstra_s"] is None
+    assert isinstance(data["wave_exponent"], float)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("brian2") is None, reason="Brian2 is not installed (pip install '.[bench]')")
+def test_bench_json_with_baselines(tmp_path):
+    data = _bench(tmp_path, "--baselines")
+    _check_rows(data["results"])
+    for r in data["results"]:
+        assert r["brian2_cpp_wave_s"] > 0 and r["brian2_cython_wave_s"] > 0 and r["dijkstra_s"] > 0
+        assert r["brian2_cpp_compile_s"] > 0
+
+
+def test_bench_refuses_bad_sizes(capsys):
+    assert main(["bench", "--sizes", "10,abc"]) == 2
+    assert "--sizes" in capsys.readouterr().err
