@@ -27,11 +27,12 @@ import numpy as np
 
 
 def brian2_available() -> bool:
-    try:
-        import brian2  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """Without importing it here: Brian2 runs in its own processes, and importing it into the
+    bench's process would leave it a large heap for the garbage collector to walk during the
+    timed waves."""
+    import importlib.util
+
+    return importlib.util.find_spec("brian2") is not None
 
 
 def brian2_wave_seconds(data: dict, target: str, repeats: int = 3) -> tuple[float, float | None]:

@@ -84,21 +84,14 @@ def main() -> None:
     args = ap.parse_args()
     init_warp()
     wave(64, args.device)  # compile
-    for unroll in (1, 4, 8):
-        for lists in (1, 64):
-            S.CUDA_UNROLL = unroll
-            import wavewarp.state as ST
-            orig = ST.SheetState.__init__
-
-            def init(self, *a, _lists=lists, **k):
-                k.setdefault("active_lists", _lists)
-                orig(self, *a, **k)
-            ST.SheetState.__init__ = init
-            best = min(wave(args.side, args.device)[0] for _ in range(2))
-            took, res = wave(args.side, args.device)
-            ST.SheetState.__init__ = orig
-            print(f"unroll {unroll} lists {lists}: wave {min(best, took) * 1e3:.1f} ms, {res.steps} steps, "
-                  f"{min(best, took) / res.steps * 1e6:.2f} us/step, fired {res.fired_fraction:.4f}", flush=True)
+    for unroll, threads in ((1, 1 << 18), (4, 1 << 16), (4, 1 << 18), (4, 1 << 20), (8, 1 << 18)):
+        S.CUDA_UNROLL, S.CUDA_ACTIVE_THREADS = unroll, threads
+        runs = [wave(args.side, args.device) for _ in range(3)]
+        best = min(r[0] for r in runs)
+        res = runs[-1][1]
+        print(f"unroll {unroll} active threads {threads}: wave {best * 1e3:.1f} ms, {res.steps} steps, "
+              f"{best / res.steps * 1e6:.2f} us/step, fired {res.fired_fraction:.4f}", flush=True)
+    S.CUDA_ACTIVE_THREADS = 1 << 18
     S.CUDA_UNROLL = 4
     if wp.get_device(args.device).is_cuda:
         per_kernel(args.side, args.device)

@@ -91,7 +91,7 @@ class Stepper:
         """Steps in one iteration of the captured loop; steps after the stop are no-ops."""
         self.threads = CUDA_EVENT_THREADS if cuda else 1
         """Threads of the grid-stride launches over events: a multiple of `lanes`."""
-        self.active_threads = CUDA_ACTIVE_THREADS if cuda else 1
+        self.active_threads = CUDA_ACTIVE_THREADS if cuda else 1  # read at creation
         """Threads of the grid-stride launch over the active set: a multiple of its sub-lists."""
         self.lanes = CUDA_LANES if cuda else 1
         """Threads that share one spike's synapses."""
