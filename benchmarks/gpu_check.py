@@ -182,6 +182,7 @@ def main() -> None:
     ap.add_argument("--skip-tests", action="store_true")
     ap.add_argument("--skip-compare", action="store_true")
     ap.add_argument("--skip-runs", action="store_true")
+    ap.add_argument("--commit", default=None, help="the commit under test (where the copy has no git history)")
     args = ap.parse_args()
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -193,7 +194,8 @@ def main() -> None:
 
     init_warp()
     cuda = wp.is_cuda_available()
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    commit = args.commit or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                                           text=True).stdout.strip()
     card = wp.get_device("cuda:0").name if cuda else "cpu"
     result = {"card": card, "commit": commit, "warp": wp.config.version,
               "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M")}
