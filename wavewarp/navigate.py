@@ -133,3 +133,20 @@ class Navigator:
             path = np.vstack([starts[k][None], traj[k, :samples], final[k][None]])
             trials.append(Trial(starts[k].copy(), reached, end_step * dt, path, int(slot_spikes[k])))
         return trials
+
+
+@dataclass
+class Navigation:
+    trials: list[Trial]
+    """One trial per start, in the order given."""
+    sample_steps: int
+    """Steps between trajectory samples."""
+
+
+def navigate(sheet: Sheet, arena: Arena, cells: PlaceCells, targets: np.ndarray, params: ModelParameters,
+             starts: Sequence, keys: Sequence[int] | None = None,
+             progress: Callable[[int, int], None] | None = None) -> Navigation:
+    """Phase 3: every start as one trial of a batch over the sheet's weights (trial k's noise is
+    keyed to keys[k], default k)."""
+    nav = Navigator(sheet, arena, cells, targets, params)
+    return Navigation(nav.run_batch(starts, progress, keys), nav.sample_steps)

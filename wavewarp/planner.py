@@ -15,7 +15,7 @@ from .cells import PlaceCells, place_cells
 from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
 from .explore import Exploration, explore, knn_connectivity
-from .navigate import Navigator, Trial
+from .navigate import Trial, navigate
 from . import interrupt
 from .errors import PlanningError
 from .sheet import Sheet
@@ -163,22 +163,24 @@ class Planner:
         """Every start reached by the wave navigates at once, as one batch of trials (trial k's
         noise is keyed to k, so it does not depend on which other starts run with it)."""
         t = time.perf_counter()
-        nav = Navigator(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params)
         starts = [np.asarray(s, float) for s in self.scenario.starts]
         reachable = [k for k, s in enumerate(starts) if self.start_reached_by_wave(s)]
         self._phase("navigate")
         first_step = self.sheet.step_index
         trials = {}
+        sample_steps = 1
         if reachable:
-            ran = nav.run_batch([starts[k] for k in reachable], self._tick("navigate"), keys=reachable)
-            trials = dict(zip(reachable, ran))
+            ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params,
+                           [starts[k] for k in reachable], keys=reachable, progress=self._tick("navigate"))
+            trials = dict(zip(reachable, ran.trials))
+            sample_steps = ran.sample_steps
         out = []
         for k, s in enumerate(starts):
             if k not in trials:
                 out.append(TrialOutcome(Trial(s, None, 0.0, np.vstack([s, s]), 0), "unreachable"))
                 continue
             trial = trials[k]
-            self.recorder.trial(k, first_step, nav.sample_steps,
+            self.recorder.trial(k, first_step, sample_steps,
                                 trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory)
             out.append(TrialOutcome(trial, "reached" if trial.reached_target is not None else "timeout"))
         self.sheet.drain()
