@@ -17,6 +17,7 @@ import warp as wp
 from .fixed_point import to_fixed
 from .state import ActiveSet, CellState, SpikeLog, event_cell, list_slot, step_event_range
 from .stdp import StdpParams, on_post_spike, on_pre_spike
+from .step import Control
 
 wp.set_module_options({"enable_backward": False})
 
@@ -69,10 +70,7 @@ def propagate_spikes(
     act: ActiveSet,
     sp: StdpParams,
     tr: Transmission,
-    live: wp.array(dtype=wp.int32),
-    ctl_exciter_cells: wp.array(dtype=wp.int32),
-    ctl_exciter_count: wp.array(dtype=wp.int32),
-    ctl_exciter_window: wp.array(dtype=wp.int32),
+    ctl: Control,
     exciter_on: wp.array(dtype=wp.int32),
     exciter_off: wp.array(dtype=wp.int32),
     threads: int,
@@ -81,7 +79,7 @@ def propagate_spikes(
     """`lanes` threads share each spike, one synapse each; groups of lanes stride over the
     spikes. On the CPU a single thread (one lane) walks them all. The bodies are written out
     here: on the CPU a function call copies its struct arguments."""
-    if live[0] == 0:
+    if ctl.live[0] == 0:
         return  # the run ended earlier in this captured block
     tid = wp.tid()
     lane = tid % lanes
@@ -97,9 +95,9 @@ def propagate_spikes(
         if tid < act.lists:
             act.count[(step % 2) * act.lists + tid] = 0
         nxt_step = step + 1
-        if nxt_step >= ctl_exciter_window[0] and nxt_step < ctl_exciter_window[1]:
-            for e in range(tid, ctl_exciter_count[0], threads):
-                c = ctl_exciter_cells[e]
+        if nxt_step >= ctl.exciter_window[0] and nxt_step < ctl.exciter_window[1]:
+            for e in range(tid, ctl.exciter_count[0], threads):
+                c = ctl.exciter_cells[e]
                 if nxt_step >= exciter_on[c] and nxt_step < exciter_off[c]:
                     if wp.atomic_cas(act.flag, c, 0, 1) == 0:
                         list_slot(act, c, nxt_step % 2)

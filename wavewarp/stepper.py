@@ -179,9 +179,8 @@ class Stepper:
             launches.append(wp.launch(
                 K.propagate_spikes, dim=event_threads,
                 inputs=[st.clock, st.log, syn, st.cells, st.active, sp,
-                        transmission_params(p, phase, self._deliver_since), ctl.live, ctl.exciter_cells,
-                        ctl.exciter_count, ctl.exciter_window, st.exciter_on, st.exciter_off, event_threads,
-                        self.lanes],
+                        transmission_params(p, phase, self._deliver_since), ctl, st.exciter_on,
+                        st.exciter_off, event_threads, self.lanes],
                 device=d, record_cmd=True))
             if p.stdp.decay != 0.0:
                 launches.append(wp.launch(K.decay_weights, dim=net.cell_count * net.inputs_per_cell,
