@@ -1,4 +1,4 @@
-"""Command line: `wavewarp run`, `wavewarp list`.
+"""Command line: `wavewarp run`, `check`, `list`, `show`, `figures`, `bench`.
 
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
 says so), 2 for bad input (scenario, options) with a one-line message, 4 when the run cannot go
@@ -27,7 +27,10 @@ class ArgumentParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     parser = ArgumentParser(prog="wavewarp", description="Spiking-wavefront path planning on NVIDIA Warp.")
+    parser.add_argument("--version", action="version", version=f"wavewarp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="explore, send the wave, navigate from every start")
     run.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
@@ -37,17 +40,24 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-record", action="store_true", help="do not write recording.rrd")
     run.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer as well")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--figures", action="store_true", help="also draw the figures into DIR/figures")
     run.add_argument("--record", action="append", default=[], metavar="KEY=VALUE",
                      help="recording option, e.g. adaptation_every_ms=2 or explore_spikes=false (repeatable)")
     fig = sub.add_parser("figures", help="PNG figures in the paper's style")
-    fig.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
-    fig.add_argument("--out", type=Path, default=None, help="folder for the PNGs (default: runs/<name>/figures)")
-    fig.add_argument("--run", type=Path, default=None, help="draw an existing run directory instead of running")
-    fig.add_argument("--device", default="cpu")
-    fig.add_argument("--seed", type=int, default=None)
-    fig.add_argument("--quiet", action="store_true")
+    fig.add_argument("scenario", nargs="?", default=None,
+                     help="a .toml file or a built-in name (default: t-maze; with --run, only checked against it)")
+    fig.add_argument("--out", type=Path, default=None,
+                     help="folder for the figures (default: runs/<name>/figures, or DIR/figures with --run)")
+    fig.add_argument("--run", type=Path, default=None, metavar="DIR",
+                     help="draw an existing run directory from its own files instead of running; a scenario "
+                          "given as well must match its arena")
+    fig.add_argument("--dpi", type=int, default=110, help="resolution of raster figures (default: 110)")
+    fig.add_argument("--format", choices=("png", "pdf", "svg"), default="png", help="file format (default: png)")
+    fig.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N, when the scenario is run (default: cpu)")
+    fig.add_argument("--seed", type=int, default=None, help="override the scenario's seed, when it is run")
+    fig.add_argument("--quiet", action="store_true", help="no progress output")
     bench = sub.add_parser("bench", help="time the wave and navigation on square sheets of several sizes")
-    bench.add_argument("--device", default="cpu")
+    bench.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default: cpu)")
     bench.add_argument("--sizes", default="2000,8000,32000", help="comma-separated cell counts")
     bench.add_argument("--no-nav", action="store_true", help="time the wave only")
     bench.add_argument("--baselines", action="store_true",
@@ -57,6 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="validate a scenario without running it")
     check.add_argument("scenario", help="a .toml file or a built-in name")
     sub.add_parser("list", help="list the built-in scenarios")
+    show = sub.add_parser("show", help="print a built-in scenario's TOML, a template to copy")
+    show.add_argument("name", help="a built-in scenario (see `wavewarp list`)")
     return parser
 
 
@@ -71,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_bench(args)
         if args.command == "check":
             return cmd_check(args)
+        if args.command == "show":
+            return cmd_show(args)
         return cmd_run(args)
     except KeyboardInterrupt:
         print("wavewarp: interrupted", file=sys.stderr)
@@ -136,6 +150,17 @@ def parse_record_options(pairs: list[str], defaults) -> dict:
     return out
 
 
+def cmd_show(args) -> int:
+    from .scenario import builtin_names, builtin_text
+
+    if args.name not in builtin_names():
+        print(f"wavewarp: show: no built-in scenario '{args.name}'; built-in scenarios: {', '.join(builtin_names())}",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    sys.stdout.write(builtin_text(args.name))
+    return EXIT_OK
+
+
 def cmd_check(args) -> int:
     from .scenario import ScenarioError, load_scenario
 
@@ -177,6 +202,8 @@ def cmd_bench(args) -> int:
 
 
 def cmd_figures(args) -> int:
+    if args.run is not None:
+        return figures_of_run(args)
     scenario, device, status = _scenario_and_device(args)
     if status is not None:
         return status
@@ -188,18 +215,50 @@ def cmd_figures(args) -> int:
     from .progress import Progress
 
     out = args.out if args.out is not None else Path("runs") / scenario.name / "figures"
-    if args.run is not None:
-        if not (args.run / "summary.json").is_file() or not (args.run / "svf.npz").is_file():
-            print(f"wavewarp: --run: {args.run} holds no summary.json and svf.npz", file=sys.stderr)
+    progress = Progress(enabled=False if args.quiet else None)
+    planner = Planner(scenario, device=device, seed=args.seed, progress=progress)
+    result = planner.run()
+    with tempfile.TemporaryDirectory() as tmp:
+        write_outputs(Path(tmp), result)
+        written = render_run(scenario.arena, Path(tmp), out, sources=result.wave.source_cells,
+                             dpi=args.dpi, fmt=args.format)
+    if not args.quiet:
+        for p in written:
+            print(p)
+    return EXIT_OK
+
+
+def figures_of_run(args) -> int:
+    """Figures of an existing run directory, drawn from its own files alone."""
+    import json
+
+    from .figures import render_run
+    from .outputs import arena_from_summary, same_arena
+    from .scenario import ScenarioError, load_scenario
+
+    run = args.run
+    if not (run / "summary.json").is_file() or not (run / "svf.npz").is_file():
+        print(f"wavewarp: --run: {run} holds no summary.json and svf.npz", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    summary = json.loads((run / "summary.json").read_text())
+    arena = arena_from_summary(summary)
+    if args.scenario is not None:
+        try:
+            scenario = load_scenario(args.scenario)
+        except ScenarioError as e:
+            print(f"wavewarp: {e}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        written = render_run(scenario.arena, args.run, out)
-    else:
-        progress = Progress(enabled=False if args.quiet else None)
-        planner = Planner(scenario, device=device, seed=args.seed, progress=progress)
-        result = planner.run()
-        with tempfile.TemporaryDirectory() as tmp:
-            write_outputs(Path(tmp), result)
-            written = render_run(scenario.arena, Path(tmp), out, sources=result.wave.source_cells)
+        if arena is not None and not same_arena(arena, scenario.arena):
+            print(f"wavewarp: figures: scenario '{args.scenario}' does not match the arena of the run in {run} "
+                  f"('{summary.get('name')}'); leave the scenario out to draw the run", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        arena = arena or scenario.arena
+    if arena is None:
+        print(f"wavewarp: --run: {run}/summary.json holds no arena (an older run): name its scenario too",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = args.out if args.out is not None else run / "figures"
+    written = render_run(arena, run, out, dpi=args.dpi, fmt=args.format)
     if not args.quiet:
         for p in written:
             print(p)
@@ -261,6 +320,10 @@ def cmd_run(args) -> int:
         recorder.abort()
         raise
     write_outputs(out, result)
+    if args.figures:
+        from .figures import render_run
+
+        render_run(scenario.arena, out, out / "figures", sources=result.wave.source_cells)
     reached = sum(t.outcome == "reached" for t in result.trials)
     if not args.quiet:
         print(f"{scenario.name}: {reached}/{len(result.trials)} trials reached a target; outputs in {out}")

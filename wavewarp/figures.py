@@ -58,9 +58,10 @@ def draw_arena(ax, arena: Arena) -> None:
 
 
 def save(fig, path: Path) -> None:
-    """Write the PNG under a temporary name, then rename: no truncated file under `path`."""
+    """Write the figure (format from the suffix, resolution from matplotlib's savefig.dpi) under
+    a temporary name, then rename: no truncated file under `path`."""
     tmp = path.with_name(path.name + ".partial")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
+    fig.savefig(tmp, bbox_inches="tight", format=path.suffix.lstrip(".") or "png")
     os.replace(tmp, path)
     _pyplot().close(fig)
 
@@ -178,8 +179,14 @@ def basins(arena, positions, basin, targets, path: Path, trials: list[dict] | No
     save(fig, path)
 
 
-def render_run(arena: Arena, run_dir: Path, out: Path, sources: list[np.ndarray] | None = None) -> list[Path]:
-    """All figures for the outputs in `run_dir`; returns the files written."""
+def render_run(arena: Arena, run_dir: Path, out: Path, sources: list[np.ndarray] | None = None,
+               dpi: int = 110, fmt: str = "png") -> list[Path]:
+    """All figures for the outputs in `run_dir`, as `fmt` files; returns the files written."""
+    with _pyplot().rc_context({"savefig.dpi": dpi}):
+        return _render_run(arena, run_dir, out, sources, fmt)
+
+
+def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> list[Path]:
     import json
 
     out.mkdir(parents=True, exist_ok=True)
@@ -191,19 +198,19 @@ def render_run(arena: Arena, run_dir: Path, out: Path, sources: list[np.ndarray]
     if sources is None:
         sources = [np.flatnonzero(np.linalg.norm(pos - t, axis=1) <= 2.5 * (spacing or 0.01)) for t in targets]
     written = []
-    wavefront(arena, pos, first, sources, out / "wavefront.png")
-    written.append(out / "wavefront.png")
+    wavefront(arena, pos, first, sources, out / f"wavefront.{fmt}")
+    written.append(out / f"wavefront.{fmt}")
     if "adaptation_nA" in z.files:
-        adaptation(arena, pos, z["adaptation_nA"], out / "adaptation.png")
-        written.append(out / "adaptation.png")
+        adaptation(arena, pos, z["adaptation_nA"], out / f"adaptation.{fmt}")
+        written.append(out / f"adaptation.{fmt}")
     starts = [t["start"] for t in summary["trials"]]
-    svf(arena, pos, vec, targets, out / "svf.png", focus=starts[0] if starts else None, spacing=spacing)
-    written.append(out / "svf.png")
-    trajectories(arena, summary["trials"], targets, out / "trajectories.png")
-    written.append(out / "trajectories.png")
-    overview(arena, pos, vec, summary["trials"], targets, out / "overview.png", title=summary["name"])
-    written.append(out / "overview.png")
+    svf(arena, pos, vec, targets, out / f"svf.{fmt}", focus=starts[0] if starts else None, spacing=spacing)
+    written.append(out / f"svf.{fmt}")
+    trajectories(arena, summary["trials"], targets, out / f"trajectories.{fmt}")
+    written.append(out / f"trajectories.{fmt}")
+    overview(arena, pos, vec, summary["trials"], targets, out / f"overview.{fmt}", title=summary["name"])
+    written.append(out / f"overview.{fmt}")
     if "basin" in z.files and len(targets) > 1:
-        basins(arena, pos, z["basin"], targets, out / "basins.png", summary["trials"])
-        written.append(out / "basins.png")
+        basins(arena, pos, z["basin"], targets, out / f"basins.{fmt}", summary["trials"])
+        written.append(out / f"basins.{fmt}")
     return written

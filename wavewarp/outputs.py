@@ -19,6 +19,41 @@ from . import __version__
 from .planner import PlanResult
 
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd")
+SCHEMA_VERSION = 2
+"""Raised whenever a key of summary.json or svf.npz changes meaning (1: before it was recorded)."""
+DISTRIBUTIONS = ("wavewarp", "warp-lang", "numpy", "scipy", "rerun-sdk", "matplotlib")
+
+
+def device_name(device: str) -> str:
+    """The CPU model or the GPU card a run used."""
+    if device.startswith("cuda"):
+        import warp as wp
+
+        return wp.get_device(device).name
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def versions(device: str) -> dict:
+    """Versions of the distributions a run depends on, keyed by distribution name, with Python and
+    the device's name."""
+    from importlib import metadata
+
+    out = {}
+    for name in DISTRIBUTIONS:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = __version__ if name == "wavewarp" else None
+    out["python"] = platform.python_version()
+    out["device_name"] = device_name(device)
+    return out
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -35,6 +70,25 @@ def clear_outputs(out_dir: Path) -> None:
     for name in OUTPUT_NAMES:
         for p in (out_dir / name, out_dir / (name + ".partial")):
             p.unlink(missing_ok=True)
+
+
+def arena_dict(arena) -> dict:
+    """The arena's polygons, as summary.json holds them."""
+    return {"free": [p.tolist() for p in arena.free], "obstacles": [p.tolist() for p in arena.obstacles]}
+
+
+def arena_from_summary(summary: dict):
+    """The arena a run was made in, from its summary.json (None for a summary without one)."""
+    from .arena import Arena
+
+    a = summary.get("arena")
+    return None if a is None else Arena.from_lists(a["free"], a["obstacles"])
+
+
+def same_arena(a, b) -> bool:
+    return len(a.free) == len(b.free) and len(a.obstacles) == len(b.obstacles) and all(
+        p.shape == q.shape and np.allclose(p, q, rtol=0, atol=1e-9)
+        for p, q in zip(a.free + a.obstacles, b.free + b.obstacles))
 
 
 def summary_dict(result: PlanResult) -> dict:
@@ -55,15 +109,19 @@ def summary_dict(result: PlanResult) -> dict:
             "trajectory": traj.tolist(),
         })
     return {
+        "schema_version": SCHEMA_VERSION,
         "name": sc.name,
         "description": sc.description,
         "source": sc.source,
+        "source_text": sc.text,
         "seed": result.seed,
         "device": result.device,
         "cell_count": result.cells.count,
         "cell_spacing": result.cells.spacing,
         "synapse_count": result.synapse_count,
+        "arena": arena_dict(sc.arena),
         "targets": [[float(v) for v in t.position] for t in sc.targets],
+        "starts": [[float(v) for v in s] for s in sc.starts],
         "rewards": sc.rewards.tolist(),
         "exploration": {
             "connectivity": sc.params.explore.connectivity,
@@ -88,7 +146,7 @@ def summary_dict(result: PlanResult) -> dict:
         "phase_seconds": result.phase_seconds,
         "trials": trials,
         "parameters": dataclasses.asdict(sc.params),
-        "versions": {"wavewarp": __version__, "python": platform.python_version()},
+        "versions": versions(result.device),
     }
 
 
@@ -104,6 +162,7 @@ def write_outputs(out_dir: Path, result: PlanResult) -> None:
         "adaptation_nA": result.wave.adaptation.astype(np.float64),
         "spike_count": result.wave.spike_total.astype(np.int32),
         "basin": result.basin.astype(np.int64),
+        "schema_version": np.int64(SCHEMA_VERSION),
     }
     np.savez(buf, **arrays)
     atomic_write_bytes(out_dir / "svf.npz", buf.getvalue())

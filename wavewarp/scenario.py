@@ -63,6 +63,8 @@ class Scenario:
     source: str
     record: RecordOptions = RecordOptions()
     """What a recording of this scenario holds ([record])."""
+    text: str = ""
+    """The TOML the scenario was read from."""
 
     @property
     def target_positions(self) -> np.ndarray:
@@ -193,7 +195,7 @@ def _parse(text: str, source: str) -> Scenario:
     record = RecordOptions()
     if "record" in data:
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
-    scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record)
+    scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record, text)
     check_budget(params, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
     return scenario
 
