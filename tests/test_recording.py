@@ -88,3 +88,36 @@ def test_sigint_leaves_a_complete_recording_or_none(tmp_path):
     if rrd.exists():
         check = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True)
         assert check.returncode == 0, check.stdout + check.stderr
+
+
+def _values(columns, entity, name):
+    out = []
+    for col in columns.get((entity, name), []):
+        for row in col.to_pylist():
+            if row is not None:
+                out.extend(row if isinstance(row, list) else [row])
+    return out
+
+
+def test_recording_describes_itself(recorded):
+    _, columns, summary = recorded
+    assert _values(columns, "/__properties", "RecordingInfo:name") == [f"tiny (seed {summary['seed']}, cpu)"]
+    assert _values(columns, "/__properties/scenario", "name") == ["tiny"]
+    assert _values(columns, "/__properties/scenario", "seed") == [summary["seed"]]
+    assert _values(columns, "/__properties/parameters.neuron", "dt") == [summary["parameters"]["neuron"]["dt"]]
+    assert _values(columns, "/__properties/versions", "warp-lang") == [summary["versions"]["warp-lang"]]
+    assert ("/", "AnnotationContext:context") in columns
+
+
+def test_spikes_carry_their_cell_indices(recorded):
+    out, columns, _ = recorded
+    z = np.load(out / "svf.npz")
+    cells = np.array(_values(columns, "/arena/spikes", "cell"))
+    phases = np.array(_values(columns, "/arena/spikes", "Points2D:class_ids"))
+    positions = np.array(_values(columns, "/arena/spikes", "Points2D:positions"))
+    assert len(cells) == len(phases) == len(positions) > 0
+    np.testing.assert_allclose(positions, z["positions"][cells], atol=1e-6)
+    wave = phases == 1  # the annotation context's id of the wave
+    np.testing.assert_array_equal(np.bincount(cells[wave], minlength=len(z["spike_count"])), z["spike_count"])
+    first = np.array(_values(columns, "/arena/first_spike", "first_spike_ms"), dtype=float)
+    np.testing.assert_array_equal(first, z["first_spike_ms"])

@@ -10,52 +10,16 @@ import dataclasses
 import io
 import json
 import os
-import platform
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__
 from .planner import PlanResult
+from .provenance import versions
 
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd")
 SCHEMA_VERSION = 2
 """Raised whenever a key of summary.json or svf.npz changes meaning (1: before it was recorded)."""
-DISTRIBUTIONS = ("wavewarp", "warp-lang", "numpy", "scipy", "rerun-sdk", "matplotlib")
-
-
-def device_name(device: str) -> str:
-    """The CPU model or the GPU card a run used."""
-    if device.startswith("cuda"):
-        import warp as wp
-
-        return wp.get_device(device).name
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def versions(device: str) -> dict:
-    """Versions of the distributions a run depends on, keyed by distribution name, with Python and
-    the device's name."""
-    from importlib import metadata
-
-    out = {}
-    for name in DISTRIBUTIONS:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = __version__ if name == "wavewarp" else None
-    out["python"] = platform.python_version()
-    out["device_name"] = device_name(device)
-    return out
-
-
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     tmp = path.with_name(path.name + ".partial")
     with open(tmp, "wb") as f:

@@ -6,6 +6,7 @@ one at a time, inspect the network, or run the wave again from other targets.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -21,6 +22,8 @@ from .errors import PlanningError
 from .sheet import Sheet
 from .progress import Progress
 from .recorder import NullRecorder
+from .params import GROUPS
+from .provenance import versions
 from .scenario import Scenario
 from .wave import WaveResult, run_wave
 
@@ -70,6 +73,12 @@ class Planner:
                            stop_check=interrupt.check)
         self.recorder.begin(scenario.arena, self.cells, scenario.target_positions, np.array(scenario.starts),
                             self.params.neuron.dt)
+        self.recorder.describe(f"{scenario.name} (seed {self.seed}, {self.device})", {
+            "scenario": {"name": scenario.name, "description": scenario.description, "source": scenario.source,
+                         "seed": self.seed, "device": self.device, "cells": self.cells.count},
+            "versions": {k: v for k, v in versions(self.device).items() if v is not None},
+            **{f"parameters.{group}": dataclasses.asdict(getattr(self.params, group)) for group in GROUPS},
+        })
         if self.recorder.wants_spikes:
             self.sheet.spike_sink = self.recorder.spikes
         self.exploration: Exploration | None = None

@@ -5,14 +5,18 @@ Timelines: `step` (sequence, global across phases) and `time` (model time). Enti
 layout (a set of place-field centres; "arena" is the scenario's own, and further layouts, e.g.
 the same cells in a second environment, are added with `add_layout` and get the same views):
   <layout>/outline, <layout>/cells, <layout>/targets, <layout>/starts   static
-  <layout>/spikes        every spike, coloured by phase
-  <layout>/first_spike   first-spike time of each cell in the wave (a colour map)
-  <layout>/adaptation    i_Ca of each cell, sampled during the wave (Fig. 2C-D)
+  <layout>/spikes        every spike: position, phase (a class id of the annotation context at
+                         "/", which names and colours the phases) and `cell`, its cell index
+  <layout>/first_spike   first-spike time of each cell in the wave (viridis, with the value in
+                         `first_spike_ms`, shown on hover)
+  <layout>/adaptation    i_Ca of each cell, sampled during the wave (Fig. 2C-D; `i_ca_nA`)
   <layout>/svf           SVF arrows after the wave (Fig. 3A-D)
   <layout>/basins, <layout>/basin_boundaries   with several targets (Fig. 4)
   <layout>/agent, <layout>/trajectories/<k>    the agent over time and each trial's path
   rate                   population firing rate, Hz per cell (Fig. 6)
   phase                  text log of phase changes
+The recording is named after the scenario and carries properties: the scenario (name, seed,
+device, source), the versions, and every parameter group.
 The default blueprint opens on the activity of the last 2 ms (the paper's wavefront panels),
 the SVF with basins and trajectories, the adaptation map, the rate and the phase log.
 The file is written under a temporary name and renamed when closed, so an interrupted run never
@@ -27,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+PHASES = ("explore", "wave", "navigate")
+"""Class ids of the phases in the recording's annotation context (spikes carry the id)."""
 PHASE_COLORS = {
     "explore": (120, 160, 255),
     "wave": (255, 60, 40),
@@ -52,19 +58,18 @@ class RecordOptions:
 
 
 def colormap(values: np.ndarray, lo: float | None = None, hi: float | None = None) -> np.ndarray:
-    """A perceptual-ish blue-to-yellow map for scalar fields; NaN shows dark grey."""
+    """matplotlib's viridis over [lo, hi] (default: the values' range) as RGB bytes; NaN shows
+    dark grey."""
+    import matplotlib
+
     v = np.asarray(values, dtype=float)
     ok = np.isfinite(v)
     lo = np.nanmin(v) if lo is None and ok.any() else (lo or 0.0)
     hi = np.nanmax(v) if hi is None and ok.any() else (hi or 1.0)
-    t = np.clip((v - lo) / (hi - lo if hi > lo else 1.0), 0.0, 1.0)
-    stops = np.array([[48, 18, 59], [40, 120, 200], [60, 190, 120], [250, 230, 40]], float)
-    x = t * (len(stops) - 1)
-    k = np.minimum(x.astype(int), len(stops) - 2)
-    f = (x - k)[:, None]
-    rgb = stops[k] * (1 - f) + stops[k + 1] * f
+    t = np.clip((np.where(ok, v, lo) - lo) / (hi - lo if hi > lo else 1.0), 0.0, 1.0)
+    rgb = (matplotlib.colormaps["viridis"](t)[:, :3] * 255).round().astype(np.uint8)
     rgb[~ok] = (60, 60, 60)
-    return np.nan_to_num(rgb).astype(np.uint8)
+    return rgb
 
 
 class NullRecorder:
@@ -74,6 +79,8 @@ class NullRecorder:
     options = RecordOptions(spikes=False, adaptation_every_ms=0.0)
 
     def begin(self, arena, cells, targets, starts, dt_ms: float) -> None: ...
+
+    def describe(self, name: str, properties: dict[str, dict]) -> None: ...
 
     def add_layout(self, name: str, arena, positions: np.ndarray) -> None: ...
 
@@ -166,8 +173,18 @@ class RerunRecorder(NullRecorder):
                                default_blueprint=self._blueprint())
         else:
             self.rec.save(str(self._partial), default_blueprint=self._blueprint())
+        rr = self._rr
+        self.rec.log("/", rr.AnnotationContext([rr.AnnotationInfo(id=k, label=p, color=PHASE_COLORS[p])
+                                                for k, p in enumerate(PHASES)]), static=True)
         for name in self._layouts:
             self._log_static(name)
+
+    def describe(self, name: str, properties: dict[str, dict]) -> None:
+        """The recording's name and properties (scenario, seed, device, versions, parameters),
+        so that a viewer can tell what it shows."""
+        self.rec.send_recording_name(name)
+        for key, values in properties.items():
+            self.rec.send_property(key, self._rr.AnyValues(**values))
 
     def add_layout(self, name: str, arena, positions: np.ndarray) -> None:
         """Another view of the same cells: their place-field centres in another environment."""
@@ -221,12 +238,13 @@ class RerunRecorder(NullRecorder):
         order = np.lexsort((cells, steps))
         cells, steps = cells[order], steps[order]
         unique, counts = np.unique(steps, return_counts=True)
-        color = np.tile(np.array(PHASE_COLORS.get(self._phase, (255, 255, 255)), np.uint8), (len(cells), 1))
+        phase = np.full(len(cells), PHASES.index(self._phase) if self._phase in PHASES else 0, np.uint16)
         radii = np.full(len(cells), self._spike_radius, np.float32)
         for name, (_, pos) in self._layouts.items():
             self.rec.send_columns(
                 f"{name}/spikes", indexes=self._times(unique),
-                columns=rr.Points2D.columns(positions=pos[cells], colors=color, radii=radii).partition(counts),
+                columns=[*rr.Points2D.columns(positions=pos[cells], class_ids=phase, radii=radii).partition(counts),
+                         *rr.AnyValues.columns(cell=cells.astype(np.int64)).partition(counts)],
             )
         self.logged_spikes += len(cells)
         bin_steps = max(1, int(round(self.options.rate_bin_ms / self._dt)))
@@ -239,14 +257,16 @@ class RerunRecorder(NullRecorder):
         self._at(step)
         for name, (_, pos) in self._layouts.items():
             self.rec.log(f"{name}/adaptation", self._rr.Points2D(pos, colors=colormap(ca, 0.0),
-                                                                 radii=0.45 * self._spacing))
+                                                                 radii=0.45 * self._spacing),
+                         self._rr.AnyValues(i_ca_nA=np.asarray(ca, np.float64)))
 
     def wave_done(self, step: int, first_spike_ms: np.ndarray) -> None:
         self._flush()
         self._at(step)
         for name, (_, pos) in self._layouts.items():
             self.rec.log(f"{name}/first_spike", self._rr.Points2D(pos, colors=colormap(first_spike_ms),
-                                                                  radii=0.45 * self._spacing))
+                                                                  radii=0.45 * self._spacing),
+                         self._rr.AnyValues(first_spike_ms=np.asarray(first_spike_ms, np.float64)))
 
     def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray) -> None:
         self._flush()
