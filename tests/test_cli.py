@@ -91,20 +91,23 @@ def test_progress_is_silent_when_not_a_terminal(tmp_path):
     assert "1/1 trials reached a target" in proc.stdout
 
 
-def test_progress_on_a_terminal_shows_model_time_and_spike_rate():
+def test_progress_on_a_terminal_shows_the_phase_total_and_an_eta():
     import io
 
     from wavewarp.progress import Progress
 
     out = io.StringIO()
     p = Progress(enabled=True, stream=out)
-    p.begin("wave")
-    p.update(500, 1000, model_ms=100.0, spikes=1234)
-    p.end("(done)")
+    p.begin("wave", 2025, "cells")
+    p.update(500, 2025, model_s="0.10")
     text = out.getvalue()
-    assert "wave" in text and "50.0%" in text and "0.10 s model" in text and "spikes/s" in text
+    assert "wave" in text and "500/2025" in text and "cells" in text and "model_s=0.10" in text
+    assert "<" in text  # tqdm's elapsed<remaining: an ETA
+    p.end("(done)")
+    assert "(done)" in out.getvalue()
     quiet = io.StringIO()
     q = Progress(enabled=None, stream=quiet)  # a StringIO is not a terminal
-    q.begin("wave")
-    q.update(1, 2, model_ms=1.0, spikes=1)
+    q.begin("wave", 10, "cells")
+    q.update(1, 2, model_s="1.0")
+    q.end("x")
     assert quiet.getvalue() == ""

@@ -137,8 +137,8 @@ def explore(
             spikes += sheet.spikes_so_far - head
             spent += chunk_ms
             elapsed += chunk_ms
-            if progress is not None:
-                progress(int(elapsed / dt), int(max(minimum, elapsed) / dt))
+            if progress is not None:  # model time explored of the time planned
+                progress(elapsed, max(minimum, elapsed))
     sheet.check_health()
     if int(table.overflow.numpy()[0]):
         raise PlanningError("the exploration's pair table overflowed: lower cells.cell_count or explore.coverage")

@@ -95,9 +95,10 @@ class Navigator:
         """One trial from `start` (a batch of one)."""
         return self.run_batch([start], progress=progress, keys=[key])[0]
 
-    def run_batch(self, starts: Sequence, progress: Callable[[int, int], None] | None = None,
+    def run_batch(self, starts: Sequence, progress: Callable[..., None] | None = None,
                   keys: Sequence[int] | None = None) -> list[Trial]:
-        """All `starts` at once, trial k with noise key keys[k] (default: k)."""
+        """All `starts` at once, trial k with noise key keys[k] (default: k). `progress(finished,
+        trials, step)` hears once per block of steps."""
         sheet = self.sheet
         starts = np.asarray(starts, np.float64).reshape(-1, 2)
         b = len(starts)
@@ -113,9 +114,9 @@ class Navigator:
         stepper.reset(keys)
         agent = self._agent(starts)
         stepper.begin_phase(self.phase, center=agent.position, agent=(agent, self.space))
-        first = stepper.step_index
-        if progress is not None:
-            stepper.observers.append(lambda now: progress(now - first, self.max_steps))
+        if progress is not None:  # trials finished of the batch, at the step reached
+            stepper.observers.append(
+                lambda now: progress(int(np.count_nonzero(state.trials.done.numpy())), b, now))
         steps = stepper.run(self.max_steps + 1, block=1000, rule=StopRule(all_trials_done=True))
         stepper.drain()
         stepper.check_health()

@@ -15,7 +15,7 @@ import numpy as np
 from .cells import PlaceCells, place_cells
 from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
-from .explore import Exploration, explore, knn_connectivity
+from .explore import Exploration, exploration_duration, explore, knn_connectivity
 from .navigate import Trial, navigate
 from . import interrupt
 from .errors import PlanningError
@@ -84,24 +84,28 @@ class Planner:
         self.exploration: Exploration | None = None
         self.wave_result: WaveResult | None = None
 
-    def _tick(self, label: str):
+    def _tick(self):
+        """Progress of a phase: done of total in the phase's own units, and its model time."""
         dt = self.params.neuron.dt
-        head0 = self.sheet.spikes_so_far
-        return lambda done, total: self.progress.update(done, total, model_ms=done * dt,
-                                                        spikes=self.sheet.spikes_so_far - head0)
+        step0 = self.sheet.step_index
 
-    def _phase(self, name: str) -> None:
+        def tick(done, total, step=None):
+            now = self.sheet.step_index if step is None else step
+            self.progress.update(done, total, model_s=f"{(now - step0) * dt / 1000:.2f}")
+        return tick
+
+    def _phase(self, name: str, total: float = 0.0, unit: str = "it") -> None:
         self.sheet.drain()
         self.recorder.phase(name, self.sheet.step_index)
-        self.progress.begin(name)
+        self.progress.begin(name, total, unit)
 
     def explore(self) -> Exploration:
         t = time.perf_counter()
-        self._phase("explore")
+        self._phase("explore", exploration_duration(self.scenario.arena, self.cells, self.params), "ms")
         if self.params.explore.connectivity == "knn":
             ex = knn_connectivity(self.scenario.arena, self.cells, self.params.synapse.inputs_per_cell)
         else:
-            ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick("explore"),
+            ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick(),
                          homes=self.scenario.target_positions)
         weights = np.where(ex.pre >= 0, self.params.synapse.weight, 0.0)
         self.sheet.set_synapses(ex.pre, weights)
@@ -121,7 +125,8 @@ class Planner:
         from the best target first measures the front's speed v, and target k starts
         (R_max - R_k) / (C v) later."""
         t = time.perf_counter()
-        self._phase("wave")
+        reachable = int(np.count_nonzero((self.exploration.pre >= 0).any(axis=1)))
+        self._phase("wave", reachable, "cells")
         targets = self.scenario.target_positions
         rewards = self.scenario.rewards
         best = int(np.argmax(rewards))
@@ -141,7 +146,7 @@ class Planner:
                 self.recorder.adaptation(step, self.sheet.ca.numpy())
             self.sheet.observers.append(sample)
         try:
-            res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick("wave"),
+            res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick(), reachable=reachable,
                            block=every if every > 0 else 2000)
         finally:
             if every > 0:
@@ -174,13 +179,13 @@ class Planner:
         t = time.perf_counter()
         starts = [np.asarray(s, float) for s in self.scenario.starts]
         reachable = [k for k, s in enumerate(starts) if self.start_reached_by_wave(s)]
-        self._phase("navigate")
+        self._phase("navigate", len(reachable), "trials")
         first_step = self.sheet.step_index
         trials = {}
         sample_steps = 1
         if reachable:
             ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params,
-                           [starts[k] for k in reachable], keys=reachable, progress=self._tick("navigate"))
+                           [starts[k] for k in reachable], keys=reachable, progress=self._tick())
             trials = dict(zip(reachable, ran.trials))
             sample_steps = ran.sample_steps
         out = []

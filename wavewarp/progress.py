@@ -1,4 +1,6 @@
-"""Progress on a terminal: model time simulated and spikes per second; silent otherwise."""
+"""Progress of a run's phases with tqdm (`tqdm.auto`, so notebooks get a widget), one bar per
+phase, with the phase's real total and an ETA; silent with `--quiet` or when stderr is not a
+terminal. Phases report once per block of steps, never per step."""
 
 from __future__ import annotations
 
@@ -7,40 +9,42 @@ import time
 
 
 class Progress:
-    """One line per phase, redrawn in place at most ten times a second."""
-
     def __init__(self, enabled: bool | None = None, stream=None):
         self.stream = stream or sys.stderr
         self.enabled = self.stream.isatty() if enabled is None else enabled
+        self._bar = None
         self._label = ""
         self._started = 0.0
-        self._last = 0.0
 
-    def begin(self, label: str) -> None:
+    def begin(self, label: str, total: float = 0.0, unit: str = "it") -> None:
+        self.close()
         self._label = label
         self._started = time.perf_counter()
-        self._last = 0.0  # the first update always draws
+        if self.enabled:
+            from tqdm.auto import tqdm
 
-    def update(self, done: float, total: float, model_ms: float | None = None, spikes: int | None = None) -> None:
-        if not self.enabled:
+            self._bar = tqdm(total=total or None, desc=f"{label:<9}", unit=unit, file=self.stream, leave=True,
+                             dynamic_ncols=True, mininterval=0.1)
+
+    def update(self, done: float, total: float, **postfix) -> None:
+        """`done` of `total` units of the phase; `postfix` names a few numbers to show beside."""
+        bar = self._bar
+        if bar is None:
             return
-        now = time.perf_counter()
-        if now - self._last < 0.1 and done < total:
-            return
-        self._last = now
-        frac = 0.0 if total <= 0 else min(1.0, done / total)
-        bar = "#" * int(frac * 24)
-        text = f"\r{self._label:<10} [{bar:<24}] {100 * frac:5.1f}%"
-        if model_ms is not None:
-            text += f"  {model_ms / 1000:7.2f} s model"
-        if spikes is not None and now > self._started:
-            text += f"  {spikes / (now - self._started):9.0f} spikes/s"
-        self.stream.write(text)
-        self.stream.flush()
+        if total and bar.total != total:
+            bar.total = total
+        bar.n = done
+        if postfix:
+            bar.set_postfix(postfix, refresh=False)
+        bar.refresh()
 
     def end(self, note: str = "") -> None:
-        if not self.enabled:
-            return
-        took = time.perf_counter() - self._started
-        self.stream.write(f"\r{self._label:<10} done in {took:6.1f} s {note}".ljust(79) + "\n")
-        self.stream.flush()
+        if self._bar is not None:
+            if note:
+                self._bar.set_postfix_str(note, refresh=False)
+            self.close()
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None

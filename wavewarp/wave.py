@@ -74,9 +74,11 @@ def run_wave(
     plastic: bool = True,
     keep_weights: bool = True,
     block: int = 2000,
+    reachable: int | None = None,
 ) -> WaveResult:
     """Send one wave. `plastic=False` (d = 0) leaves the weights alone: a probe wave.
-    `keep_weights=False` copies only the SVF and the spike times to the host."""
+    `keep_weights=False` copies only the SVF and the spike times to the host. `progress(done,
+    total)` hears, once per block of steps, how many cells the front reached of `reachable`."""
     w = params.wave
     dt = params.neuron.dt
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
@@ -107,8 +109,10 @@ def run_wave(
     rule = StopRule(quiet_steps=int(w.quiet_after / dt), last_exciter=int(off.max()))
     tick = None
     if progress is not None:
+        total = cells.count if reachable is None else reachable
+
         def tick(now: int) -> None:
-            progress(now - t0, max_steps)
+            progress(int(np.count_nonzero(sheet.first_spike_step.numpy() >= 0)), total)
         sheet.observers.append(tick)
     try:
         steps = sheet.run(max_steps, block=block, rule=rule)
