@@ -38,7 +38,7 @@ def test_summary_describes_its_run(tiny_run):
 
 def test_run_with_figures_draws_them(tiny_run):
     assert sorted(p.name for p in (tiny_run / "figures").iterdir()) == sorted(
-        f"{n}.png" for n in ("wavefront", "adaptation", "svf", "trajectories", "overview"))
+        f"{n}.png" for n in ("wavefront", "first_spike", "adaptation", "svf", "trajectories", "overview"))
 
 
 def test_figures_of_a_run_draw_its_own_arena(tiny_run, tmp_path, monkeypatch):

@@ -1,11 +1,13 @@
-"""PNG figures in the style of the paper, from a run's outputs (summary.json, svf.npz).
+"""Figures in the style of the paper, from a run's outputs (summary.json, svf.npz); png by
+default, pdf or svg on request. Axes are in arena units, with a scale bar in cell spacings.
 
-  wavefront.png     spikes within 1 ms of four moments of the wave (Fig. 2A-B)
-  adaptation.png    i_Ca left by the wave, brighter = less excitable (Fig. 2C-D)
-  svf.png           the synaptic vector field with an inset (Fig. 3A-D)
-  trajectories.png  the agent's paths from every start (Fig. 3E-F)
-  basins.png        which target's front reached each cell, when there are several (Fig. 4)
-  overview.png      SVF and trajectories side by side
+  wavefront     spikes within 1 ms of four moments of the wave (Fig. 2A-B)
+  first_spike   the wave as a map: each cell's first-spike time (Fig. 3 style)
+  adaptation    i_Ca left by the wave, brighter = less excitable (Fig. 2C-D)
+  svf           the synaptic vector field, grid-averaged, with a per-cell inset (Fig. 3A-D)
+  trajectories  the agent's paths from every start, coloured by outcome (Fig. 3E-F)
+  basins        which target's front reached each cell, when there are several (Fig. 4)
+  overview      SVF and trajectories side by side
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ WALL = "#555555"
 SPIKE = "#e0201b"
 SOURCE = "#00c8e6"
 TRAJ = "#1f4e9c"
+OUTCOME_STYLE = {"reached": ("#1f4e9c", "-"), "timeout": ("#d9822b", ":"), "unreachable": ("#888888", ":")}
+START = "#f2c500"
 BASIN_COLORS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3", "#8c8c8c")
 
 
@@ -53,8 +57,19 @@ def draw_arena(ax, arena: Arena) -> None:
     ax.set_xlim(bx0 - pad, bx1 + pad)
     ax.set_ylim(by0 - pad, by1 + pad)
     ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
+    ax.tick_params(labelsize=7)
+    ax.set_xlabel("x (arena units)", fontsize=7)
+    ax.set_ylabel("y (arena units)", fontsize=7)
+
+
+def scale_bar(ax, spacing: float | None) -> None:
+    """A bar of 10 cell spacings in the lower right corner."""
+    if not spacing:
+        return
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+
+    ax.add_artist(AnchoredSizeBar(ax.transData, 10 * spacing, "10 h", "lower right", pad=0.3, frameon=False,
+                                  size_vertical=0.12 * spacing, fontproperties={"size": 7}))
 
 
 def save(fig, path: Path) -> None:
@@ -66,30 +81,56 @@ def save(fig, path: Path) -> None:
     _pyplot().close(fig)
 
 
-def wavefront(arena, positions, first_spike_ms, sources, path: Path, panels: int = 4) -> None:
+def wavefront(arena, positions, first_spike_ms, sources, path: Path, panels: int = 4, spacing=None) -> None:
     plt = _pyplot()
     fired = np.isfinite(first_spike_ms)
     end = float(np.nanmax(first_spike_ms)) if fired.any() else 1.0
     times = np.linspace(0.15, 0.9, panels) * end
-    fig, axes = plt.subplots(1, panels, figsize=(3.2 * panels, 3.2))
-    for ax, t in zip(np.atleast_1d(axes), times):
+    fig, axes = plt.subplots(1, panels, figsize=(3.2 * panels, 3.4))
+    src = np.zeros(len(positions), bool)
+    src[np.concatenate(sources)] = True
+    for k, (ax, t) in enumerate(zip(np.atleast_1d(axes), times)):
         draw_arena(ax, arena)
-        src = np.zeros(len(positions), bool)
-        src[np.concatenate(sources)] = True
-        ax.scatter(*positions[src].T, s=10, c=SOURCE, lw=0)
+        if k:
+            ax.set_ylabel("")
+        ax.scatter(*positions[src].T, s=10, c=SOURCE, lw=0, label="exciter cells")
         now = fired & (np.abs(first_spike_ms - t) <= 1.0)
-        ax.scatter(*positions[now].T, s=6, c=SPIKE, lw=0)
+        ax.scatter(*positions[now].T, s=6, c=SPIKE, lw=0, label="spikes within 1 ms")
         ax.set_title(f"t = {t:.0f} ms", fontsize=9)
+        scale_bar(ax, spacing)
+    legend_below(fig, np.atleast_1d(axes)[0], ncol=2)
     save(fig, path)
 
 
-def adaptation(arena, positions, ca, path: Path) -> None:
+def first_spike(arena, positions, first_spike_ms, targets, path: Path, spacing=None) -> None:
+    """The wave as a map: first-spike time of every cell (grey: never fired)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(5, 4))
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    draw_arena(ax, arena)
+    fired = np.isfinite(first_spike_ms)
+    if (~fired).any():
+        ax.scatter(*positions[~fired].T, s=9, c="#999999", lw=0, label="never fired")
+    sc = ax.scatter(*positions[fired].T, c=first_spike_ms[fired], s=9, cmap="viridis", lw=0)
+    bar = fig.colorbar(sc, ax=ax, shrink=0.8)
+    bar.set_label("first spike after the wave began (ms)", fontsize=8)
+    bar.ax.tick_params(labelsize=7)
+    ax.scatter(*np.atleast_2d(targets).T, s=80, facecolors="none", edgecolors=SOURCE, lw=2, label="targets")
+    legend_below(fig, ax, ncol=2)
+    ax.set_title("the wave: first-spike time of each cell", fontsize=9)
+    scale_bar(ax, spacing)
+    save(fig, path)
+
+
+def adaptation(arena, positions, ca, path: Path, spacing=None) -> None:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
     draw_arena(ax, arena)
     sc = ax.scatter(*positions.T, c=ca, s=9, cmap="gray", lw=0)
-    fig.colorbar(sc, ax=ax, shrink=0.8, label="adaptation current i_Ca (nA)")
+    bar = fig.colorbar(sc, ax=ax, shrink=0.8)
+    bar.set_label("adaptation current i_Ca (nA)", fontsize=8)
+    bar.ax.tick_params(labelsize=7)
     ax.set_title("adaptation after the wave (brighter: less excitable)", fontsize=9)
+    scale_bar(ax, spacing)
     save(fig, path)
 
 
@@ -101,19 +142,22 @@ def _inset_box(arena: Arena, focus: np.ndarray, spacing: float) -> tuple[float, 
 def svf(arena, positions, vectors, targets, path: Path, focus=None, spacing: float | None = None) -> None:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5))
-    _svf_axes(ax, arena, positions, vectors, targets)
-    scale = _arrow_scale(vectors)
+    _svf_axes(ax, arena, positions, vectors, targets, spacing)
     if focus is not None and spacing:
         x0, x1, y0, y1 = _inset_box(arena, np.asarray(focus), spacing)
         ins = ax.inset_axes([1.02, 0.05, 0.45, 0.45])
         draw_arena(ins, arena)
+        ins.set_xlabel("")
+        ins.set_ylabel("")
         sel = (positions[:, 0] > x0) & (positions[:, 0] < x1) & (positions[:, 1] > y0) & (positions[:, 1] < y1)
-        ins.quiver(*positions[sel].T, *vectors[sel].T, angles="xy", scale_units="xy", scale=scale / (x1 - x0) * 0.6,
+        scale = _arrow_scale(vectors[sel]) / 40 * 20 / (x1 - x0)  # the 90th percentile arrow: 1/20 of the inset
+        ins.quiver(*positions[sel].T, *vectors[sel].T, angles="xy", scale_units="xy", scale=scale,
                    width=0.006, color="k")
         ins.set_xlim(x0, x1)
         ins.set_ylim(y0, y1)
+        ins.set_title("every cell's arrow", fontsize=7)
         ax.indicate_inset_zoom(ins, edgecolor="0.3")
-    ax.set_title("synaptic vector field (Eq. 9)", fontsize=9)
+    ax.set_title("synaptic vector field (Eq. 9), averaged on a grid", fontsize=9)
     save(fig, path)
 
 
@@ -122,46 +166,81 @@ def _arrow_scale(vectors) -> float:
     return np.percentile(np.linalg.norm(vectors, axis=1), 90) * 40 if len(vectors) else 1.0
 
 
-def _svf_axes(ax, arena, positions, vectors, targets, shown=700):
-    draw_arena(ax, arena)
-    scale = _arrow_scale(vectors)
-    pick = np.random.default_rng(0).permutation(len(positions))[:shown]
-    ax.quiver(*positions[pick].T, *vectors[pick].T, angles="xy", scale_units="xy", scale=scale / arena.size * 1.5,
-              width=0.0025, color="k")
-    ax.scatter(*np.atleast_2d(targets).T, s=80, facecolors="none", edgecolors=SOURCE, lw=2)
+def grid_average(arena: Arena, positions: np.ndarray, vectors: np.ndarray, bins: int = 24):
+    """The field averaged over the cells of each square of a grid with `bins` squares along the
+    arena's longer side: (centres, mean vectors) of the squares that hold cells."""
+    x0, y0, x1, y1 = arena.bounds
+    size = max(x1 - x0, y1 - y0) / bins
+    ix = np.floor((positions[:, 0] - x0) / size).astype(int)
+    iy = np.floor((positions[:, 1] - y0) / size).astype(int)
+    key = iy * (bins + 1) + ix
+    keys, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    centres = np.stack([np.bincount(inverse, positions[:, d]) / counts for d in range(2)], axis=1)
+    means = np.stack([np.bincount(inverse, vectors[:, d]) / counts for d in range(2)], axis=1)
+    keep = counts >= 2
+    return centres[keep], means[keep], size
 
 
-def _trajectory_axes(ax, arena, trials, targets):
+def _svf_axes(ax, arena, positions, vectors, targets, spacing=None):
     draw_arena(ax, arena)
+    centres, means, size = grid_average(arena, positions, vectors)
+    lengths = np.linalg.norm(means, axis=1)
+    scale = (np.percentile(lengths, 90) if len(lengths) else 1.0) / (0.8 * size)  # a long arrow: 0.8 squares
+    ax.quiver(*centres.T, *means.T, angles="xy", scale_units="xy", scale=scale or 1.0, width=0.004, color="k")
+    ax.scatter(*np.atleast_2d(targets).T, s=80, facecolors="none", edgecolors=SOURCE, lw=2, label="targets")
+    scale_bar(ax, spacing)
+
+
+def _trajectory_axes(ax, arena, trials, targets, spacing=None):
+    draw_arena(ax, arena)
+    seen = set()
     for k, t in enumerate(trials):
         traj = np.asarray(t["trajectory"])
-        style = "-" if t.get("reached_target") is not None else ":"
-        ax.plot(*traj.T, style, color=TRAJ, lw=1.2)
-        ax.annotate(f"S{k}", traj[0], fontsize=8, color=TRAJ, xytext=(3, 3), textcoords="offset points")
-    for k, tg in enumerate(np.atleast_2d(targets)):
-        ax.scatter(*tg, s=80, facecolors="none", edgecolors=SOURCE, lw=2)
-        ax.annotate(f"T{k}", tg, fontsize=8, xytext=(4, -10), textcoords="offset points")
+        outcome = t.get("outcome") or ("reached" if t.get("reached_target") is not None else "timeout")
+        color, style = OUTCOME_STYLE.get(outcome, OUTCOME_STYLE["timeout"])
+        ax.plot(*traj.T, style, color=color, lw=1.3, label=outcome if outcome not in seen else None, zorder=2)
+        seen.add(outcome)
+    starts = np.array([t["start"] for t in trials]) if trials else np.zeros((0, 2))
+    if len(starts):
+        ax.scatter(*starts.T, s=70, c=START, edgecolors="k", lw=0.6, zorder=3, label="starts S0, S1, ...")
+        for k, s in enumerate(starts):  # the label sits on its own marker, on top of every path
+            ax.text(*s, str(k), fontsize=6, ha="center", va="center", zorder=4)
+    tg = np.atleast_2d(targets)
+    ax.scatter(*tg.T, s=90, facecolors="none", edgecolors=SOURCE, lw=2, zorder=3, label="targets T0, T1, ...")
+    for k, p in enumerate(tg):
+        ax.text(*p, str(k), fontsize=6, ha="center", va="center", color="#006b7a", zorder=4)
+    scale_bar(ax, spacing)
 
 
-def overview(arena, positions, vectors, trials, targets, path: Path, title: str = "") -> None:
+def legend_below(fig, ax, ncol: int = 3) -> None:
+    """The axes' legend just under its tick labels and x label, clear of both."""
+    from matplotlib.transforms import offset_copy
+
+    fig.legend(*ax.get_legend_handles_labels(), loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=ncol,
+               fontsize=7, frameon=False, bbox_transform=offset_copy(ax.transAxes, fig, y=-26, units="points"))
+
+
+def overview(arena, positions, vectors, trials, targets, path: Path, title: str = "", spacing=None) -> None:
     plt = _pyplot()
-    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
-    _svf_axes(a, arena, positions, vectors, targets, shown=500)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 4.2))
+    _svf_axes(a, arena, positions, vectors, targets, spacing)
     a.set_title(f"{title}: synaptic vector field" if title else "synaptic vector field", fontsize=9)
-    _trajectory_axes(b, arena, trials, targets)
+    _trajectory_axes(b, arena, trials, targets, spacing)
+    legend_below(fig, b)
     b.set_title("spike-driven trajectories", fontsize=9)
     save(fig, path)
 
 
-def trajectories(arena, trials: list[dict], targets, path: Path) -> None:
+def trajectories(arena, trials: list[dict], targets, path: Path, spacing=None) -> None:
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6, 5))
-    _trajectory_axes(ax, arena, trials, targets)
+    fig, ax = plt.subplots(figsize=(6, 5.2))
+    _trajectory_axes(ax, arena, trials, targets, spacing)
+    legend_below(fig, ax)
     ax.set_title("trajectories (Eq. 10-11)", fontsize=9)
     save(fig, path)
 
 
-def basins(arena, positions, basin, targets, path: Path, trials: list[dict] | None = None) -> None:
+def basins(arena, positions, basin, targets, path: Path, trials: list[dict] | None = None, spacing=None) -> None:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5))
     draw_arena(ax, arena)
@@ -171,10 +250,11 @@ def basins(arena, positions, basin, targets, path: Path, trials: list[dict] | No
     none = basin < 0
     if none.any():
         ax.scatter(*positions[none].T, s=8, c="k", lw=0, label="never reached")
-    ax.scatter(*np.atleast_2d(targets).T, s=80, facecolors="none", edgecolors="k", lw=2)
-    for t in trials or []:
-        ax.plot(*np.asarray(t["trajectory"]).T, "-", color="k", lw=1.2)
+    ax.scatter(*np.atleast_2d(targets).T, s=80, facecolors="none", edgecolors="k", lw=2, label="targets")
+    for k, t in enumerate(trials or []):
+        ax.plot(*np.asarray(t["trajectory"]).T, "-", color="k", lw=1.2, label="trajectories" if k == 0 else None)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    scale_bar(ax, spacing)
     ax.set_title("basins: the target whose front arrived first, and the trajectories", fontsize=9)
     save(fig, path)
 
@@ -198,19 +278,22 @@ def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> li
     if sources is None:
         sources = [np.flatnonzero(np.linalg.norm(pos - t, axis=1) <= 2.5 * (spacing or 0.01)) for t in targets]
     written = []
-    wavefront(arena, pos, first, sources, out / f"wavefront.{fmt}")
+    wavefront(arena, pos, first, sources, out / f"wavefront.{fmt}", spacing=spacing)
     written.append(out / f"wavefront.{fmt}")
+    first_spike(arena, pos, first, targets, out / f"first_spike.{fmt}", spacing=spacing)
+    written.append(out / f"first_spike.{fmt}")
     if "adaptation_nA" in z.files:
-        adaptation(arena, pos, z["adaptation_nA"], out / f"adaptation.{fmt}")
+        adaptation(arena, pos, z["adaptation_nA"], out / f"adaptation.{fmt}", spacing=spacing)
         written.append(out / f"adaptation.{fmt}")
     starts = [t["start"] for t in summary["trials"]]
     svf(arena, pos, vec, targets, out / f"svf.{fmt}", focus=starts[0] if starts else None, spacing=spacing)
     written.append(out / f"svf.{fmt}")
-    trajectories(arena, summary["trials"], targets, out / f"trajectories.{fmt}")
+    trajectories(arena, summary["trials"], targets, out / f"trajectories.{fmt}", spacing=spacing)
     written.append(out / f"trajectories.{fmt}")
-    overview(arena, pos, vec, summary["trials"], targets, out / f"overview.{fmt}", title=summary["name"])
+    overview(arena, pos, vec, summary["trials"], targets, out / f"overview.{fmt}", title=summary["name"],
+             spacing=spacing)
     written.append(out / f"overview.{fmt}")
     if "basin" in z.files and len(targets) > 1:
-        basins(arena, pos, z["basin"], targets, out / f"basins.{fmt}", summary["trials"])
+        basins(arena, pos, z["basin"], targets, out / f"basins.{fmt}", summary["trials"], spacing=spacing)
         written.append(out / f"basins.{fmt}")
     return written
