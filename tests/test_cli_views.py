@@ -46,14 +46,21 @@ def test_figures_of_a_run_draw_its_own_arena(tiny_run, tmp_path, monkeypatch):
     real = figures.draw_arena
 
     def spy(ax, arena):
-        drawn.append(arena)
         real(ax, arena)
+        drawn.append((arena, ax.get_xlim(), ax.get_ylim()))
     monkeypatch.setattr(figures, "draw_arena", spy)
     assert main(["figures", "--run", str(tiny_run), "--out", str(tmp_path), "--quiet", "--format", "svg"]) == 0
     geometry = json.loads((tiny_run / "summary.json").read_text())["arena"]
-    assert drawn and all([p.tolist() for p in a.free] == geometry["free"] for a in drawn)
+    corners = np.concatenate([np.asarray(p) for p in geometry["free"]])
+    (x0, y0), (x1, y1) = corners.min(axis=0), corners.max(axis=0)
+    pad = 0.03 * max(x1 - x0, y1 - y0)
+    assert drawn
+    for arena, xlim, ylim in drawn:  # the outline drawn is the run's, framed by its own bounds
+        assert [p.tolist() for p in arena.free] == geometry["free"]
+        np.testing.assert_allclose(xlim, (x0 - pad, x1 + pad))
+        np.testing.assert_allclose(ylim, (y0 - pad, y1 + pad))
     tmaze = load_scenario("t-maze").arena
-    assert all(len(a.free[0]) != len(tmaze.free[0]) or not np.allclose(a.free[0], tmaze.free[0]) for a in drawn)
+    assert tmaze.bounds != (x0, y0, x1, y1)  # guard: the default arena would have been framed otherwise
     assert (tmp_path / "svf.svg").read_text().lstrip().startswith("<?xml")
 
 
