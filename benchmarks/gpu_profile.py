@@ -26,8 +26,11 @@ from wavewarp.sheet import Sheet  # noqa: E402
 from wavewarp.wave import run_wave  # noqa: E402
 
 
+LAZY = True
+
+
 def wave(side: int, device: str, graph: bool = True, timer=None):
-    params = ModelParameters().replace(wave={"max_duration": 10.0 * side})
+    params = ModelParameters().replace(wave={"max_duration": 10.0 * side, "lazy": LAZY})
     pos, pre = lattice(side)
     sheet = Sheet(pos, params, device, 1, 1.0)
     sheet.graph_mode = graph
@@ -81,9 +84,21 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--side", type=int, default=1024)
     ap.add_argument("--device", default="cuda:0")
+    ap.add_argument("--quick", action="store_true", help="the default settings only, then the kernel times")
+    ap.add_argument("--dense", action="store_true", help="integrate every cell every step (wave.lazy = false)")
     args = ap.parse_args()
+    global LAZY
+    LAZY = not args.dense
     init_warp()
     wave(64, args.device)  # compile
+    if args.quick:
+        best = min(wave(args.side, args.device)[0] for _ in range(2))
+        res = wave(args.side, args.device)[1]
+        print(f"{'dense' if args.dense else 'lazy'}: wave {best * 1e3:.1f} ms, {res.steps} steps, "
+              f"{best / res.steps * 1e6:.2f} us/step, fired {res.fired_fraction:.4f}", flush=True)
+        if wp.get_device(args.device).is_cuda:
+            per_kernel(args.side, args.device)
+        return
     for unroll, threads in ((1, 1 << 18), (4, 1 << 16), (4, 1 << 18), (4, 1 << 20), (8, 1 << 18)):
         S.CUDA_UNROLL, S.CUDA_ACTIVE_THREADS = unroll, threads
         runs = [wave(args.side, args.device) for _ in range(3)]
