@@ -12,3 +12,14 @@ if not _os.path.isdir(_os.path.join(_os.path.dirname(__file__), "kernels")) and 
     _os.path.join(_root, "kernels", "__init__.py")
 ):
     __path__.append(_root)
+
+__all__ = ["Plan", "PlanningNetwork", "__version__", "build", "load"]
+
+
+def __getattr__(name: str):
+    """The API (wavewarp.build, .load, ...) is imported on first use: Warp is heavy to start."""
+    if name in ("Plan", "PlanningNetwork", "build", "load"):
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'wavewarp' has no attribute {name!r}")

@@ -41,6 +41,15 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer as well")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--figures", action="store_true", help="also draw the figures into DIR/figures")
+    run.add_argument("--network", type=Path, default=None, metavar="NET.npz",
+                     help="plan on a network saved by `wavewarp explore` instead of exploring; its arena, seed "
+                          "and exploration parameters must match the scenario's")
+    exp = sub.add_parser("explore", help="explore a scenario once and save the network for later runs")
+    exp.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
+    exp.add_argument("--out", type=Path, required=True, metavar="NET.npz", help="the network file to write")
+    exp.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default: cpu)")
+    exp.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    exp.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--record", action="append", default=[], metavar="KEY=VALUE",
                      help="recording option, e.g. adaptation_every_ms=2 or explore_spikes=false (repeatable)")
     fig = sub.add_parser("figures", help="PNG figures in the paper's style")
@@ -85,6 +94,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_check(args)
         if args.command == "show":
             return cmd_show(args)
+        if args.command == "explore":
+            return cmd_explore(args)
         return cmd_run(args)
     except KeyboardInterrupt:
         print("wavewarp: interrupted", file=sys.stderr)
@@ -148,6 +159,26 @@ def parse_record_options(pairs: list[str], defaults) -> dict:
             if not (out[key] >= 0 and out[key] < 1e6):
                 raise ValueError(f"{key} must be between 0 and 1e6")
     return out
+
+
+def cmd_explore(args) -> int:
+    scenario, device, status = _scenario_and_device(args)
+    if status is not None:
+        return status
+    from .api import PlanningNetwork
+    from .planner import Planner
+    from .progress import Progress
+
+    planner = Planner(scenario, device=device, seed=args.seed, progress=Progress(enabled=False if args.quiet else None))
+    planner.explore()
+    try:
+        PlanningNetwork(planner).save(args.out)
+    except OSError as e:
+        print(f"wavewarp: --out: cannot write {args.out}: {e.strerror}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if not args.quiet:
+        print(f"{scenario.name}: explored network ({planner.cells.count} cells) in {args.out}")
+    return EXIT_OK
 
 
 def cmd_show(args) -> int:
@@ -287,6 +318,16 @@ def cmd_run(args) -> int:
     except ValueError as e:
         print(f"wavewarp: --record: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    cells = None
+    if args.network is not None:
+        from .api import check_network, saved_cells
+
+        try:
+            check_network(args.network, scenario, scenario.seed if args.seed is None else args.seed)
+            cells = saved_cells(args.network)
+        except (OSError, ValueError, KeyError) as e:
+            print(f"wavewarp: --network: {e}", file=sys.stderr)
+            return EXIT_BAD_INPUT
     out = args.out if args.out is not None else Path("runs") / scenario.name
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -300,8 +341,14 @@ def cmd_run(args) -> int:
     interrupt.install()
     planner = None
     try:
-        planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress)
-        result = planner.run()
+        planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress, cells=cells)
+        if args.network is not None:
+            from .api import install_network
+
+            install_network(planner, args.network)
+            result = planner.plan()
+        else:
+            result = planner.run()
         recorder.close()
     except interrupt.Interrupted:
         # the step in flight finished; keep what was recorded as a complete file

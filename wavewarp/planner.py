@@ -58,7 +58,8 @@ class PlanResult:
 
 class Planner:
     def __init__(self, scenario: Scenario, device: str = "cpu", seed: int | None = None, recorder=None,
-                 progress: Progress | None = None):
+                 progress: Progress | None = None, cells: PlaceCells | None = None):
+        """`cells` gives the place cells of a saved network instead of placing new ones."""
         init_warp()
         self.scenario = scenario
         self.params = scenario.params
@@ -68,7 +69,7 @@ class Planner:
         self.recorder = recorder or NullRecorder()
         self.progress = progress or Progress(enabled=False)
         self.phase_seconds: dict[str, float] = {}
-        self.cells = place_cells(scenario.arena, self.params.cells, self.rng)
+        self.cells = place_cells(scenario.arena, self.params.cells, self.rng) if cells is None else cells
         self.sheet = Sheet(self.cells.positions, self.params, self.device, self.seed, self.cells.spacing,
                            stop_check=interrupt.check)
         self.recorder.begin(scenario.arena, self.cells, scenario.target_positions, np.array(scenario.starts),
@@ -205,6 +206,10 @@ class Planner:
 
     def run(self) -> PlanResult:
         self.explore()
+        return self.plan()
+
+    def plan(self) -> PlanResult:
+        """Wave and navigation on the explored network (explore() or an installed exploration)."""
         self.wave()
         trials = self.navigate()
         return PlanResult(

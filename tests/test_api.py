@@ -1,0 +1,79 @@
+"""The Python API: build once, plan many times; plans do not depend on their order, and a saved
+network plans exactly as the original."""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import wavewarp
+from wavewarp.api import NetworkMismatch
+from wavewarp.cli import main
+from wavewarp.scenario import load_scenario
+
+TINY = Path(__file__).parent / "data" / "tiny.toml"
+README = Path(__file__).parents[1] / "README.md"
+OTHER = dict(targets=[[0.9, 0.15]], starts=[[0.15, 0.7], [0.5, 0.15]])
+
+
+def same(a, b):
+    assert a.outcomes == b.outcomes and a.reached_targets == b.reached_targets
+    for x, y in zip(a.trajectories, b.trajectories):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(a.svf, b.svf)
+    np.testing.assert_array_equal(a.first_spike_ms, b.first_spike_ms)
+
+
+@pytest.fixture(scope="module")
+def net():
+    return wavewarp.build(TINY)
+
+
+def test_plans_do_not_depend_on_their_order(net):
+    first, other, again = net.plan(), net.plan(**OTHER), net.plan()
+    same(first, again)
+    other_first = wavewarp.build(TINY).plan(**OTHER)  # the other plan on a fresh network
+    same(other, other_first)
+    assert first.outcomes == ["reached"] and other.outcomes == ["reached", "reached"]
+    assert first.reached_targets == [0] and not np.array_equal(first.svf, other.svf)  # guard: plans differ
+
+
+def test_save_load_plan_equals_the_original(net, tmp_path):
+    net.save(tmp_path / "net.npz")
+    loaded = wavewarp.load(tmp_path / "net.npz")
+    np.testing.assert_array_equal(loaded.positions, net.positions)
+    np.testing.assert_array_equal(loaded.synapses, net.synapses)
+    same(loaded.plan(**OTHER), net.plan(**OTHER))
+
+
+def test_load_refuses_a_scenario_of_another_arena(net, tmp_path):
+    net.save(tmp_path / "net.npz")
+    with pytest.raises(NetworkMismatch, match="arena"):
+        wavewarp.load(tmp_path / "net.npz", scenario=load_scenario("t-maze"))
+
+
+def test_plan_refuses_points_outside_free_space(net):
+    with pytest.raises(ValueError, match="free space"):
+        net.plan(targets=[[0.9, 0.9]])
+
+
+def test_cli_explore_then_run_on_the_network(tmp_path):
+    assert main(["explore", str(TINY), "--out", str(tmp_path / "net.npz"), "--quiet"]) == 0
+    assert main(["run", str(TINY), "--network", str(tmp_path / "net.npz"), "--out", str(tmp_path / "a"),
+                 "--no-record", "--quiet"]) == 0
+    assert main(["run", str(TINY), "--out", str(tmp_path / "b"), "--no-record", "--quiet"]) == 0
+    a, b = (json.loads((tmp_path / d / "summary.json").read_text()) for d in "ab")
+    assert a["trials"] == b["trials"]
+    assert main(["run", "t-maze", "--network", str(tmp_path / "net.npz"), "--out", str(tmp_path / "c"),
+                 "--no-record", "--quiet"]) == 2
+
+
+def test_the_readme_example_runs(tmp_path, monkeypatch):
+    text = README.read_text()
+    block = re.search(r"<!-- api-example -->\s*```python\n(.*?)```", text, re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    scope: dict = {}
+    exec(compile(block, "README example", "exec"), scope)
+    assert scope["plan"].outcomes == ["reached"]

@@ -1,0 +1,199 @@
+"""The Python API: explore a network once, then plan on it as often as needed.
+
+    net = wavewarp.build("t-maze", device="cpu", seed=1)    # explores once
+    plan = net.plan(targets=[[0.1, 0.9]], starts=[[0.5, 0.1]])
+    plan.trajectories, plan.svf, plan.first_spike_ms, plan.outcomes
+    net.save("net.npz"); net = wavewarp.load("net.npz")
+
+Every plan starts from the explored weights, restored exactly, and a plan's noise is keyed to
+its own trials and their step counts, so plans do not depend on their order. `save` keeps the
+place-field centres, the synapses, the explored weights and the scenario (its TOML: arena and
+parameters), so a network explored once serves later processes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .cells import PlaceCells
+from .explore import Exploration
+from .planner import Planner, PlanResult
+from .scenario import Scenario, Target, load_scenario, parse_scenario
+
+FORMAT = 1
+"""Version of the .npz layout that `save` writes."""
+
+
+@dataclass
+class Plan:
+    """What one plan found: the wave's field and the trials from each start."""
+
+    result: PlanResult
+
+    @property
+    def trajectories(self) -> list[np.ndarray]:
+        """[T, 2] path of the agent from each start, arena units."""
+        return [t.trial.trajectory for t in self.result.trials]
+
+    @property
+    def outcomes(self) -> list[str]:
+        """'reached', 'timeout' or 'unreachable', for each start."""
+        return [t.outcome for t in self.result.trials]
+
+    @property
+    def reached_targets(self) -> list[int | None]:
+        return [t.trial.reached_target for t in self.result.trials]
+
+    @property
+    def svf(self) -> np.ndarray:
+        """[N, 2] the synaptic vector field (Eq. 9) at the place-field centres."""
+        return self.result.svf
+
+    @property
+    def first_spike_ms(self) -> np.ndarray:
+        """[N] first spike of each cell after the wave began, ms (NaN: never fired)."""
+        return self.result.wave.first_spike_ms
+
+    @property
+    def basin(self) -> np.ndarray:
+        """[N] target whose front reached each cell first (-1: none)."""
+        return self.result.basin
+
+
+class PlanningNetwork:
+    """An explored sheet on a device, ready to plan."""
+
+    def __init__(self, planner: Planner):
+        self._planner = planner
+        self.scenario = planner.scenario
+        self.explored_weights = planner.sheet.weights()
+        """[N, m] the weights exploration made; every plan starts from them."""
+
+    @property
+    def positions(self) -> np.ndarray:
+        """[N, 2] place-field centres, arena units."""
+        return self._planner.cells.positions
+
+    @property
+    def synapses(self) -> np.ndarray:
+        """[N, m] presynaptic cell of each input slot (-1: empty)."""
+        return self._planner.exploration.pre
+
+    @property
+    def device(self) -> str:
+        return self._planner.device
+
+    @property
+    def seed(self) -> int:
+        return self._planner.seed
+
+    def plan(self, targets=None, starts=None, rewards=None) -> Plan:
+        """A wave from `targets` (default: the scenario's) and navigation from `starts` (default:
+        the scenario's); `rewards` gives each target's reward (default: all equal)."""
+        sc = self.scenario
+        if targets is None:
+            chosen = sc.targets
+        else:
+            positions = np.atleast_2d(np.asarray(targets, float))
+            given = [None] * len(positions) if rewards is None else list(rewards)
+            if len(given) != len(positions):
+                raise ValueError(f"{len(given)} rewards for {len(positions)} targets")
+            chosen = tuple(Target(p, r) for p, r in zip(positions, given))
+        chosen_starts = sc.starts if starts is None else tuple(np.atleast_2d(np.asarray(starts, float)))
+        for what, points in (("target", [t.position for t in chosen]), ("start", chosen_starts)):
+            outside = [k for k, p in enumerate(points) if not sc.arena.contains(np.asarray(p)[None])[0]]
+            if outside:
+                raise ValueError(f"{what} {outside[0]} at {list(points[outside[0]])} is not in free space")
+        planner = self._planner
+        planner.scenario = dataclasses.replace(sc, targets=chosen, starts=chosen_starts)
+        planner.sheet.set_weights(self.explored_weights)
+        try:
+            return Plan(planner.plan())
+        finally:
+            planner.scenario = sc
+
+    def save(self, path: str | Path) -> None:
+        """Write the explored network to a .npz file (written whole, then renamed)."""
+        from .outputs import atomic_write_bytes
+
+        ex = self._planner.exploration
+        buf = io.BytesIO()
+        np.savez(buf, format=np.int64(FORMAT), scenario=np.array(self.scenario.text), seed=np.int64(self.seed),
+                 positions=self.positions, spacing=np.float64(self._planner.cells.spacing), pre=ex.pre,
+                 potential=ex.potential, weights=self.explored_weights,
+                 exploration=np.array([ex.spike_count, ex.pair_count, ex.duration_ms, ex.silent_cells], float))
+        atomic_write_bytes(Path(path), buf.getvalue())
+
+
+def build(scenario: Scenario | str | Path | None = None, device: str = "cpu", seed: int | None = None) -> PlanningNetwork:
+    """Place the cells of a scenario (a Scenario, a .toml path or a built-in name) and explore."""
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    planner = Planner(sc, device=device, seed=seed)
+    planner.explore()
+    return PlanningNetwork(planner)
+
+
+class NetworkMismatch(ValueError):
+    """A saved network was explored in another arena, or with other exploration parameters."""
+
+
+EXPLORATION_GROUPS = ("cells", "explore")
+"""Parameter groups that exploration depends on; with the arena and the seed they must match."""
+
+
+def _saved_scenario(z, path) -> Scenario:
+    if int(z["format"]) != FORMAT:
+        raise ValueError(f"{path}: network file format {int(z['format'])}, this version reads {FORMAT}")
+    return parse_scenario(str(z["scenario"]), f"<network {path}>")
+
+
+def check_network(path: str | Path, scenario: Scenario, seed: int) -> None:
+    """Raise NetworkMismatch unless the network in `path` was explored as `scenario` would be."""
+    from .outputs import same_arena
+
+    with np.load(path) as z:
+        saved = _saved_scenario(z, path)
+        saved_seed = int(z["seed"])
+    if not same_arena(saved.arena, scenario.arena):
+        raise NetworkMismatch(f"{path}: explored in another arena than {scenario.source}'s")
+    for group in EXPLORATION_GROUPS:
+        if getattr(saved.params, group) != getattr(scenario.params, group):
+            raise NetworkMismatch(f"{path}: explored with other [{group}] parameters than {scenario.source}")
+    s, t = saved.params.synapse, scenario.params.synapse
+    if (s.inputs_per_cell, s.weight) != (t.inputs_per_cell, t.weight):
+        raise NetworkMismatch(f"{path}: explored with other synapse.inputs_per_cell or synapse.weight")
+    if saved_seed != seed:
+        raise NetworkMismatch(f"{path}: explored with seed {saved_seed}, the run asks for {seed}")
+
+
+def install_network(planner: Planner, path: str | Path) -> None:
+    """Give `planner` the saved exploration of `path` (its cells must be the saved ones)."""
+    with np.load(path) as z:
+        spikes, pairs, duration, silent = z["exploration"]
+        planner.exploration = Exploration(z["pre"], z["potential"], None, int(spikes), int(pairs), float(duration),
+                                          int(silent))
+        planner.sheet.set_synapses(z["pre"], z["weights"])
+
+
+def saved_cells(path: str | Path) -> PlaceCells:
+    with np.load(path) as z:
+        return PlaceCells(z["positions"].astype(np.float32), float(z["spacing"]))
+
+
+def load(path: str | Path, device: str = "cpu", scenario: Scenario | None = None) -> PlanningNetwork:
+    """A network saved by `PlanningNetwork.save`, on `device`, without exploring again. With
+    `scenario`, plans use its targets, starts and wave and navigation parameters; it must match
+    the network's arena, seed and exploration parameters (else NetworkMismatch)."""
+    with np.load(path) as z:
+        saved = _saved_scenario(z, path)
+        seed = int(z["seed"])
+    if scenario is not None:
+        check_network(path, scenario, seed)
+    planner = Planner(scenario or saved, device=device, seed=seed, cells=saved_cells(path))
+    install_network(planner, path)
+    return PlanningNetwork(planner)
