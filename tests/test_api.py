@@ -77,3 +77,28 @@ def test_the_readme_example_runs(tmp_path, monkeypatch):
     scope: dict = {}
     exec(compile(block, "README example", "exec"), scope)
     assert scope["plan"].outcomes == ["reached"]
+
+
+def test_spike_export_holds_every_spike(tmp_path):
+    assert main(["run", str(TINY), "--out", str(tmp_path), "--no-record", "--quiet", "--spikes"]) == 0
+    s = np.load(tmp_path / "spikes.npz")
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    names = list(s["phase_names"])
+    phase = s["phase"]
+    assert np.all(np.diff(s["time_ms"]) >= 0)  # in simulation order
+    assert np.sum(phase == names.index("explore")) == summary["exploration"]["spike_count"]
+    wave = phase == names.index("wave")
+    np.testing.assert_array_equal(np.bincount(s["cell"][wave], minlength=summary["cell_count"]),
+                                  np.load(tmp_path / "svf.npz")["spike_count"])
+    nav = phase == names.index("navigate")
+    for k, trial in enumerate(summary["trials"]):
+        assert np.sum(s["trial"][nav] == k) == trial["spike_count"] > 0
+    assert np.all(s["trial"][~nav] == -1)
+
+
+def test_a_plan_can_keep_its_spikes(net):
+    plan = net.plan(spikes=True)
+    wave = plan.spikes["phase"] == 1
+    assert np.array_equal(np.bincount(plan.spikes["cell"][wave], minlength=len(plan.svf)),
+                          plan.result.wave.spike_total)
+    assert net.plan().spikes is None

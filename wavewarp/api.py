@@ -24,6 +24,7 @@ from .cells import PlaceCells
 from .explore import Exploration
 from .planner import Planner, PlanResult
 from .scenario import Scenario, Target, load_scenario, parse_scenario
+from .spikes import SpikeCollector
 
 FORMAT = 1
 """Version of the .npz layout that `save` writes."""
@@ -34,6 +35,9 @@ class Plan:
     """What one plan found: the wave's field and the trials from each start."""
 
     result: PlanResult
+    spikes: dict[str, np.ndarray] | None = None
+    """With `plan(spikes=True)`: every spike's `cell`, `time_ms`, `phase` and `trial` (see
+    wavewarp/spikes.py), as a spike monitor gives them."""
 
     @property
     def trajectories(self) -> list[np.ndarray]:
@@ -92,9 +96,10 @@ class PlanningNetwork:
     def seed(self) -> int:
         return self._planner.seed
 
-    def plan(self, targets=None, starts=None, rewards=None) -> Plan:
+    def plan(self, targets=None, starts=None, rewards=None, spikes: bool = False) -> Plan:
         """A wave from `targets` (default: the scenario's) and navigation from `starts` (default:
-        the scenario's); `rewards` gives each target's reward (default: all equal)."""
+        the scenario's); `rewards` gives each target's reward (default: all equal); `spikes`
+        keeps every spike of the plan."""
         sc = self.scenario
         if targets is None:
             chosen = sc.targets
@@ -112,10 +117,14 @@ class PlanningNetwork:
         planner = self._planner
         planner.scenario = dataclasses.replace(sc, targets=chosen, starts=chosen_starts)
         planner.sheet.set_weights(self.explored_weights)
+        collector = SpikeCollector(planner.params.neuron.dt) if spikes else None
+        planner.spikes, planner.sheet.spike_sink = collector, collector
         try:
-            return Plan(planner.plan())
+            result = planner.plan()
+            return Plan(result, collector.arrays() if collector is not None else None)
         finally:
             planner.scenario = sc
+            planner.spikes = planner.sheet.spike_sink = None
 
     def save(self, path: str | Path) -> None:
         """Write the explored network to a .npz file (written whole, then renamed)."""

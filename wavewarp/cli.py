@@ -41,6 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer as well")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--figures", action="store_true", help="also draw the figures into DIR/figures")
+    run.add_argument("--spikes", action="store_true",
+                     help="also write spikes.npz: every spike's cell, time, phase and trial")
     run.add_argument("--network", type=Path, default=None, metavar="NET.npz",
                      help="plan on a network saved by `wavewarp explore` instead of exploring; its arena, seed "
                           "and exploration parameters must match the scenario's")
@@ -341,7 +343,8 @@ def cmd_run(args) -> int:
     interrupt.install()
     planner = None
     try:
-        planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress, cells=cells)
+        planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress, cells=cells,
+                          spikes=args.spikes)
         if args.network is not None:
             from .api import install_network
 
@@ -367,6 +370,10 @@ def cmd_run(args) -> int:
         recorder.abort()
         raise
     write_outputs(out, result)
+    if args.spikes:
+        from .outputs import write_spikes
+
+        write_spikes(out, planner.spikes.arrays())
     if args.figures:
         from .figures import render_run
 

@@ -108,8 +108,12 @@ class Navigator:
         stepper.graph_mode = sheet.graph_mode
         n = sheet.cell_count
         sink = sheet.spike_sink
-        if sink is not None:
-            stepper.spike_sink = lambda slots, steps: sink(slots % n, steps)
+        if sink is not None:  # cells of the sheet, and the start each spike's trial belongs to
+            key_of = np.asarray(keys)
+            if getattr(sink, "wants_trials", False):
+                stepper.spike_sink = lambda slots, steps: sink(slots % n, steps, key_of[slots // n])
+            else:
+                stepper.spike_sink = lambda slots, steps: sink(slots % n, steps)
         stepper.set_clock(sheet.step_index)
         stepper.reset(keys)
         agent = self._agent(starts)

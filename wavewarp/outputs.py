@@ -17,7 +17,7 @@ import numpy as np
 from .planner import PlanResult
 from .provenance import versions
 
-OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd")
+OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz")
 SCHEMA_VERSION = 2
 """Raised whenever a key of summary.json or svf.npz changes meaning (1: before it was recorded)."""
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -112,6 +112,13 @@ def summary_dict(result: PlanResult) -> dict:
         "parameters": dataclasses.asdict(sc.params),
         "versions": versions(result.device),
     }
+
+
+def write_spikes(out_dir: Path, arrays: dict) -> None:
+    """spikes.npz: every spike's `cell`, `time_ms`, `phase` (into `phase_names`) and `trial`."""
+    buf = io.BytesIO()
+    np.savez(buf, schema_version=np.int64(SCHEMA_VERSION), **arrays)
+    atomic_write_bytes(out_dir / "spikes.npz", buf.getvalue())
 
 
 def write_outputs(out_dir: Path, result: PlanResult) -> None:

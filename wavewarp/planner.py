@@ -25,6 +25,7 @@ from .recorder import NullRecorder
 from .params import GROUPS
 from .provenance import versions
 from .scenario import Scenario
+from .spikes import SpikeCollector, SpikeFanout
 from .wave import WaveResult, run_wave
 
 
@@ -58,8 +59,9 @@ class PlanResult:
 
 class Planner:
     def __init__(self, scenario: Scenario, device: str = "cpu", seed: int | None = None, recorder=None,
-                 progress: Progress | None = None, cells: PlaceCells | None = None):
-        """`cells` gives the place cells of a saved network instead of placing new ones."""
+                 progress: Progress | None = None, cells: PlaceCells | None = None, spikes: bool = False):
+        """`cells` gives the place cells of a saved network instead of placing new ones;
+        `spikes` keeps every spike (`self.spikes`, a SpikeCollector)."""
         init_warp()
         self.scenario = scenario
         self.params = scenario.params
@@ -80,8 +82,10 @@ class Planner:
             "versions": {k: v for k, v in versions(self.device).items() if v is not None},
             **{f"parameters.{group}": dataclasses.asdict(getattr(self.params, group)) for group in GROUPS},
         })
-        if self.recorder.wants_spikes:
-            self.sheet.spike_sink = self.recorder.spikes
+        self.spikes = SpikeCollector(self.params.neuron.dt) if spikes else None
+        recording = self.recorder.spikes if self.recorder.wants_spikes else None
+        if recording is not None or self.spikes is not None:
+            self.sheet.spike_sink = SpikeFanout(recording, self.spikes)
         self.exploration: Exploration | None = None
         self.wave_result: WaveResult | None = None
 
@@ -97,6 +101,8 @@ class Planner:
 
     def _phase(self, name: str, total: float = 0.0, unit: str = "it") -> None:
         self.sheet.drain()
+        if self.spikes is not None:
+            self.spikes.phase = name
         self.recorder.phase(name, self.sheet.step_index)
         self.progress.begin(name, total, unit)
 

@@ -1,0 +1,53 @@
+"""Every spike of a run, as a spike monitor gives them (Brian2's SpikeMonitor, NEST's
+spike_recorder): cell index, time, phase and trial. Written to `spikes.npz` with `--spikes`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+PHASE_NAMES = ("explore", "wave", "navigate")
+
+
+class SpikeCollector:
+    """A spike sink that keeps (cell, step, phase, trial) of every spike it is handed."""
+
+    wants_trials = True
+
+    def __init__(self, dt_ms: float):
+        self.dt_ms = dt_ms
+        self.phase = "explore"
+        self._parts: list[tuple[np.ndarray, np.ndarray, int, np.ndarray | None]] = []
+
+    def __call__(self, cells: np.ndarray, steps: np.ndarray, trials: np.ndarray | None = None) -> None:
+        if len(cells):
+            self._parts.append((np.asarray(cells, np.int32), np.asarray(steps, np.int64),
+                                PHASE_NAMES.index(self.phase), None if trials is None else np.asarray(trials, np.int32)))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """`cell`, `time_ms` (model time since the run began), `phase` (index into
+        `phase_names`) and `trial` (the start's index while navigating, -1 otherwise), in the
+        order the spikes were simulated."""
+        cells = [p[0] for p in self._parts]
+        steps = [p[1] for p in self._parts]
+        phases = [np.full(len(p[0]), p[2], np.int8) for p in self._parts]
+        trials = [p[3] if p[3] is not None else np.full(len(p[0]), -1, np.int32) for p in self._parts]
+
+        def cat(a, dtype):
+            return np.concatenate(a).astype(dtype) if a else np.zeros(0, dtype)
+        return {"cell": cat(cells, np.int32), "time_ms": cat(steps, np.float64) * self.dt_ms,
+                "phase": cat(phases, np.int8), "trial": cat(trials, np.int32), "phase_names": np.array(PHASE_NAMES)}
+
+
+class SpikeFanout:
+    """Hands each batch of spikes to several sinks (the recorder, a collector)."""
+
+    def __init__(self, *sinks):
+        self.sinks = [s for s in sinks if s is not None]
+        self.wants_trials = any(getattr(s, "wants_trials", False) for s in self.sinks)
+
+    def __call__(self, cells, steps, trials=None) -> None:
+        for s in self.sinks:
+            if getattr(s, "wants_trials", False):
+                s(cells, steps, trials)
+            else:
+                s(cells, steps)
