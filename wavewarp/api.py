@@ -194,14 +194,16 @@ def saved_cells(path: str | Path) -> PlaceCells:
         return PlaceCells(z["positions"].astype(np.float32), float(z["spacing"]))
 
 
-def load(path: str | Path, device: str = "cpu", scenario: Scenario | None = None) -> PlanningNetwork:
+def load(path: str | Path, device: str = "cpu", scenario: Scenario | None = None,
+         check: bool = True) -> PlanningNetwork:
     """A network saved by `PlanningNetwork.save`, on `device`, without exploring again. With
     `scenario`, plans use its targets, starts and wave and navigation parameters; it must match
-    the network's arena, seed and exploration parameters (else NetworkMismatch)."""
+    the network's arena, seed and exploration parameters (else NetworkMismatch), unless the
+    caller knows it does (`check=False`: a cache keyed by exactly those)."""
     with np.load(path) as z:
         saved = _saved_scenario(z, path)
         seed = int(z["seed"])
-    if scenario is not None:
+    if scenario is not None and check:
         check_network(path, scenario, seed)
     planner = Planner(scenario or saved, device=device, seed=seed, cells=saved_cells(path))
     install_network(planner, path)

@@ -77,6 +77,15 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the results as JSON")
     check = sub.add_parser("check", help="validate a scenario without running it")
     check.add_argument("scenario", help="a .toml file or a built-in name")
+    sw = sub.add_parser("sweep", help="a parameter study: every point of a spec as a task, locally or on Ray")
+    sw.add_argument("spec", type=Path, help="the sweep's TOML spec")
+    sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="results.csv and figures go here")
+    sw.add_argument("--engine", choices=("local", "ray"), default="local",
+                    help="local: a process pool on this machine (default); ray: a Ray cluster (pip install '.[ray]')")
+    sw.add_argument("--address", default=None, help="with --engine ray: the cluster's address (default: a local Ray)")
+    sw.add_argument("--workers", type=int, default=1, help="worker processes of the local engine (default: 1)")
+    sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
+    sw.add_argument("--quiet", action="store_true", help="no progress output")
     sub.add_parser("list", help="list the built-in scenarios")
     show = sub.add_parser("show", help="print a built-in scenario's TOML, a template to copy")
     show.add_argument("name", help="a built-in scenario (see `wavewarp list`)")
@@ -98,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_show(args)
         if args.command == "explore":
             return cmd_explore(args)
+        if args.command == "sweep":
+            return cmd_sweep(args)
         return cmd_run(args)
     except KeyboardInterrupt:
         print("wavewarp: interrupted", file=sys.stderr)
@@ -161,6 +172,34 @@ def parse_record_options(pairs: list[str], defaults) -> dict:
             if not (out[key] >= 0 and out[key] < 1e6):
                 raise ValueError(f"{key} must be between 0 and 1e6")
     return out
+
+
+def cmd_sweep(args) -> int:
+    from .sweep_spec import SweepError, load_spec
+
+    if args.workers < 1 or args.retries < 0:
+        print("wavewarp: sweep: --workers must be at least 1 and --retries not negative", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        spec = load_spec(args.spec)
+    except SweepError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from .sweep import run_sweep, summarize, write_parquet
+
+    echo = (lambda *a: None) if args.quiet else print
+    try:
+        rows, interrupted = run_sweep(spec, args.out, args.engine, args.address, args.workers, args.retries,
+                                      progress=False if args.quiet else None, echo=echo)
+    except (RuntimeError, ValueError) as e:
+        print(f"wavewarp: sweep: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if interrupted:
+        print(f"wavewarp: sweep interrupted; {len(rows)} points are in {args.out / 'results.csv'}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    write_parquet(args.out)
+    summarize(spec, rows, args.out, echo=echo)
+    return EXIT_OK
 
 
 def cmd_explore(args) -> int:

@@ -38,7 +38,8 @@ from .recorder import RecordOptions
 from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency,
                          check_vertex_total, finite_number, point, polygon, type_name)
 
-__all__ = ["Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario"]
+__all__ = ["Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario",
+           "scenario_from_data"]
 
 TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", *GROUPS, "record")
 FILE_LIMIT = 1_000_000
@@ -158,6 +159,12 @@ def _parse(text: str, source: str) -> Scenario:
     except ValueError as e:  # tomllib lets Python's limit on integer digits through
         problem = "a number has too many digits" if "digits" in str(e) else str(e)
         raise ScenarioError(source, "", f"invalid TOML: {problem}") from None
+    return scenario_from_data(data, source, text)
+
+
+def scenario_from_data(data: dict, source: str, text: str = "") -> Scenario:
+    """The scenario in a decoded TOML table, fully validated (a sweep's points come this way, with
+    their parameters set in `data`)."""
     check_keys(data, TOP_KEYS, "", source)
     name = require(data, "name", str, source)
     if not name.strip():

@@ -1,0 +1,258 @@
+"""`wavewarp sweep`: every point of a spec as one task, on a local process pool or on Ray, with
+results streamed into DIR/results.csv (and results.parquet where pyarrow is installed).
+
+- Resumable: points already in the table with status ok are skipped; each finished point is one
+  flushed and fsync'd line, and a torn last line is dropped on resume.
+- A failed point is recorded with its one-line error (status failed) and retried at most
+  `retries` times; it does not stop the sweep. A run that reaches no target is an outcome (ok).
+- No wasted work: a finished sweep starts no worker and no Warp; points that differ only in wave
+  or navigation parameters share one explored network (DIR/networks/, keyed by scenario, seed
+  and the parameters exploration depends on).
+The same task function runs under both engines.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+from .sweep_spec import Point, SweepSpec
+
+FIXED_COLUMNS = ("status", "error", "wall_s", "device", "version")
+
+
+def columns(spec: SweepSpec) -> list[str]:
+    return [*spec.axis_names, "seed", *spec.metrics, *FIXED_COLUMNS]
+
+
+def cell_text(value) -> str:
+    return "" if value is None else (repr(value) if isinstance(value, float) else str(value))
+
+
+def row_key(spec: SweepSpec, row: dict) -> tuple:
+    return tuple(row[a] for a in spec.axis_names) + (row["seed"],)
+
+
+def point_key(spec: SweepSpec, point: Point) -> tuple:
+    return tuple(cell_text(v) for _, v in point.values) + (str(point.seed),)
+
+
+def read_table(path: Path, spec: SweepSpec) -> list[dict]:
+    """The rows of an earlier run; a torn last line (an interrupted write) is dropped."""
+    if not path.exists():
+        return []
+    text = path.read_text(encoding="utf-8")
+    lines = text.splitlines(keepends=True)
+    if lines and not lines[-1].endswith("\n"):
+        lines = lines[:-1]
+    rows = list(csv.DictReader(io.StringIO("".join(lines))))
+    names = columns(spec)
+    if rows and list(rows[0].keys()) != names:
+        raise ValueError(f"{path} holds another sweep's table (columns {list(rows[0].keys())}); use another --out")
+    return [r for r in rows if None not in r.values() and len(r) == len(names)]
+
+
+class Table:
+    """results.csv, appended one fsync'd line per finished point."""
+
+    def __init__(self, path: Path, spec: SweepSpec):
+        self.path = path
+        self.names = columns(spec)
+        rows = read_table(path, spec)
+        with open(path, "w", newline="", encoding="utf-8") as f:  # rewrite without a torn tail
+            w = csv.DictWriter(f, self.names)
+            w.writeheader()
+            w.writerows(rows)
+        self.rows = rows
+
+    def add(self, row: dict) -> None:
+        text = {k: cell_text(row.get(k)) for k in self.names}
+        with open(self.path, "a", newline="", encoding="utf-8") as f:
+            csv.DictWriter(f, self.names).writerow(text)
+            f.flush()
+            os.fsync(f.fileno())
+        self.rows.append(text)
+
+
+def run_point(spec: SweepSpec, point: Point, cache_dir: str) -> dict:
+    """One task: the point's scenario explored (or its cached network loaded), then planned; the
+    row of the table. Runs in a worker process, under either engine."""
+    t = time.perf_counter()
+    row = {name: value for name, value in point.values} | {"seed": point.seed}
+    from . import __version__
+
+    row.update(device=spec.device, version=__version__)
+    try:
+        from .api import PlanningNetwork, load
+        from .outputs import summary_dict
+        from .planner import Planner
+        from .sweep_spec import metric_value
+
+        scenario = spec.scenario(point)
+        network = Path(cache_dir) / f"{spec.exploration_key(scenario)}.npz"
+        if network.exists():
+            net = load(network, device=spec.device, scenario=scenario, check=False)  # the key says it matches
+        else:
+            planner = Planner(scenario, device=spec.device)
+            planner.explore()
+            net = PlanningNetwork(planner)
+            network.parent.mkdir(parents=True, exist_ok=True)
+            net.save(network)
+        summary = summary_dict(net.plan().result)
+        for m in spec.metrics:
+            row[m] = metric_value(summary, m)
+        row.update(status="ok", error="")
+    except Exception as e:  # a failed point is a row, never the end of the sweep
+        message = " ".join(f"{type(e).__name__}: {e}".split())[:300]
+        row.update(status="failed", error=message)
+    row["wall_s"] = time.perf_counter() - t
+    return row
+
+
+class LocalEngine:
+    """A process pool on this machine (spawned workers: each starts Warp once)."""
+
+    def __init__(self, workers: int):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+
+    def submit(self, *args):
+        return self.pool.submit(run_point, *args)
+
+    def wait(self, pending: set):
+        from concurrent.futures import FIRST_COMPLETED, wait
+
+        done, _ = wait(pending, return_when=FIRST_COMPLETED)
+        return [(f, f.result()) for f in done]
+
+    def stop(self) -> None:
+        for p in list(getattr(self.pool, "_processes", {}).values()):  # running tasks end now
+            p.terminate()
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
+class RayEngine:
+    """Tasks on a Ray cluster (`address`), or on a local Ray instance; a CUDA point asks for a GPU."""
+
+    def __init__(self, address: str | None, device: str):
+        try:
+            import ray
+        except ImportError:
+            raise RuntimeError("--engine ray needs Ray: pip install '.[ray]'") from None
+        self.ray = ray
+        if not ray.is_initialized():
+            ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+        gpus = 1 if device.startswith("cuda") else 0
+        self.remote = ray.remote(num_cpus=1, num_gpus=gpus)(run_point)
+
+    def submit(self, *args):
+        return self.remote.remote(*args)
+
+    def wait(self, pending: set):
+        done, _ = self.ray.wait(list(pending), num_returns=1)
+        return [(ref, self.ray.get(ref)) for ref in done]
+
+    def stop(self) -> None:
+        pass
+
+
+def run_sweep(spec: SweepSpec, out: Path, engine: str = "local", address: str | None = None, workers: int = 1,
+              retries: int = 1, progress: bool | None = None, echo=print) -> tuple[list[dict], bool]:
+    """Every point not yet in the table; returns (rows, interrupted)."""
+    out.mkdir(parents=True, exist_ok=True)
+    table = Table(out / "results.csv", spec)
+    done = {row_key(spec, r) for r in table.rows if r["status"] == "ok"}
+    todo = [p for p in spec.points() if point_key(spec, p) not in done]
+    echo(f"{len(spec.points())} points, {len(spec.points()) - len(todo)} already done, {len(todo)} to run")
+    if not todo:
+        return table.rows, False
+    runner = LocalEngine(workers) if engine == "local" else RayEngine(address, spec.device)
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=len(todo), desc="sweep", unit="point", disable=not (sys.stderr.isatty() if progress is None
+                                                                        else progress))
+    attempts: dict = {}
+    pending: dict = {}
+    cache = str(out / "networks")
+    stop = {"requested": False}
+    previous = signal.getsignal(signal.SIGINT)
+
+    def request_stop(signum, frame):
+        stop["requested"] = True
+
+    signal.signal(signal.SIGINT, request_stop)
+    try:
+        queue = list(todo)
+        while (queue or pending) and not stop["requested"]:
+            while queue and len(pending) < max(1, workers) * 2:
+                p = queue.pop(0)
+                attempts[p] = attempts.get(p, 0) + 1
+                pending[runner.submit(spec, p, cache)] = p
+            for future, row in runner.wait(set(pending)):
+                p = pending.pop(future)
+                if row["status"] == "failed" and attempts[p] <= retries:
+                    queue.insert(0, p)  # retried before the rest
+                    continue
+                table.add(row)
+                bar.update(1)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        bar.close()
+        if stop["requested"]:
+            runner.stop()
+    return table.rows, stop["requested"]
+
+
+def write_parquet(out: Path) -> Path | None:
+    try:
+        import pyarrow.csv as pacsv
+        import pyarrow.parquet as pq
+    except ImportError:
+        return None
+    pq.write_table(pacsv.read_csv(out / "results.csv"), out / "results.parquet")
+    return out / "results.parquet"
+
+
+def summarize(spec: SweepSpec, rows: list[dict], out: Path, echo=print) -> None:
+    """A table of each metric's mean per axis value, and DIR/sweep.png: each metric against each axis."""
+    import numpy as np
+
+    ok = [r for r in rows if r["status"] == "ok"]
+    failed = len(rows) - len(ok)
+    echo(f"{len(ok)} points ok, {failed} failed")
+    for axis in spec.axis_names:
+        for value in sorted({r[axis] for r in ok}, key=lambda v: float(v) if v.replace(".", "", 1).lstrip("-").isdigit() else 0):
+            sel = [r for r in ok if r[axis] == value]
+            means = []
+            for m in spec.metrics:
+                vals = [float(r[m]) for r in sel if r[m] not in ("", "None")]
+                means.append(f"{m}={np.mean(vals):.4g}" if vals else f"{m}=-")
+            echo(f"  {axis} = {value}: " + ", ".join(means))
+    if not ok or not spec.axis_names:
+        return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(spec.metrics), len(spec.axis_names), squeeze=False,
+                             figsize=(3.2 * len(spec.axis_names), 2.6 * len(spec.metrics)))
+    for i, m in enumerate(spec.metrics):
+        for j, axis in enumerate(spec.axis_names):
+            pts = [(float(r[axis]), float(r[m])) for r in ok if r[m] not in ("", "None")]
+            ax = axes[i][j]
+            if pts:
+                ax.plot(*zip(*pts), "o", ms=4)
+            ax.set_xlabel(axis, fontsize=8)
+            ax.set_ylabel(m, fontsize=8)
+            ax.tick_params(labelsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "sweep.png", dpi=110)
+    plt.close(fig)
