@@ -129,6 +129,7 @@ def write_outputs(out_dir: Path, result: PlanResult) -> None:
     arrays = {
         "positions": result.cells.positions.astype(np.float64),
         "vectors": result.svf.astype(np.float64),
+        "vectors_weights": result.wave.svf_weights.astype(np.float64),
         "first_spike_ms": result.wave.first_spike_ms.astype(np.float64),
         "adaptation_nA": result.wave.adaptation.astype(np.float64),
         "spike_count": result.wave.spike_total.astype(np.int32),

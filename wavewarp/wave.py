@@ -44,6 +44,8 @@ class WaveResult:
     """How long each exciter was on, ms."""
     svf: np.ndarray | None = None
     """[N, 2] Eq. 9 over the wave's weight change, arena units (None for a probe wave)."""
+    svf_weights: np.ndarray | None = None
+    """[N, 2] Eq. 9 over the full weights after the wave, the field the agent follows."""
     steps: int = 0
     """Steps simulated."""
 
@@ -123,6 +125,7 @@ def run_wave(
     last_spike = last - t0 if last >= 0 else -1
     sheet.check_health()
     svf = device_svf(sheet.network, w_before_dev) if plastic else None
+    svf_weights = device_svf(sheet.network, w_before_dev, mode="weights") if plastic else None
     first = sheet.first_spike_step.numpy().astype(np.float64)
     first_ms = np.where(first >= 0, (first - t0 + 1) * dt, np.nan)
     result = WaveResult(
@@ -136,6 +139,7 @@ def run_wave(
         start_ms=onset_steps * dt,
         exciter_ms=exciter_steps * dt,
         svf=svf,
+        svf_weights=svf_weights,
         steps=steps,
     )
     zeros = np.zeros(cells.count)
