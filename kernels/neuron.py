@@ -239,7 +239,7 @@ def integrate_cells(
                 u_inf = p.u_rest + p.r_m * current
                 v = u_inf + (cells.u[c] - u_inf) * p.membrane_decay
                 if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
-                    wp.atomic_max(health, 0, step + 1)  # the host stops the run and says where
+                    wp.atomic_cas(health, 0, 0, step + 1)  # the first bad step; the host stops the run there
                     v = p.u_reset
                 if v >= p.threshold:
                     v = p.u_reset

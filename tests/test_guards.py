@@ -30,6 +30,9 @@ def test_blow_up_names_phase_and_step():
         run_wave(sheet, cells, np.array([[0.0, 0.0]]), params)
     text = str(e.value)
     assert "wave phase" in text and "step" in text and "dt too large" in text
+    # the exciters blow up the first step of the wave, and the message names that step, not the
+    # end of the block of steps the host ran
+    assert "at step 0 (0.0 ms)" in text
 
 
 def test_sane_parameters_pass_the_guard():

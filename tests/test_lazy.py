@@ -6,6 +6,8 @@ tolerance applies: the same spike step for >= 99.9 % of cells, none more than on
 and weights to 1e-6 wherever pre- and postsynaptic spike steps agree.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -68,3 +70,22 @@ def test_same_weights_where_spike_steps_agree(both):
 def test_same_svf(both):
     dense, lazy = both[False][0], both[True][0]
     np.testing.assert_allclose(lazy.svf, dense.svf, atol=1e-5)
+
+
+def test_inputs_expire_when_the_active_window_is_longer_than_512_steps():
+    """At dt = 0.1 ms an input stays active for 576 steps: the spike log's step ring must reach
+    back that far, or inputs would never expire."""
+    from wavewarp.kernel_params import active_steps
+    from wavewarp.stepper import StopRule
+
+    sc = load_scenario(str(Path(__file__).parent / "data" / "tiny.toml"))
+    params = sc.params.replace(neuron={"dt": 0.1}, wave={"noise": False, "quiet_after": 70.0})
+    assert active_steps(params) > 512
+    cells = place_cells(sc.arena, params.cells, np.random.default_rng(sc.seed))
+    sheet = Sheet(cells.positions, params, "cpu", sc.seed, cells.spacing)
+    pre = knn_connectivity(sc.arena, cells, params.synapse.inputs_per_cell).pre
+    sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
+    res = run_wave(sheet, cells, sc.target_positions, params)
+    assert res.fired_fraction == 1.0
+    sheet.run(active_steps(params) + 10, rule=StopRule())  # every input's window closes
+    assert int(sheet.active_inputs.numpy().max()) == 0

@@ -129,3 +129,12 @@ def test_ray_gives_the_same_table(spec, full, tmp_path):
     finally:
         ray.shutdown()
     assert table(tmp_path) == table(full)
+
+
+def test_a_text_axis_is_summarised_as_categories(tmp_path):
+    spec = tmp_path / "text.toml"
+    spec.write_text(f'scenario = "{TINY.as_posix()}"\nseeds = [1]\nmetrics = ["trials.reached:fraction"]\n'
+                    '[axes]\n"synapse.summation" = ["supralinear", "linear"]\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    assert {r["synapse.summation"] for r in rows(tmp_path / "out")} == {"supralinear", "linear"}
+    assert (tmp_path / "out" / "sweep.png").exists()

@@ -22,6 +22,7 @@ import numpy as np
 
 from .cells import PlaceCells
 from .explore import Exploration
+from .params import EXPLORATION_GROUPS
 from .planner import Planner, PlanResult
 from .scenario import Scenario, Target, load_scenario, parse_scenario
 from .spikes import SpikeCollector
@@ -151,8 +152,6 @@ class NetworkMismatch(ValueError):
     """A saved network was explored in another arena, or with other exploration parameters."""
 
 
-EXPLORATION_GROUPS = ("cells", "explore")
-"""Parameter groups that exploration depends on; with the arena and the seed they must match."""
 
 
 def _saved_scenario(z, path) -> Scenario:

@@ -1,4 +1,4 @@
-"""Command line: `wavewarp run`, `check`, `list`, `show`, `figures`, `bench`.
+"""Command line: `wavewarp run`, `explore`, `check`, `list`, `show`, `figures`, `bench`, `sweep`.
 
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
 says so), 2 for bad input (scenario, options) with a one-line message, 4 when the run cannot go
@@ -206,12 +206,23 @@ def cmd_explore(args) -> int:
     scenario, device, status = _scenario_and_device(args)
     if status is not None:
         return status
+    import os
+
     from .api import PlanningNetwork
+    from .errors import PlanningError
     from .planner import Planner
     from .progress import Progress
 
+    folder = args.out.parent if str(args.out.parent) else Path(".")
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        print(f"wavewarp: --out: cannot write into {folder}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     planner = Planner(scenario, device=device, seed=args.seed, progress=Progress(enabled=False if args.quiet else None))
-    planner.explore()
+    try:
+        planner.explore()
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
     try:
         PlanningNetwork(planner).save(args.out)
     except OSError as e:
@@ -287,9 +298,15 @@ def cmd_figures(args) -> int:
     from .progress import Progress
 
     out = args.out if args.out is not None else Path("runs") / scenario.name / "figures"
+    from .errors import PlanningError
+
     progress = Progress(enabled=False if args.quiet else None)
     planner = Planner(scenario, device=device, seed=args.seed, progress=progress)
-    result = planner.run()
+    try:
+        result = planner.run()
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
     with tempfile.TemporaryDirectory() as tmp:
         write_outputs(Path(tmp), result)
         written = render_run(scenario.arena, Path(tmp), out, sources=result.wave.source_cells,

@@ -265,3 +265,7 @@ class ModelParameters:
 
 
 GROUPS = tuple(f.name for f in dataclasses.fields(ModelParameters))
+EXPLORATION_GROUPS = ("neuron", "inhibition", "oscillation", "cells", "explore")
+"""Parameter groups a spiking exploration depends on (with synapse.inputs_per_cell and
+synapse.weight, the arena, the targets and the seed): a saved network is reused only where they
+match."""

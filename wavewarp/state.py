@@ -20,17 +20,27 @@ def next_power_of_two(n: int) -> int:
     return 1 << max(0, int(n - 1).bit_length())
 
 
+def ring_steps_for(params) -> int:
+    """Steps of spike history the log's step ring keeps: more than the longest look-back of any
+    kernel (an input's active window, exploration's pair window), at least 512."""
+    from .kernel_params import active_steps
+
+    pair = int(params.explore.pair_window * params.explore.pair_tau / params.neuron.dt)
+    return next_power_of_two(max(512, active_steps(params) + 2, pair + 2))
+
+
 class SheetState:
     """Device arrays of one batch of trials over a `Network`."""
 
-    def __init__(self, network: Network, batch: int = 1, ring_steps: int = 512, log_capacity: int | None = None,
-                 active_lists: int | None = None):
+    def __init__(self, network: Network, batch: int = 1, ring_steps: int | None = None,
+                 log_capacity: int | None = None, active_lists: int | None = None):
         self.network = network
         self.batch = int(batch)
         n = network.cell_count
         slots = self.batch * n
         self.slot_count = slots
         cap = log_capacity or next_power_of_two(max(1 << 19, 8 * slots))
+        ring_steps = ring_steps or ring_steps_for(network.params)
         with wp.ScopedDevice(network.device):
             c = K.CellState()
             c.u = wp.zeros(slots, dtype=float)  # mV

@@ -14,8 +14,9 @@ Two drivers, the same launches and bit-identical results:
 - captured (default on the CPU and on CUDA): a block of steps runs as one `wp.capture_while`
   replay that stops on the device when the phase's stop condition holds or the block is used;
   the host reads two integers per block;
-- eager (`graph_mode = False`, or `step()`): the launches one step at a time, for tests and
-  for stepping from Python.
+- eager (`graph_mode = False`): the launches one step at a time, bit-identical to captured;
+  `step()` steps once and brings every quiet cell up to date so the state can be read (in the
+  lazy path, equal to a run to rounding of the closed-form decays).
 """
 
 from __future__ import annotations
@@ -150,6 +151,8 @@ class Stepper:
             self._deliver_since = self.step_index
         if phase.polarity != 0.0 and st.batch != 1:
             raise ValueError("plasticity needs a single trial: trials of a batch share the weights")
+        if self.threads % self.lanes or (self.active_threads >= st.active.lists and self.active_threads % st.active.lists):
+            raise ValueError("threads must be a multiple of lanes, and active_threads of the active set's sub-lists")
         self.lazy = allows_lazy(phase, p)
         st.active.enabled = 1 if self.lazy else 0
         if self.lazy:  # outside a lazy run every cell is up to date

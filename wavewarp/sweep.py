@@ -7,7 +7,8 @@ results streamed into DIR/results.csv (and results.parquet where pyarrow is inst
   `retries` times; it does not stop the sweep. A run that reaches no target is an outcome (ok).
 - No wasted work: a finished sweep starts no worker and no Warp; points that differ only in wave
   or navigation parameters share one explored network (DIR/networks/, keyed by scenario, seed
-  and the parameters exploration depends on).
+  and the parameters exploration depends on; two such points that start at the same moment
+  may both explore, and the later save wins, unchanged).
 The same task function runs under both engines.
 """
 
@@ -114,23 +115,51 @@ def run_point(spec: SweepSpec, point: Point, cache_dir: str) -> dict:
     return row
 
 
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the sweep, which stops them itself."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def failed_row(point: Point, error: BaseException) -> dict:
+    row = {name: value for name, value in point.values} | {"seed": point.seed}
+    return row | {"status": "failed", "error": " ".join(f"{type(error).__name__}: {error}".split())[:300]}
+
+
 class LocalEngine:
     """A process pool on this machine (spawned workers: each starts Warp once)."""
 
     def __init__(self, workers: int):
+        self.workers = workers
+        self._start()
+
+    def _start(self) -> None:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                        initializer=_ignore_sigint)
 
     def submit(self, *args):
         return self.pool.submit(run_point, *args)
 
     def wait(self, pending: set):
+        """Finished tasks as (future, row or the exception that ended the task); [] after 0.5 s."""
         from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
 
-        done, _ = wait(pending, return_when=FIRST_COMPLETED)
-        return [(f, f.result()) for f in done]
+        done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+        out = []
+        for f in done:
+            try:
+                out.append((f, f.result()))
+            except BrokenProcessPool as e:  # a worker died: its tasks fail, a new pool takes the rest
+                out.append((f, e))
+            except Exception as e:
+                out.append((f, e))
+        if any(isinstance(r, BrokenProcessPool) for _, r in out):
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self._start()
+        return out
 
     def stop(self) -> None:
         for p in list(getattr(self.pool, "_processes", {}).values()):  # running tasks end now
@@ -156,8 +185,14 @@ class RayEngine:
         return self.remote.remote(*args)
 
     def wait(self, pending: set):
-        done, _ = self.ray.wait(list(pending), num_returns=1)
-        return [(ref, self.ray.get(ref)) for ref in done]
+        done, _ = self.ray.wait(list(pending), num_returns=1, timeout=0.5)
+        out = []
+        for ref in done:
+            try:
+                out.append((ref, self.ray.get(ref)))
+            except Exception as e:  # a task or its worker failed
+                out.append((ref, e))
+        return out
 
     def stop(self) -> None:
         pass
@@ -197,6 +232,8 @@ def run_sweep(spec: SweepSpec, out: Path, engine: str = "local", address: str | 
                 pending[runner.submit(spec, p, cache)] = p
             for future, row in runner.wait(set(pending)):
                 p = pending.pop(future)
+                if isinstance(row, BaseException):
+                    row = failed_row(p, row) | {"wall_s": None, "device": spec.device, "version": None}
                 if row["status"] == "failed" and attempts[p] <= retries:
                     queue.insert(0, p)  # retried before the rest
                     continue
@@ -220,19 +257,27 @@ def write_parquet(out: Path) -> Path | None:
     return out / "results.parquet"
 
 
+def _number(text: str) -> float | None:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return None
+
+
 def summarize(spec: SweepSpec, rows: list[dict], out: Path, echo=print) -> None:
-    """A table of each metric's mean per axis value, and DIR/sweep.png: each metric against each axis."""
+    """A table of each metric's mean per axis value, and DIR/sweep.png: each numeric metric
+    against each axis (text axes as categories)."""
     import numpy as np
 
     ok = [r for r in rows if r["status"] == "ok"]
-    failed = len(rows) - len(ok)
-    echo(f"{len(ok)} points ok, {failed} failed")
+    echo(f"{len(ok)} points ok, {len(rows) - len(ok)} failed")
     for axis in spec.axis_names:
-        for value in sorted({r[axis] for r in ok}, key=lambda v: float(v) if v.replace(".", "", 1).lstrip("-").isdigit() else 0):
+        values = sorted({r[axis] for r in ok}, key=lambda v: (_number(v) is None, _number(v) or 0.0, v))
+        for value in values:
             sel = [r for r in ok if r[axis] == value]
             means = []
             for m in spec.metrics:
-                vals = [float(r[m]) for r in sel if r[m] not in ("", "None")]
+                vals = [x for x in (_number(r[m]) for r in sel) if x is not None]
                 means.append(f"{m}={np.mean(vals):.4g}" if vals else f"{m}=-")
             echo(f"  {axis} = {value}: " + ", ".join(means))
     if not ok or not spec.axis_names:
@@ -246,10 +291,15 @@ def summarize(spec: SweepSpec, rows: list[dict], out: Path, echo=print) -> None:
                              figsize=(3.2 * len(spec.axis_names), 2.6 * len(spec.metrics)))
     for i, m in enumerate(spec.metrics):
         for j, axis in enumerate(spec.axis_names):
-            pts = [(float(r[axis]), float(r[m])) for r in ok if r[m] not in ("", "None")]
             ax = axes[i][j]
+            categories = sorted({r[axis] for r in ok})
+            numeric = all(_number(c) is not None for c in categories)
+            pts = [((_number(r[axis]) if numeric else categories.index(r[axis])), _number(r[m])) for r in ok]
+            pts = [p for p in pts if p[1] is not None]
             if pts:
                 ax.plot(*zip(*pts), "o", ms=4)
+            if not numeric:
+                ax.set_xticks(range(len(categories)), categories, fontsize=7)
             ax.set_xlabel(axis, fontsize=8)
             ax.set_ylabel(m, fontsize=8)
             ax.tick_params(labelsize=7)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .params import GROUPS
+from .params import EXPLORATION_GROUPS, GROUPS
 from .scenario import Scenario, ScenarioError, builtin_names, builtin_text, scenario_from_data
 
 SPEC_KEYS = ("scenario", "device", "seeds", "metrics", "axes")
@@ -83,8 +83,8 @@ class SweepSpec:
     def exploration_key(self, scenario: Scenario) -> str:
         """What an explored network depends on: arena, seed, and the exploration's parameters."""
         p = scenario.params
-        parts = [self.scenario_text, scenario.seed, repr(p.cells), repr(p.explore), p.synapse.inputs_per_cell,
-                 p.synapse.weight, repr(p.neuron), scenario.target_positions.tolist()]
+        parts = [self.scenario_text, scenario.seed, *(repr(getattr(p, g)) for g in EXPLORATION_GROUPS),
+                 p.synapse.inputs_per_cell, p.synapse.weight, scenario.target_positions.tolist()]
         return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
 
