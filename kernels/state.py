@@ -107,11 +107,3 @@ def list_slot(act: ActiveSet, c: int, parity: int):
     """Append slot c to its sub-list of `parity` (the caller makes sure it is not listed yet)."""
     r = parity * act.lists + (c & (act.lists - 1))
     act.cells[r * act.sub_capacity + wp.atomic_add(act.count, r, 1)] = c
-
-
-@wp.func
-def push_active(act: ActiveSet, c: int, step: int):
-    """Integrate slot c next step (a no-op when it is already listed or the set is off)."""
-    if act.enabled != 0:
-        if wp.atomic_cas(act.flag, c, 0, 1) == 0:
-            list_slot(act, c, (step + 1) % 2)

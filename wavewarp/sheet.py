@@ -7,7 +7,6 @@ The attributes forward to the parts, so a test or a notebook can read `sheet.u` 
 from __future__ import annotations
 
 import numpy as np
-import warp as wp
 
 from .kernel_params import PhaseSettings, active_steps
 from .network import Network
@@ -105,6 +104,3 @@ class Sheet:
 
     def last_activity_step(self) -> int:
         return self.stepper.last_activity_step()
-
-    def synchronize(self) -> None:
-        wp.synchronize_device(self.network.device)
