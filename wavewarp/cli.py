@@ -54,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--record", action="append", default=[], metavar="KEY=VALUE",
                      help="recording option, e.g. adaptation_every_ms=2 or explore_spikes=false (repeatable)")
-    fig = sub.add_parser("figures", help="PNG figures in the paper's style")
+    fig = sub.add_parser("figures", help="figures in the paper's style (png, pdf or svg)")
     fig.add_argument("scenario", nargs="?", default=None,
                      help="a .toml file or a built-in name (default: t-maze; with --run, only checked against it)")
     fig.add_argument("--out", type=Path, default=None,

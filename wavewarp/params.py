@@ -136,7 +136,7 @@ class PlaceCellParameters:
 
     cell_count: int = 2000
     """Approximate number of place cells. [range: paper uses 2000-4000; the lower end keeps a
-    CPU run to about a minute]"""
+    CPU run to about ten seconds]"""
     jitter: float = 0.25
     """Standard deviation of the Gaussian jitter of each centre, in cell spacings. [tuned]"""
     field_sigma: float = 2.5
