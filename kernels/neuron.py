@@ -16,7 +16,7 @@ import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT, to_fixed
 from .noise import cell_noise_bits, trial_noise_key, unit_normal
-from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, list_slot
+from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, list_slot, trial_of
 
 wp.set_module_options({"enable_backward": False})
 
@@ -97,19 +97,6 @@ def catch_up(p: NeuronParams, cells: CellState, c: int, k: int):
     cells.syn_sum[c] = cells.syn_sum[c] * wp.pow(p.syn_decay, ks)
     cells.syn_trace[c] = cells.syn_trace[c] * wp.pow(p.syn_decay, ks)
     cells.stdp_trace[c] = cells.stdp_trace[c] * wp.pow(p.stdp_decay, ks)
-
-
-@wp.func
-def trial_of(c: int, n: int, inv_n: wp.float64):
-    """Trial b of slot c = b n + i without an integer division: a float64 estimate, corrected."""
-    b = int(0)
-    if c >= n:
-        b = int(wp.float64(c) * inv_n)
-        if b * n > c:
-            b -= 1
-        elif (b + 1) * n <= c:
-            b += 1
-    return b
 
 
 @wp.kernel

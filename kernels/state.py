@@ -107,3 +107,16 @@ def list_slot(act: ActiveSet, c: int, parity: int):
     """Append slot c to its sub-list of `parity` (the caller makes sure it is not listed yet)."""
     r = parity * act.lists + (c & (act.lists - 1))
     act.cells[r * act.sub_capacity + wp.atomic_add(act.count, r, 1)] = c
+
+
+@wp.func
+def trial_of(c: int, n: int, inv_n: wp.float64):
+    """Trial b of slot c = b n + i without an integer division: a float64 estimate, corrected."""
+    b = int(0)
+    if c >= n:
+        b = int(wp.float64(c) * inv_n)
+        if b * n > c:
+            b -= 1
+        elif (b + 1) * n <= c:
+            b += 1
+    return b

@@ -15,7 +15,7 @@ spike, which is i_j above exp(-T_active / tau_syn) of one jump.
 import warp as wp
 
 from .fixed_point import to_fixed
-from .state import ActiveSet, CellState, SpikeLog, event_cell, list_slot, step_event_range
+from .state import ActiveSet, CellState, SpikeLog, event_cell, list_slot, step_event_range, trial_of
 from .stdp import StdpParams, on_post_spike, on_pre_spike
 from .step import Control
 
@@ -39,15 +39,6 @@ class Transmission:
     active_steps: int  # steps an input stays active after its latest spike
     deliver_since: int  # first step whose spikes were delivered (only those expire)
     plastic: int  # 1: apply STDP (polarity != 0)
-
-
-@wp.func
-def trial_base(c: int, n: int):
-    """Slot of cell 0 of c's trial (an integer division only in batches)."""
-    base = int(0)
-    if c >= n:
-        base = (c // n) * n
-    return base
 
 
 @wp.func
@@ -87,6 +78,7 @@ def propagate_spikes(
     groups = threads / lanes
     step = clock[0]
     n = cells.cell_count
+    inv_n = wp.float64(1.0) / wp.float64(n)
     m = syn.inputs_per_cell
     lazy = act.enabled
     if lazy != 0:
@@ -104,7 +96,7 @@ def propagate_spikes(
     first, count = step_event_range(log, step, step)
     for k in range(group, count, groups):
         c = event_cell(log, first + wp.int64(k))
-        base = trial_base(c, n)
+        base = trial_of(c, n, inv_n) * n
         start = syn.out_start[c - base]
         degree = syn.out_start[c - base + 1] - start
         newly_active = step - cells.prev_spike_step[c] > tr.active_steps
@@ -155,7 +147,7 @@ def propagate_spikes(
         for k in range(group, count_old, groups):
             c = event_cell(log, first_old + wp.int64(k))
             if cells.last_spike_step[c] == old:
-                base = trial_base(c, n)
+                base = trial_of(c, n, inv_n) * n
                 start = syn.out_start[c - base]
                 degree = syn.out_start[c - base + 1] - start
                 for slot in range(lane, degree, lanes):
