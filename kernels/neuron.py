@@ -7,7 +7,7 @@ spike log. A spike also counts towards its trial's inhibition (Eq. 4) and, while
 adds its pull on the agent (Eq. 10).
 
 `integrate_cells` is a grid-stride loop over either every slot (dense) or the active set (lazy).
-A quiet cell (no active input, not refractory, not driven, no noise) changes only by exact
+A quiet cell (no active input, not refractory, not driven, no noise of either kind) changes only by exact
 exponential decays, so the lazy path skips it and `catch_up` applies the closed form of those
 decays when an input next reaches it.
 """
@@ -15,7 +15,7 @@ decays when an input next reaches it.
 import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT, to_fixed
-from .noise import cell_noise_bits, trial_noise_key, unit_normal
+from .noise import INJECTION_STREAM, cell_noise_bits, trial_noise_key, unit_normal, unit_uniform
 from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, list_slot, trial_of
 
 wp.set_module_options({"enable_backward": False})
@@ -44,6 +44,7 @@ class NeuronParams:
     stdp_decay: float  # exp(-dt / tau_stdp), spike-trace decay for Eq. 7-8
     noise_std: float  # nA, standard deviation of i_ns drawn each step (0: off)
     noise_generator: int  # see noise.py
+    injected_spike_probability: float  # per cell and step: Fig. 5's injected spike currents (0: off)
     synaptic: int  # 0: the phase transmits nothing, synaptic state stays untouched
     seed: int
     osc_amplitude: float  # nA, subthreshold sinusoidal drive
@@ -166,7 +167,7 @@ def integrate_cells(
                 done = trials.done[b]
                 trial_step = trials.steps[b]
                 inhibition = trials.inhibition_current[b]
-                if p.noise_std > 0.0:
+                if p.noise_std > 0.0 or p.injected_spike_probability > 0.0:
                     key = trial_noise_key(p.seed, trials.key[b], trial_step)
             if done != 0:
                 continue
@@ -228,7 +229,10 @@ def integrate_cells(
                 if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
                     wp.atomic_cas(health, 0, 0, step + 1)  # the first bad step; the host stops the run there
                     v = p.u_reset
-                if v >= p.threshold:
+                injected = False
+                if p.injected_spike_probability > 0.0:  # Fig. 5: a current pulse that fires the cell
+                    injected = unit_uniform(cell_noise_bits(key ^ INJECTION_STREAM, i)) < p.injected_spike_probability
+                if v >= p.threshold or injected:
                     v = p.u_reset
                     refractory = p.refractory_steps
                     ca = ca + p.ca_increment

@@ -8,6 +8,8 @@ Two generators, chosen by `neuron.noise_generator`:
   membrane sums ~tau_m / dt = 100 of them, so the membrane noise it makes is Gaussian to a few
   parts in a thousand. About 4 ns a sample on one CPU core.
 - "box-muller": an exact Gaussian from the same hash, about 8x slower on the CPU.
+Fig. 5's noise model, spike currents injected into random cells at random steps, draws from its
+own stream of the same hash (`unit_uniform` against a per-step probability).
 Both use only integer arithmetic and exact float conversions up to the last step, so CPU and
 CUDA draw the same numbers.
 """
@@ -18,6 +20,8 @@ wp.set_module_options({"enable_backward": False})
 
 UNIFORM4 = wp.constant(0)
 BOX_MULLER = wp.constant(1)
+INJECTION_STREAM = wp.constant(wp.uint64(0x5851F42D4C957F2D))
+"""Mixed into a step's key for the injected spikes (Fig. 5), a stream apart from i_ns."""
 
 
 @wp.func
@@ -38,6 +42,12 @@ def trial_noise_key(seed: int, trial_key: int, trial_step: int):
 @wp.func
 def cell_noise_bits(stream: wp.uint64, cell: int):
     return mix64(stream ^ (wp.uint64(cell) * wp.uint64(0xAEF17502108EF2D9)))
+
+
+@wp.func
+def unit_uniform(bits: wp.uint64):
+    """A uniform sample in [0, 1) from the top 24 bits (exact in float32)."""
+    return float(wp.int64(bits >> wp.uint64(40))) * 5.9604645e-08
 
 
 @wp.func

@@ -28,6 +28,7 @@ class Synapses:
 
     pre: wp.array(dtype=wp.int32)  # [N*m] presynaptic cell, -1 for an empty slot
     w: wp.array(dtype=float)  # [N*m] weight, nA per unit of synaptic current
+    w_explored: wp.array(dtype=float)  # [N*m] the weights exploration made: each wave starts from them
     inputs_per_cell: int  # m
     out_start: wp.array(dtype=wp.int32)  # [N+1] outgoing synapses of cell i: out_synapse[out_start[i]:out_start[i+1]]
     out_synapse: wp.array(dtype=wp.int32)  # synapse indices grouped by presynaptic cell
@@ -161,7 +162,9 @@ def decay_weights(
     cells: CellState,
     sp: StdpParams,
 ):
-    """The activity-independent term a of Eq. 7, every synapse every step (only when a != 0)."""
+    """The activity-independent term a of Eq. 7, every synapse every step (only when a != 0): a
+    weight relaxes at the constant rate |a| towards the one exploration made, never past it, so
+    forgetting undoes a wave's changes instead of erasing the explored graph."""
     s = wp.tid()
     pre = syn.pre[s]
     if pre >= 0:
@@ -171,7 +174,12 @@ def decay_weights(
             i_pre += 1.0
         post = s // syn.inputs_per_cell
         old = syn.w[s]
-        new = wp.max(old + sp.decay_per_step, sp.w_min)
+        rest = syn.w_explored[s]
+        new = old
+        if old > rest:
+            new = wp.max(old + sp.decay_per_step, rest)
+        elif old < rest:
+            new = wp.min(old - sp.decay_per_step, rest)
         syn.w[s] = new
         if i_pre > 0.0:
             wp.atomic_add(cells.syn_arrival, post, to_fixed((new - old) * i_pre))

@@ -68,8 +68,9 @@ def _pair_reference(pre, w0, trains, d, stdp, dt):
 
 def _event_reference(pre, w0, trains, d, stdp, dt, n_steps):
     """Step by step with clipping at w_min: presynaptic-spike updates, then postsynaptic ones,
-    then the activity-independent term a dt of Eq. 7 on every synapse.
-    Returns the final weights and how many updates were clipped."""
+    then the activity-independent term a dt of Eq. 7 on every synapse, which moves a weight by
+    |a| dt towards w0 (the explored weight) and stops there.
+    Returns the final weights and how many updates were clipped (at w_min, or at w0 by a)."""
     w = w0.astype(np.float64).copy()
     spikes = [set(t) for t in trains]
     clipped = 0
@@ -99,8 +100,10 @@ def _event_reference(pre, w0, trains, d, stdp, dt, n_steps):
                 w[j, k] = max(w[j, k] + dw, stdp.w_min)
         if stdp.decay != 0.0:
             valid = pre >= 0
-            clipped += int(np.count_nonzero(w[valid] + stdp.decay * dt < stdp.w_min))
-            w[valid] = np.maximum(w[valid] + stdp.decay * dt, stdp.w_min)
+            gap = w[valid] - w0[valid]
+            step = abs(stdp.decay) * dt
+            clipped += int(np.count_nonzero((gap != 0.0) & (np.abs(gap) <= step)))
+            w[valid] = w0[valid] + np.sign(gap) * np.maximum(np.abs(gap) - step, 0.0)
     return w, clipped
 
 
@@ -154,9 +157,10 @@ def test_stdp_clipping_at_w_min_matches_event_reference(device, polarity):
     assert np.all(w[pre >= 0] >= np.float32(0.05))
 
 
-@pytest.mark.parametrize("polarity", [-1.0, 0.0])
+@pytest.mark.parametrize("polarity", [-1.0, 1.0])
 def test_activity_independent_decay_a(device, polarity):
-    """Eq. 7's term a < 0: every synapse loses a dt per step (after the step's STDP), down to w_min."""
+    """Eq. 7's term a < 0: every synapse moves |a| dt per step (after the step's STDP) back towards
+    its explored weight, and stops there: forgetting undoes plasticity, not exploration."""
     rng = np.random.default_rng(7)
     n_steps = 500
     pre = _network(rng)
@@ -170,6 +174,9 @@ def test_activity_independent_decay_a(device, polarity):
     w = sheet.weights()
     np.testing.assert_allclose(w[pre >= 0], ref[pre >= 0], rtol=1e-5, atol=2e-5)
     np.testing.assert_array_equal(w[pre < 0], 0.0)  # empty slots are left alone
+    back = (pre >= 0) & (ref == w0)  # relaxed all the way back in the reference
+    assert polarity > 0 or back.any()
+    np.testing.assert_array_equal(w[back], w0[back])
 
 
 def test_polarity_zero_leaves_weights_unchanged(device):

@@ -117,7 +117,6 @@ class PlanningNetwork:
                 raise ValueError(f"{what} {outside[0]} at {list(points[outside[0]])} is not in free space")
         planner = self._planner
         planner.scenario = dataclasses.replace(sc, targets=chosen, starts=chosen_starts)
-        planner.sheet.set_weights(self.explored_weights)
         collector = SpikeCollector(planner.params.neuron.dt) if spikes else None
         planner.spikes, planner.sheet.spike_sink = collector, collector
         try:

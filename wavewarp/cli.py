@@ -1,4 +1,5 @@
-"""Command line: `wavewarp run`, `explore`, `check`, `list`, `show`, `figures`, `bench`, `sweep`.
+"""Command line: `wavewarp run`, `explore`, `check`, `list`, `show`, `figures`, `bench`, `sweep`,
+`experiment`.
 
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
 says so), 2 for bad input (scenario, options) with a one-line message, 4 when the run cannot go
@@ -86,6 +87,10 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, default=1, help="worker processes of the local engine (default: 1)")
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
+    ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation) into --out")
+    from .experiments import add_parsers
+
+    add_parsers(ex.add_subparsers(dest="experiment", required=True))
     sub.add_parser("list", help="list the built-in scenarios")
     show = sub.add_parser("show", help="print a built-in scenario's TOML, a template to copy")
     show.add_argument("name", help="a built-in scenario (see `wavewarp list`)")
@@ -109,6 +114,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_explore(args)
         if args.command == "sweep":
             return cmd_sweep(args)
+        if args.command == "experiment":
+            return cmd_experiment(args)
         return cmd_run(args)
     except KeyboardInterrupt:
         print("wavewarp: interrupted", file=sys.stderr)
@@ -230,6 +237,40 @@ def cmd_explore(args) -> int:
         return EXIT_BAD_INPUT
     if not args.quiet:
         print(f"{scenario.name}: explored network ({planner.cells.count} cells) in {args.out}")
+    return EXIT_OK
+
+
+def cmd_experiment(args) -> int:
+    from .errors import PlanningError
+    from .experiments import module
+    from .experiments.common import Study, write_json
+
+    m = module(args.experiment)
+    if args.scenario is None:
+        args.scenario = m.DEFAULT_SCENARIO
+    scenario, device, status = _scenario_and_device(args)
+    if status is not None:
+        return status
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        print(f"wavewarp: --out: cannot create {args.out}: {e.strerror}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        m.check_arguments(args)
+        study = Study(scenario, device=device, seed=args.seed, quiet=args.quiet)
+        result = m.run(study, args)
+    except ValueError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
+    path = write_json(args.out, f"{args.experiment}.json", result)
+    m.figure(result, args.out / f"{args.experiment}.png")
+    if not args.quiet:
+        print(f"{args.experiment}: {path} and {args.out / (args.experiment + '.png')}")
+        print(m.summary(result))
     return EXIT_OK
 
 

@@ -52,7 +52,7 @@ def allows_lazy(phase: PhaseSettings, params: ModelParameters) -> bool:
     return (
         phase.lazy
         and phase.transmit  # propagate_spikes keeps the active set's books
-        and not phase.noise
+        and not (phase.noise and (params.neuron.noise_std > 0.0 or params.neuron.injected_spike_rate > 0.0))
         and not (phase.inhibition and params.inhibition.gain != 0.0)
         and phase.bump_amplitude == 0.0
         and params.oscillation.amplitude == 0.0
@@ -85,6 +85,7 @@ def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, devi
     p.stdp_decay = math.exp(-dt / params.stdp.tau)
     p.noise_std = n.noise_std if phase.noise else 0.0
     p.noise_generator = NOISE_GENERATORS[n.noise_generator]
+    p.injected_spike_probability = n.injected_spike_rate * dt / 1000.0 if phase.noise else 0.0
     p.seed = seed
     p.synaptic = 1 if phase.transmit else 0
     p.osc_amplitude = params.oscillation.amplitude

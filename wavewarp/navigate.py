@@ -116,6 +116,8 @@ class Navigator:
                 stepper.spike_sink = lambda slots, steps: sink(slots % n, steps)
         stepper.set_clock(sheet.step_index)
         stepper.reset(keys)
+        if self.params.navigate.carry_adaptation:  # the wave's i_Ca, in every trial's copy of the sheet
+            state.cells.ca.assign(np.tile(sheet.ca.numpy(), b))
         agent = self._agent(starts)
         stepper.begin_phase(self.phase, center=agent.position, agent=(agent, self.space))
         if progress is not None:  # trials finished of the batch, at the step reached

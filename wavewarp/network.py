@@ -45,6 +45,7 @@ class Network:
             s = K.Synapses()
             s.pre = wp.array(flat_pre, dtype=wp.int32)
             s.w = wp.array(np.asarray(weights, np.float32).reshape(-1), dtype=float)
+            s.w_explored = wp.clone(s.w)
             s.inputs_per_cell = m
             s.out_start = wp.array(out_start, dtype=wp.int32)
             s.out_synapse = wp.array(order.astype(np.int32) if len(order) else np.zeros(1, np.int32), dtype=wp.int32)
@@ -61,3 +62,7 @@ class Network:
 
     def set_weights(self, weights: np.ndarray) -> None:
         self.synapses.w.assign(np.asarray(weights, np.float32).reshape(-1))
+
+    def restore_explored_weights(self) -> None:
+        """Every weight back to the value exploration gave it (set_synapses), exactly."""
+        wp.copy(self.synapses.w, self.synapses.w_explored)

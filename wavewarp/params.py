@@ -43,9 +43,20 @@ class NeuronParameters:
     """Jump of the adaptation current i_Ca per spike, nA. [tuned: above the largest synaptic
     drive a cell sees after its spike (all m inputs active, ~10 nA), so a passing front cannot
     fire a cell twice; 8 nA let a few cells next to the exciters fire twice]"""
-    noise_std: float = math.sqrt(5.0)
-    """Standard deviation of the background current i_ns, nA, drawn independently each step.
-    [paper: "variance 5 nA"]. Phases switch it on or off."""
+    noise_std: float = 2.0
+    """Standard deviation of the background current i_ns, nA, drawn independently each step
+    (membrane noise ~2.8 mV against a 10 mV threshold). Phases switch it on or off; the level is
+    the same in every phase. [tuned, below the paper: its "variance 5 nA" (sd 2.24 nA) makes
+    spontaneous fronts on the T-maze (r of first spike against geodesic 0.75-0.95, 1-4 of 5
+    starts reached, seeds 1-3); sd 2.0 nA gave r >= 0.994 and every start reached, 1.75 nA r >=
+    0.996. A more supralinear Eq. 3 (b_syn 0.04-0.08, weight 0.6-1.2) tolerated sd 2.24 in the
+    wave, but navigation then wandered (paths up to 2-3x the geodesic). See the README's model
+    notes and `wavewarp experiment noise`]"""
+    injected_spike_rate: float = 0.0
+    """Fig. 5's noise model: spike currents injected into randomly chosen cells at random steps,
+    each a pulse that fires the cell in its step (unless refractory), at this rate per cell, Hz.
+    Phases with noise switch it on with i_ns. [paper: rate not given; 0 by default, the `noise`
+    experiment sweeps it]"""
     noise_generator: str = "uniform4"
     """How each step's noise sample is drawn: "uniform4", the scaled sum of four uniforms (exact
     variance, tails cut at 3.5 sigma; the membrane averages ~100 samples, so its noise is
@@ -200,13 +211,13 @@ class WaveParameters:
     quiet_after: float = 30.0
     """The wave is over after this long without a spike, ms. [choice]"""
     lazy: bool = True
-    """With noise off, integrate only the cells that have input (or are refractory or driven)
+    """With noise off (or at level 0), integrate only the cells that have input (or are refractory or driven)
     and bring quiet cells up to date by the exact closed form of their decays when input next
     reaches them. false integrates every cell every step: the dense reference. [choice: the same
     spike steps for >= 99.9 % of cells, none more than one step apart (tests/test_lazy.py)]"""
-    noise: bool = False
-    """Background noise during the wave. [choice: off by default, as in the tests; the paper's
-    noise experiments switch it on]"""
+    noise: bool = True
+    """Background noise during the wave (i_ns and injected spikes, as the neuron parameters set
+    them). [paper; benchmarks and exact comparisons (CPU = CUDA, lazy = dense) switch it off]"""
     inhibition: bool = False
     """Global inhibition gate a_inh. [paper: off during the wave]"""
     reward_cost: float = 1.0
@@ -238,6 +249,9 @@ class NavigateParameters:
     """Longest trial, ms of model time; then the trial is a timeout. [choice]"""
     sample_every: float = 1.0
     """Trajectory sampling interval, ms. [choice: the output contract asks for <= 5 ms]"""
+    carry_adaptation: bool = False
+    """Start navigation with the adaptation i_Ca the wave left (decaying with tau_Ca), instead of
+    a rested sheet. [choice: rested; the `adaptation` experiment measures the other]"""
     noise: bool = True
     """Background noise during navigation. [paper]"""
     inhibition: bool = True

@@ -22,7 +22,7 @@ from .errors import PlanningError
 from .sheet import Sheet
 from .progress import Progress
 from .recorder import NullRecorder
-from .params import GROUPS
+from .params import GROUPS, ModelParameters
 from .provenance import versions
 from .scenario import Scenario
 from .spikes import SpikeCollector, SpikeFanout
@@ -57,6 +57,11 @@ class PlanResult:
     probe_spikes: int = 0
 
 
+FIXED_ONCE_BUILT = (("neuron", "dt"), ("synapse", "inputs_per_cell"), ("synapse", "tau_syn"),
+                    ("synapse", "active_fraction"), ("explore", "pair_tau"), ("explore", "pair_window"))
+"""Parameters that size the sheet's arrays (synapse slots, the spike log's step ring)."""
+
+
 class Planner:
     def __init__(self, scenario: Scenario, device: str = "cpu", seed: int | None = None, recorder=None,
                  progress: Progress | None = None, cells: PlaceCells | None = None, spikes: bool = False):
@@ -88,6 +93,19 @@ class Planner:
             self.sheet.spike_sink = SpikeFanout(recording, self.spikes)
         self.exploration: Exploration | None = None
         self.wave_result: WaveResult | None = None
+
+    def set_parameters(self, params: ModelParameters) -> None:
+        """Plan with other parameters on the same sheet and synapses (an experiment's sweep). The
+        sheet's array sizes and the placed cells stay, so what sets them must not change."""
+        for group, name in FIXED_ONCE_BUILT:
+            old, new = getattr(getattr(self.params, group), name), getattr(getattr(params, group), name)
+            if old != new:
+                raise ValueError(f"{group}.{name} is fixed once the sheet is built ({old} -> {new})")
+        if params.cells != self.params.cells:
+            raise ValueError("the [cells] parameters are fixed once the cells are placed")
+        self.params = params
+        self.scenario = dataclasses.replace(self.scenario, params=params)
+        self.sheet.params = self.sheet.network.params = self.sheet.stepper.params = params
 
     def _tick(self):
         """Progress of a phase: done of total in the phase's own units, and its model time."""
@@ -127,11 +145,14 @@ class Planner:
         visible = self.scenario.arena.visible_from(target, self.cells.positions)
         return front_speed(self.cells, wave, source, visible)
 
-    def wave(self, start_ms: np.ndarray | None = None) -> WaveResult:
+    def wave(self, start_ms: np.ndarray | None = None, noise_key: int = 0) -> WaveResult:
         """Send the wave from every target. With unequal rewards a probe wave (no plasticity)
         from the best target first measures the front's speed v, and target k starts
-        (R_max - R_k) / (C v) later."""
+        (R_max - R_k) / (C v) later. Every wave starts from the explored weights, restored
+        exactly, so a wave does not build on an earlier one's plasticity; `noise_key` picks its
+        noise (the same key, the same noise)."""
         t = time.perf_counter()
+        self.sheet.network.restore_explored_weights()
         reachable = int(np.count_nonzero((self.exploration.pre >= 0).any(axis=1)))
         self._phase("wave", reachable, "cells")
         targets = self.scenario.target_positions
@@ -140,7 +161,8 @@ class Planner:
         self.probe_speed = None
         self.probe_spikes = 0
         if start_ms is None and np.ptp(rewards) > 0:
-            probe = run_wave(self.sheet, self.cells, targets[best:best + 1], self.params, plastic=False)
+            probe = run_wave(self.sheet, self.cells, targets[best:best + 1], self.params, plastic=False,
+                             noise_key=noise_key)
             self.probe_speed = self._speed(probe, 0)
             self.probe_spikes = int(probe.spike_total.sum())
             start_ms = reward_delays(rewards, self.params.wave.reward_cost, self.probe_speed, self.params.neuron.dt)
@@ -154,7 +176,7 @@ class Planner:
             self.sheet.observers.append(sample)
         try:
             res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick(), reachable=reachable,
-                           block=every if every > 0 else 2000)
+                           block=every if every > 0 else 2000, noise_key=noise_key)
         finally:
             if every > 0:
                 self.sheet.observers.remove(sample)

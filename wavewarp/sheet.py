@@ -58,9 +58,10 @@ class Sheet:
     clock = property(lambda self: self.state.clock)
     log = property(lambda self: self.state.log)
 
-    def reset(self) -> None:
-        """Every cell at rest, no spikes remembered, exciters off; weights and the clock are kept."""
-        self.stepper.reset()
+    def reset(self, keys: np.ndarray | None = None) -> None:
+        """Every cell at rest, no spikes remembered, exciters off; weights and the clock are kept.
+        `keys` sets the noise key of each trial (default 0)."""
+        self.stepper.reset(keys)
 
     def set_exciters(self, amplitude: np.ndarray, on_step: np.ndarray, off_step: np.ndarray) -> None:
         self.state.set_exciters(amplitude, on_step, off_step)

@@ -307,6 +307,7 @@ RANGES: dict[tuple[str, str], Range] = {
     ("neuron", "tau_ca"): positive(TIME, "ms"),
     ("neuron", "ca_increment"): non_negative(1e4, "nA"),
     ("neuron", "noise_std"): non_negative(1e3, "nA"),
+    ("neuron", "injected_spike_rate"): non_negative(1e3, "Hz"),
     # synapse
     ("synapse", "tau_syn"): positive(TIME, "ms"),
     ("synapse", "inputs_per_cell"): Range(1, 256, text="must be between 1 and 256"),

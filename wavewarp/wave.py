@@ -77,15 +77,18 @@ def run_wave(
     keep_weights: bool = True,
     block: int = 2000,
     reachable: int | None = None,
+    noise_key: int = 0,
 ) -> WaveResult:
     """Send one wave. `plastic=False` (d = 0) leaves the weights alone: a probe wave.
     `keep_weights=False` copies only the SVF and the spike times to the host. `progress(done,
-    total)` hears, once per block of steps, how many cells the front reached of `reachable`."""
+    total)` hears, once per block of steps, how many cells the front reached of `reachable`.
+    `noise_key` picks the wave's noise stream: the same key gives the same noise, whatever ran
+    before (trials of an experiment differ only in it)."""
     w = params.wave
     dt = params.neuron.dt
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
     start_ms = np.zeros(len(targets)) if start_ms is None else np.asarray(start_ms, dtype=float)
-    sheet.reset()
+    sheet.reset(np.array([noise_key]))
     t0 = sheet.step_index
     amp = np.zeros(cells.count, np.float32)
     on = np.zeros(cells.count, np.int32)

@@ -1,0 +1,110 @@
+"""What the experiments share: one explored network, variants of its parameters, and the
+scores each experiment reports (wave diagnostics, navigation success, SVF error, path ratio)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..evaluation import score_path, score_wave
+from ..geodesic import GeodesicField, geodesic_field
+from ..planner import Planner
+from ..progress import Progress
+from ..scenario import Scenario
+from ..spikes import SpikeCollector
+
+
+class Study:
+    """A scenario explored once; every trial of an experiment plans on it with some parameters."""
+
+    def __init__(self, scenario: Scenario, device: str = "cpu", seed: int | None = None, quiet: bool = False):
+        self.scenario = scenario
+        self.base = scenario.params
+        self.planner = Planner(scenario, device=device, seed=seed, progress=Progress(enabled=not quiet))
+        self.planner.explore()
+        self.cells = self.planner.cells
+        self._fields: dict[int, GeodesicField] = {}
+
+    def use(self, **groups: dict) -> None:
+        """Plan with the base parameters changed as ModelParameters.replace(**groups) would."""
+        self.planner.set_parameters(self.base.replace(**groups))
+
+    def field(self, target: int | None = None) -> GeodesicField:
+        """Geodesic distance from one target (None: the nearest of all)."""
+        key = -1 if target is None else target
+        if key not in self._fields:
+            targets = self.scenario.target_positions
+            self._fields[key] = geodesic_field(self.scenario.arena, targets if target is None else targets[target:target + 1])
+        return self._fields[key]
+
+    def wave(self, noise_key: int = 0, spikes: bool = False):
+        """One wave from the scenario's targets; with `spikes`, also (cells, times in ms since
+        the wave began) of every spike it fired."""
+        sheet = self.planner.sheet
+        collector = SpikeCollector(self.planner.params.neuron.dt) if spikes else None
+        sheet.spike_sink = collector
+        t0 = sheet.step_index * self.planner.params.neuron.dt
+        try:
+            result = self.planner.wave(noise_key=noise_key)
+        finally:
+            sheet.spike_sink = None
+        if collector is None:
+            return result, None
+        arr = collector.arrays()
+        return result, (arr["cell"], arr["time_ms"] - t0)
+
+    def navigate(self) -> "NavigationScore":
+        trials = self.planner.navigate()
+        return score_navigation(self, trials)
+
+    def wave_score(self, result):
+        return score_wave(self.cells.positions, result.first_spike_ms, result.spike_total, result.svf,
+                          self.field(), 3.0 * self.cells.spacing)
+
+
+@dataclass
+class NavigationScore:
+    success: float
+    """Fraction of the starts whose trial reached a target."""
+    path_ratio_median: float
+    path_ratio_worst: float
+    """Trajectory length over the geodesic from start to the target reached (reached trials)."""
+
+
+def score_navigation(study: Study, trials) -> NavigationScore:
+    targets = study.scenario.target_positions
+    ratios = [score_path(study.scenario.arena, o.trial.trajectory, targets[o.trial.reached_target],
+                         study.field(o.trial.reached_target)).length_ratio
+              for o in trials if o.outcome == "reached"]
+    return NavigationScore(success=sum(o.outcome == "reached" for o in trials) / max(1, len(trials)),
+                           path_ratio_median=float(np.median(ratios)) if ratios else math.nan,
+                           path_ratio_worst=float(max(ratios)) if ratios else math.nan)
+
+
+def rate_profile(times_ms: np.ndarray, bin_ms: float, duration_ms: float) -> np.ndarray:
+    """Spikes per bin from 0 to `duration_ms` (the population rate profile of Fig. 6)."""
+    edges = np.arange(0.0, duration_ms + bin_ms, bin_ms)
+    return np.histogram(times_ms, bins=edges)[0].astype(float)
+
+
+def variability(profiles: np.ndarray) -> float:
+    """1 - the mean pairwise Pearson correlation of the trials' rate profiles: 0 when every
+    trial has the same profile, ~1 when they are unrelated."""
+    k = len(profiles)
+    if k < 2:
+        return math.nan
+    c = np.corrcoef(profiles)
+    return float(1.0 - c[np.triu_indices(k, 1)].mean())
+
+
+def write_json(out: Path, name: str, payload: dict) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / name
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(payload, indent=2, allow_nan=True) + "\n")
+    tmp.replace(path)
+    return path
