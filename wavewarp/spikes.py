@@ -23,6 +23,13 @@ class SpikeCollector:
             self._parts.append((np.asarray(cells, np.int32), np.asarray(steps, np.int64),
                                 PHASE_NAMES.index(self.phase), None if trials is None else np.asarray(trials, np.int32)))
 
+    def cells_and_steps(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cell and step of every spike, in the order they were simulated."""
+        cells = [p[0] for p in self._parts]
+        steps = [p[1] for p in self._parts]
+        return (np.concatenate(cells) if cells else np.zeros(0, np.int32),
+                np.concatenate(steps) if steps else np.zeros(0, np.int64))
+
     def arrays(self) -> dict[str, np.ndarray]:
         """`cell`, `time_ms` (model time since the run began), `phase` (index into
         `phase_names`) and `trial` (the start's index while navigating, -1 otherwise), in the

@@ -19,6 +19,7 @@ from .cells import PlaceCells
 from .kernel_params import PhaseSettings
 from .params import ModelParameters
 from .sheet import Sheet
+from .spikes import SpikeCollector, SpikeFanout
 from .stepper import StopRule
 from .svf import device_svf
 
@@ -48,6 +49,10 @@ class WaveResult:
     """[N, 2] Eq. 9 over the full weights after the wave, the field the agent follows."""
     steps: int = 0
     """Steps simulated."""
+    spike_cell: np.ndarray | None = None
+    """[S] cell of every spike of the wave, in time order (None: not kept)."""
+    spike_ms: np.ndarray | None = None
+    """[S] its time, ms after the wave began, as `first_spike_ms`."""
 
     @property
     def fired_fraction(self) -> float:
@@ -77,10 +82,13 @@ def run_wave(
     keep_weights: bool = True,
     block: int = 2000,
     reachable: int | None = None,
+    keep_spikes: bool = False,
 ) -> WaveResult:
     """Send one wave. `plastic=False` (d = 0) leaves the weights alone: a probe wave.
     `keep_weights=False` copies only the SVF and the spike times to the host. `progress(done,
-    total)` hears, once per block of steps, how many cells the front reached of `reachable`."""
+    total)` hears, once per block of steps, how many cells the front reached of `reachable`.
+    `keep_spikes` keeps every spike of the wave (for front diagnostics), beside the sheet's own
+    spike sink."""
     w = params.wave
     dt = params.neuron.dt
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
@@ -110,6 +118,11 @@ def run_wave(
     max_steps = int(w.max_duration / dt)
     rule = StopRule(quiet_steps=int(w.quiet_after / dt), last_exciter=int(off.max()))
     tick = None
+    sink = sheet.spike_sink
+    kept = SpikeCollector(dt) if keep_spikes else None
+    if kept is not None:
+        sheet.drain()  # earlier spikes go to the sink alone
+        sheet.spike_sink = SpikeFanout(sink, kept)
     if progress is not None:
         total = cells.count if reachable is None else reachable
 
@@ -118,9 +131,12 @@ def run_wave(
         sheet.observers.append(tick)
     try:
         steps = sheet.run(max_steps, block=block, rule=rule)
+        if kept is not None:
+            sheet.drain()
     finally:
         if tick is not None:
             sheet.observers.remove(tick)
+        sheet.spike_sink = sink
     last = sheet.last_activity_step()
     last_spike = last - t0 if last >= 0 else -1
     sheet.check_health()
@@ -142,6 +158,10 @@ def run_wave(
         svf_weights=svf_weights,
         steps=steps,
     )
+    if kept is not None:
+        cell, step = kept.cells_and_steps()
+        result.spike_cell = cell.astype(np.int32)
+        result.spike_ms = (step.astype(np.float64) - t0 + 1) * dt
     zeros = np.zeros(cells.count)
     sheet.set_exciters(zeros, zeros, zeros)
     return result
