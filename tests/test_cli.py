@@ -30,8 +30,9 @@ def test_run_writes_the_output_contract(tiny_run):
     for key in ("name", "device", "cell_count", "synapse_count", "wave", "phase_seconds", "trials"):
         assert key in summary
     assert summary["device"] == "cpu"
-    for key in ("fired_fraction", "multiple_spike_cells", "duration_ms"):
+    for key in ("fired_fraction", "multiple_spike_cells", "duration_ms", "never_reached"):
         assert key in summary["wave"]
+    assert summary["wave"]["extra_sources"] == 0 and summary["wave"]["extinct_cells"] == 0  # a noise-free wave
     assert set(summary["phase_seconds"]) == {"explore", "wave", "navigate"}
     trial = summary["trials"][0]
     traj = np.array(trial["trajectory"])
@@ -41,6 +42,7 @@ def test_run_writes_the_output_contract(tiny_run):
     z = np.load(out / "svf.npz")
     n = summary["cell_count"]
     assert z["positions"].shape == (n, 2) and z["vectors"].shape == (n, 2) and z["first_spike_ms"].shape == (n,)
+    assert z["extinct"].shape == (n,) and z["extra_sources"].shape == (0, 4)
     assert (out / "recording.rrd").stat().st_size > 0
     assert not list(out.glob("*.partial"))
 

@@ -106,6 +106,8 @@ def summary_dict(result: PlanResult) -> dict:
             "speed_cells_per_ms": result.wave_speed / result.cells.spacing,
             "basin_sizes": np.bincount(result.basin + 1, minlength=len(sc.targets) + 1)[1:].tolist(),
             "never_reached": int(np.sum(result.basin < 0)),
+            "extra_sources": result.front.extra_sources,
+            "extinct_cells": result.front.extinct_cells,
         },
         "phase_seconds": result.phase_seconds,
         "trials": trials,
@@ -134,6 +136,9 @@ def write_outputs(out_dir: Path, result: PlanResult) -> None:
         "adaptation_nA": result.wave.adaptation.astype(np.float64),
         "spike_count": result.wave.spike_total.astype(np.int32),
         "basin": result.basin.astype(np.int64),
+        "extinct": result.front.extinct,
+        "extra_sources": np.column_stack([result.front.source_xy, result.front.source_ms,
+                                          result.front.source_spikes]).astype(np.float64).reshape(-1, 4),
         "schema_version": np.int64(SCHEMA_VERSION),
     }
     np.savez(buf, **arrays)

@@ -16,6 +16,7 @@ from .cells import PlaceCells, place_cells
 from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
 from .explore import Exploration, exploration_duration, explore, knn_connectivity
+from .front import FrontDiagnostics, wave_front
 from .navigate import Trial, navigate
 from . import interrupt
 from .errors import PlanningError
@@ -55,6 +56,8 @@ class PlanResult:
     probe_speed: float | None = None
     """Speed measured by the probe wave that set the reward delays (None: equal rewards)."""
     probe_spikes: int = 0
+    front: FrontDiagnostics | None = None
+    """Extra sources and extinct cells of the wave (wavewarp/front.py)."""
 
 
 class Planner:
@@ -88,6 +91,7 @@ class Planner:
             self.sheet.spike_sink = SpikeFanout(recording, self.spikes)
         self.exploration: Exploration | None = None
         self.wave_result: WaveResult | None = None
+        self.front: FrontDiagnostics | None = None
 
     def _tick(self):
         """Progress of a phase: done of total in the phase's own units, and its model time."""
@@ -154,7 +158,7 @@ class Planner:
             self.sheet.observers.append(sample)
         try:
             res = run_wave(self.sheet, self.cells, targets, self.params, start_ms, self._tick(), reachable=reachable,
-                           block=every if every > 0 else 2000)
+                           block=every if every > 0 else 2000, keep_spikes=True)
         finally:
             if every > 0:
                 self.sheet.observers.remove(sample)
@@ -169,6 +173,7 @@ class Planner:
             self.wave_speed = self._speed(res, best)
         except PlanningError:
             self.wave_speed = float("nan")  # only reported; nothing depends on it
+        self.front = wave_front(res, self.cells, self.scenario.arena, targets, self.wave_speed, self.exploration.pre)
         self.svf = res.svf
         self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf)
         self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, self.exploration.pre)
@@ -233,4 +238,5 @@ class Planner:
             wave_speed=self.wave_speed,
             probe_speed=self.probe_speed,
             probe_spikes=self.probe_spikes,
+            front=self.front,
         )
