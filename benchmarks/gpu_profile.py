@@ -30,7 +30,7 @@ LAZY = True
 
 
 def wave(side: int, device: str, graph: bool = True, timer=None):
-    params = ModelParameters().replace(wave={"max_duration": 10.0 * side, "lazy": LAZY})
+    params = ModelParameters().replace(wave={"max_duration": 10.0 * side, "lazy": LAZY, "noise": False})
     pos, pre = lattice(side)
     sheet = Sheet(pos, params, device, 1, 1.0)
     sheet.graph_mode = graph

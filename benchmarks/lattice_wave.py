@@ -51,7 +51,7 @@ def time_wave(side: int, device: str) -> dict:
     wp.synchronize_device(device)
     t = time.perf_counter()
     s0 = sheet.step_index
-    res = run_wave(sheet, cells, np.array([[0.0, 0.0]]), params.replace(wave={"max_duration": 10.0 * side}),
+    res = run_wave(sheet, cells, np.array([[0.0, 0.0]]), params.replace(wave={"max_duration": 10.0 * side, "noise": False}),
                    keep_weights=False, block=1 << 20)
     wp.synchronize_device(device)
     took = time.perf_counter() - t

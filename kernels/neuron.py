@@ -240,6 +240,7 @@ def integrate_cells(
                     cells.last_spike_step[c] = step
                     if cells.spike_total[c] == 0:
                         cells.first_spike_step[c] = step
+                        wp.atomic_add(trials.first_spikes, b, 1)
                     cells.spike_total[c] = cells.spike_total[c] + 1
                     append_spike(log, c, step)
                     wp.atomic_add(trials.spikes, b, 1)

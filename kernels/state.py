@@ -39,6 +39,7 @@ class Trials:
     steps: wp.array(dtype=wp.int32)  # [B] steps this trial has run (its own clock)
     done: wp.array(dtype=wp.int32)  # [B] 1: finished, its cells are frozen
     spikes: wp.array(dtype=wp.int32)  # [B] spikes of the current step
+    first_spikes: wp.array(dtype=wp.int32)  # [B] cells that fired for the first time this step
     inhibition_drive: wp.array(dtype=float)  # [B] i_e of Eq. 4
     inhibition_current: wp.array(dtype=float)  # [B] i_inh of Eq. 6, felt by every cell next step
     force: wp.array(dtype=wp.int64)  # [2B] fixed-point sum of (x_j - x_a) over this step's spikes

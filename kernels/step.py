@@ -22,10 +22,11 @@ class Control:
     done: wp.array(dtype=wp.int32)  # [1] 1 once the phase's stop condition held
     block_left: wp.array(dtype=wp.int32)  # [1] steps left in the host's block
     stop_at: wp.array(dtype=wp.int32)  # [1] the run ends before this step in any case
-    wait_quiet: int  # 1: end once the sheet has been quiet for quiet_steps after last_exciter
+    wait_quiet: int  # 1: end once no cell has fired for the first time for quiet_steps after last_exciter
     quiet_steps: int
     last_exciter: int
     last_activity: wp.array(dtype=wp.int32)  # [1] latest step with a spike in this phase (-1: none)
+    last_front: wp.array(dtype=wp.int32)  # [1] latest step in which a cell of trial 0 fired first (-1: none)
     wait_trials: int  # 1: end once every trial has finished
     finished: wp.array(dtype=wp.int32)  # [2] trials that finished in a step of each parity
     finished_total: wp.array(dtype=wp.int32)  # [1]
@@ -39,7 +40,7 @@ def stop_condition(ctl: Control, trials: Trials, step: int, trial_step: int):
     nxt = step + 1
     done = nxt >= ctl.stop_at[0]
     if ctl.wait_quiet != 0:
-        quiet_since = wp.max(ctl.last_activity[0], ctl.last_exciter)
+        quiet_since = wp.max(ctl.last_front[0], ctl.last_exciter)
         if nxt > ctl.last_exciter and nxt - quiet_since > ctl.quiet_steps:
             done = True
     if ctl.wait_trials != 0:
@@ -76,6 +77,8 @@ def end_step(
                 wp.atomic_add(ctl.finished, trial_step % 2, 1)
     trials.steps[b] = trial_step + 1
     trials.spikes[b] = 0
+    fresh = trials.first_spikes[b]
+    trials.first_spikes[b] = 0
     if b != 0:
         return
 
@@ -83,6 +86,8 @@ def end_step(
     head = log.head[0]
     if head > log.step_start[step % log.ring_steps]:
         ctl.last_activity[0] = step
+    if fresh > 0:  # the front (of a single-trial phase, the wave) moved on
+        ctl.last_front[0] = step
     # the slot of step + 1 - ring_steps is reused now: every event still needed must fit
     if head - log.step_start[(step + 2) % log.ring_steps] > wp.int64(log.capacity):
         log.overflow[0] = 1

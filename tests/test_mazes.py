@@ -1,5 +1,6 @@
 """The paper's two mazes, end to end on the real pipeline (spiking exploration, spiking wave,
-spike-driven navigation), scored against an independent geodesic reference."""
+spike-driven navigation) with the default noise, scored against an independent geodesic
+reference."""
 
 import numpy as np
 import pytest
@@ -21,11 +22,25 @@ def run(request):
     return scenario, planner, result, field
 
 
-def test_every_cell_fires_exactly_once(run):
+def test_noisy_front_reaches_the_sheet_from_the_target_alone(run):
+    """The default wave is noisy (i_ns on): still >= 95 % of the cells fire in the front, and no
+    cluster of noise spikes starts a front of its own."""
     scenario, planner, result, _ = run
+    assert scenario.params.wave.noise is True and scenario.params.neuron.noise_std > 0
+    assert result.wave.fired_fraction >= 0.95
+    assert result.front.extra_sources == 0 and not result.front.extinct.any()
+
+
+def test_noise_free_wave_fires_every_cell_exactly_once(run):
+    """A perfect wave needs noise off, so this test switches it off explicitly."""
+    scenario, planner, _, _ = run
+    planner.set_parameters(scenario.params.replace(wave={"noise": False}))
+    try:
+        wave = planner.wave()
+    finally:
+        planner.set_parameters(scenario.params)
     # both mazes are one connected region, so every cell is reachable from the target
-    assert scenario.params.wave.noise is False
-    assert np.all(result.wave.spike_total == 1), np.bincount(result.wave.spike_total)
+    assert np.all(wave.spike_total == 1), np.bincount(wave.spike_total)
 
 
 def test_first_spike_time_follows_geodesic_distance(run):

@@ -32,8 +32,8 @@ def test_default_is_the_t_maze():
 
 
 def test_overrides_reach_the_parameters():
-    sc = parse_scenario(GOOD + "\n[wave]\nnoise = true\n[cells]\ncell_count = 1234\n")
-    assert sc.params.wave.noise is True
+    sc = parse_scenario(GOOD + "\n[wave]\nnoise = false\n[cells]\ncell_count = 1234\n")
+    assert sc.params.wave.noise is False  # the default is true
     assert sc.params.cells.cell_count == 1234
     assert sc.params.navigate == parse_scenario(GOOD).params.navigate
 

@@ -209,7 +209,8 @@ class WaveParameters:
     max_duration: float = 3000.0
     """Upper bound on the wave phase, ms; it ends earlier once the sheet is quiet. [choice]"""
     quiet_after: float = 30.0
-    """The wave is over after this long without a spike, ms. [choice]"""
+    """The wave is over after this long without a cell firing for the first time (the front has
+    stopped), ms. [choice: with noise on the sheet is never quite silent]"""
     lazy: bool = True
     """With noise off (or at level 0), integrate only the cells that have input (or are refractory or driven)
     and bring quiet cells up to date by the exact closed form of their decays when input next

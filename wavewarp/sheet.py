@@ -105,3 +105,6 @@ class Sheet:
 
     def last_activity_step(self) -> int:
         return self.stepper.last_activity_step()
+
+    def last_front_step(self) -> int:
+        return self.stepper.last_front_step()

@@ -64,6 +64,7 @@ class SheetState:
             t.steps = wp.zeros(self.batch, dtype=wp.int32)  # steps each trial has run
             t.done = wp.zeros(self.batch, dtype=wp.int32)  # 1: finished (frozen)
             t.spikes = wp.zeros(self.batch, dtype=wp.int32)  # spikes of the current step
+            t.first_spikes = wp.zeros(self.batch, dtype=wp.int32)  # first spikes of the current step
             t.inhibition_drive = wp.zeros(self.batch, dtype=float)  # i_e of Eq. 4
             t.inhibition_current = wp.zeros(self.batch, dtype=float)  # nA, i_inh of Eq. 6
             t.force = wp.zeros(2 * self.batch, dtype=wp.int64)  # fixed point, Eq. 10
@@ -112,7 +113,7 @@ class SheetState:
         c.first_spike_step.fill_(-1)
         c.last_update.fill_(step - 1)
         t = self.trials
-        for a in (t.steps, t.done, t.spikes, t.inhibition_drive, t.inhibition_current, t.force):
+        for a in (t.steps, t.done, t.spikes, t.first_spikes, t.inhibition_drive, t.inhibition_current, t.force):
             a.zero_()
         if keys is not None:
             t.key.assign(np.asarray(keys, np.int32))

@@ -121,6 +121,7 @@ class Stepper:
             ctl.block_left = wp.zeros(1, dtype=wp.int32)
             ctl.stop_at = wp.full(1, FAR_FUTURE, dtype=wp.int32)
             ctl.last_activity = wp.full(1, -1, dtype=wp.int32)
+            ctl.last_front = wp.full(1, -1, dtype=wp.int32)
             ctl.finished = wp.zeros(2, dtype=wp.int32)
             ctl.finished_total = wp.zeros(1, dtype=wp.int32)
             ctl.exciter_cells = wp.zeros(network.cell_count, dtype=wp.int32)
@@ -201,6 +202,7 @@ class Stepper:
         self._end = None
         self._graph = None
         ctl.last_activity.fill_(-1)
+        ctl.last_front.fill_(-1)
         ctl.finished.zero_()
         ctl.finished_total.zero_()
         self._phase_head = self._head
@@ -366,6 +368,10 @@ class Stepper:
     def last_activity_step(self) -> int:
         """Step of the most recent spike in this phase (-1: none yet)."""
         return int(self.ctl.last_activity.numpy()[0])
+
+    def last_front_step(self) -> int:
+        """Step in which a cell (of trial 0) last fired for the first time in this phase (-1: none)."""
+        return int(self.ctl.last_front.numpy()[0])
 
     def check_health(self) -> None:
         """Raise NumericalError if a membrane went non-finite or ran away since the last check."""

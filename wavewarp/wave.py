@@ -4,7 +4,7 @@ STDP along its path leaves the synaptic vector field, computed on the device (Eq
 Several targets start together, or delayed by their reward difference (paper, "multiple targets
 and values"): a target k starts (R_max - R_k) / (C v) later, quantised to whole steps.
 With noise off the wave runs lazily (only cells with input are integrated; see stepper.py),
-and it ends on the device once the sheet has been quiet for `quiet_after`.
+and it ends on the device once no cell has fired for the first time for `quiet_after`.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from .cells import PlaceCells
 from .kernel_params import PhaseSettings
 from .params import ModelParameters
 from .sheet import Sheet
+from .spikes import SpikeCollector, SpikeFanout
 from .stepper import StopRule
 from .svf import device_svf
 
@@ -35,7 +36,8 @@ class WaveResult:
     adaptation: np.ndarray
     """[N] i_Ca of each cell when the wave ended, nA (the paper's Fig. 2C-D)."""
     duration_ms: float
-    """From the first exciter onset to the last spike, ms."""
+    """From the first exciter onset to the last cell's first spike, ms: the front's journey
+    (noise spikes after it, and second spikes, do not lengthen it)."""
     source_cells: list[np.ndarray]
     """Cells driven by each target's exciter."""
     start_ms: np.ndarray
@@ -48,6 +50,10 @@ class WaveResult:
     """[N, 2] Eq. 9 over the full weights after the wave, the field the agent follows."""
     steps: int = 0
     """Steps simulated."""
+    spike_cell: np.ndarray | None = None
+    """[S] cell of every spike of the wave, in time order (None: not kept)."""
+    spike_ms: np.ndarray | None = None
+    """[S] its time, ms after the wave began, as `first_spike_ms`."""
 
     @property
     def fired_fraction(self) -> float:
@@ -78,12 +84,15 @@ def run_wave(
     block: int = 2000,
     reachable: int | None = None,
     noise_key: int = 0,
+    keep_spikes: bool = False,
 ) -> WaveResult:
     """Send one wave. `plastic=False` (d = 0) leaves the weights alone: a probe wave.
     `keep_weights=False` copies only the SVF and the spike times to the host. `progress(done,
     total)` hears, once per block of steps, how many cells the front reached of `reachable`.
     `noise_key` picks the wave's noise stream: the same key gives the same noise, whatever ran
-    before (trials of an experiment differ only in it)."""
+    before (trials of an experiment differ only in it).
+    `keep_spikes` keeps every spike of the wave (for front diagnostics), beside the sheet's own
+    spike sink."""
     w = params.wave
     dt = params.neuron.dt
     targets = np.atleast_2d(np.asarray(targets, dtype=float))
@@ -113,6 +122,11 @@ def run_wave(
     max_steps = int(w.max_duration / dt)
     rule = StopRule(quiet_steps=int(w.quiet_after / dt), last_exciter=int(off.max()))
     tick = None
+    sink = sheet.spike_sink
+    kept = SpikeCollector(dt) if keep_spikes else None
+    if kept is not None:
+        sheet.drain()  # earlier spikes go to the sink alone
+        sheet.spike_sink = SpikeFanout(sink, kept)
     if progress is not None:
         total = cells.count if reachable is None else reachable
 
@@ -121,10 +135,13 @@ def run_wave(
         sheet.observers.append(tick)
     try:
         steps = sheet.run(max_steps, block=block, rule=rule)
+        if kept is not None:
+            sheet.drain()
     finally:
         if tick is not None:
             sheet.observers.remove(tick)
-    last = sheet.last_activity_step()
+        sheet.spike_sink = sink
+    last = sheet.last_front_step()
     last_spike = last - t0 if last >= 0 else -1
     sheet.check_health()
     svf = device_svf(sheet.network, w_before_dev) if plastic else None
@@ -145,6 +162,10 @@ def run_wave(
         svf_weights=svf_weights,
         steps=steps,
     )
+    if kept is not None:
+        cell, step = kept.cells_and_steps()
+        result.spike_cell = cell.astype(np.int32)
+        result.spike_ms = (step.astype(np.float64) - t0 + 1) * dt
     zeros = np.zeros(cells.count)
     sheet.set_exciters(zeros, zeros, zeros)
     return result

@@ -33,7 +33,7 @@ def partner_distance(study: Study) -> float:
 
 def _row(study: Study, name: str, **groups) -> dict:
     study.use(**groups)
-    result, _ = study.wave()
+    result = study.wave()
     score = study.wave_score(result)
     nav = study.navigate()
     return {"condition": name, "svf_angle_median_deg": score.angle_median, "success": nav.success,

@@ -15,7 +15,6 @@ from ..geodesic import GeodesicField, geodesic_field
 from ..planner import Planner
 from ..progress import Progress
 from ..scenario import Scenario
-from ..spikes import SpikeCollector
 
 
 class Study:
@@ -41,21 +40,10 @@ class Study:
             self._fields[key] = geodesic_field(self.scenario.arena, targets if target is None else targets[target:target + 1])
         return self._fields[key]
 
-    def wave(self, noise_key: int = 0, spikes: bool = False):
-        """One wave from the scenario's targets; with `spikes`, also (cells, times in ms since
-        the wave began) of every spike it fired."""
-        sheet = self.planner.sheet
-        collector = SpikeCollector(self.planner.params.neuron.dt) if spikes else None
-        sheet.spike_sink = collector
-        t0 = sheet.step_index * self.planner.params.neuron.dt
-        try:
-            result = self.planner.wave(noise_key=noise_key)
-        finally:
-            sheet.spike_sink = None
-        if collector is None:
-            return result, None
-        arr = collector.arrays()
-        return result, (arr["cell"], arr["time_ms"] - t0)
+    def wave(self, noise_key: int = 0):
+        """One wave from the scenario's targets, with every spike kept (`spike_cell`,
+        `spike_ms`) and its front diagnosed (`self.planner.front`)."""
+        return self.planner.wave(noise_key=noise_key)
 
     def navigate(self) -> "NavigationScore":
         trials = self.planner.navigate()
@@ -64,6 +52,13 @@ class Study:
     def wave_score(self, result):
         return score_wave(self.cells.positions, result.first_spike_ms, result.spike_total, result.svf,
                           self.field(), 3.0 * self.cells.spacing)
+
+
+def front_report(study: Study, result) -> dict:
+    """The front diagnostics of the latest wave, as summary.json's `wave` reports them."""
+    front = study.planner.front
+    return {"extra_sources": front.extra_sources, "extinct_cells": int(front.extinct.sum()),
+            "multiple_spike_cells": result.multiple_spike_cells, "fired_fraction": result.fired_fraction}
 
 
 @dataclass

@@ -44,11 +44,11 @@ def matched_linear_gain(study: Study, tolerance: float = 0.05) -> tuple[float, f
     supralinear one (bisection on the speed, which grows with the gain). Returns (gain,
     supralinear speed, linear speed)."""
     study.use(wave={"noise": False})
-    target = study.wave_score(study.wave()[0]).speed
+    target = study.wave_score(study.wave()).speed
 
     def speed(gain: float) -> float:
         study.use(wave={"noise": False}, synapse={"summation": "linear", "a_syn": gain})
-        r = study.wave()[0]
+        r = study.wave()
         return study.wave_score(r).speed if r.fired_fraction > 0.5 else 0.0
 
     lo, hi = 0.05, 1.0
@@ -74,10 +74,10 @@ def run(study: Study, args) -> dict:
         for model, level, neuron in models:
             for repeat in range(args.repeats):
                 study.use(synapse=summation[name], neuron=neuron, wave={"noise": True}, navigate={"noise": True})
-                result, spikes = study.wave(noise_key=repeat + 1, spikes=True)
+                result = study.wave(noise_key=repeat + 1)
                 nav = study.navigate()
                 points.append({"summation": name, "model": model, "level": level, "repeat": repeat,
-                               **front_report(study, result, spikes), "success": nav.success,
+                               **front_report(study, result), "success": nav.success,
                                "path_ratio_worst": nav.path_ratio_worst})
     return {
         "scenario": study.scenario.name,

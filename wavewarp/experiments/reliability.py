@@ -44,9 +44,9 @@ def run(study: Study, args) -> dict:
     waves = {}
     for name, amp in conditions.items():
         study.use(oscillation={"amplitude": amp}, wave={"noise": True})
-        waves[name] = [study.wave(noise_key=k + 1, spikes=True) for k in range(args.trials)]
-    duration = max(r.duration_ms for runs in waves.values() for r, _ in runs)
-    profiles = {name: np.stack([rate_profile(s[1], args.bin_ms, duration) for _, s in runs])
+        waves[name] = [study.wave(noise_key=k + 1) for k in range(args.trials)]
+    duration = max(r.duration_ms for runs in waves.values() for r in runs)
+    profiles = {name: np.stack([rate_profile(r.spike_ms, args.bin_ms, duration) for r in runs])
                 for name, runs in waves.items()}
     return {
         "scenario": study.scenario.name,
@@ -56,7 +56,7 @@ def run(study: Study, args) -> dict:
         "noise_std_nA": study.base.neuron.noise_std,
         "variability": {name: variability(p) for name, p in profiles.items()},
         "measure": "1 - mean pairwise Pearson correlation of the trials' population rate profiles",
-        "fired_fraction": {name: [float(r.fired_fraction) for r, _ in runs] for name, runs in waves.items()},
+        "fired_fraction": {name: [float(r.fired_fraction) for r in runs] for name, runs in waves.items()},
         "profiles": {name: p.tolist() for name, p in profiles.items()},
     }
 

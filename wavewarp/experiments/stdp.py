@@ -30,7 +30,7 @@ def run(study: Study, args) -> dict:
     for scale in args.scale_values:
         causal, anticausal = st.amplitude_causal * scale, st.amplitude_anticausal * scale
         study.use(stdp={"amplitude_causal": causal, "amplitude_anticausal": anticausal})
-        result, _ = study.wave()
+        result = study.wave()
         score = study.wave_score(result)
         nav = study.navigate()
         rows.append({"scale": scale, "amplitude_causal": causal, "amplitude_anticausal": anticausal,
