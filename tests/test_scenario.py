@@ -115,6 +115,7 @@ import typing  # noqa: E402
 from wavewarp.params import GROUPS, ModelParameters  # noqa: E402
 from wavewarp.scenario import Scenario  # noqa: E402
 from wavewarp.recorder import RecordOptions  # noqa: E402
+from wavewarp.ranges import range_of  # noqa: E402
 from wavewarp.validation import RANGES  # noqa: E402
 
 
@@ -129,20 +130,48 @@ def rejects(text, key, words, source="f.toml"):
     return msg
 
 
-def test_every_numeric_parameter_has_a_range_that_holds_its_default():
+def parameter_fields():
+    """(table, type hint, field) of every field a scenario may set, walked from the dataclasses."""
     defaults = ModelParameters()
-    for group in GROUPS:
-        values = getattr(defaults, group)
-        hints = typing.get_type_hints(type(values))
-        for f in dataclasses.fields(values):
-            if hints[f.name] in (int, float):
-                accepted = RANGES.get((group, f.name))
-                assert accepted is not None, f"{group}.{f.name} has no range"
-                assert accepted.problem(getattr(values, f.name)) is None, f"{group}.{f.name} default out of range"
-                assert math.isfinite(accepted.hi), f"{group}.{f.name} has no upper bound"
-    known = {(g, f.name) for g in GROUPS for f in dataclasses.fields(getattr(defaults, g))}
-    known |= {("record", f.name) for f in dataclasses.fields(RecordOptions)}
-    assert set(RANGES) <= known
+    tables = {**{g: type(getattr(defaults, g)) for g in GROUPS}, "record": RecordOptions}
+    return [(table, typing.get_type_hints(cls)[f.name], f) for table, cls in tables.items()
+            for f in dataclasses.fields(cls)]
+
+
+NUMERIC = {f"{table}.{f.name}": (kind, f) for table, kind, f in parameter_fields() if kind in (int, float)}
+
+
+def test_every_numeric_parameter_has_a_range_that_holds_its_default():
+    for table, kind, f in parameter_fields():
+        accepted = range_of(f)
+        if kind not in (int, float):
+            assert accepted is None, f"{table}.{f.name} is not a number but declares a range"
+            continue
+        assert accepted is not None, f"{table}.{f.name} has no range: declare it with param(default, Range(...))"
+        assert accepted.problem(f.default) is None, f"{table}.{f.name} default out of range"
+        assert math.isfinite(accepted.hi), f"{table}.{f.name} has no upper bound"
+        assert RANGES[(table, f.name)] is accepted, f"{table}.{f.name}: validation does not read its range"
+
+
+def just_outside(accepted, kind) -> list:
+    """A value beyond each end of a range: the end itself where it is open."""
+    if kind is int:
+        return [accepted.lo - (0 if accepted.lo_open else 1), accepted.hi + (0 if accepted.hi_open else 1)]
+    lo = accepted.lo if accepted.lo_open else math.nextafter(accepted.lo, -math.inf)
+    hi = accepted.hi if accepted.hi_open else math.nextafter(accepted.hi, math.inf)
+    return [float(lo), float(hi)]
+
+
+@pytest.mark.parametrize("key", sorted(NUMERIC))
+def test_a_value_just_outside_a_range_is_rejected_naming_its_key(key):
+    kind, f = NUMERIC[key]
+    accepted = range_of(f)
+    assert accepted is not None, f"{key} has no range"
+    table = key.split(".")[0]
+    for value in just_outside(accepted, kind):
+        assert accepted.problem(value) is not None, f"{key}: {value} is inside its range"
+        text = repr(int(value)) if kind is int else repr(value)
+        rejects(GOOD + f"\n[{table}]\n{f.name} = {text}\n", key, accepted.problem(value))
 
 
 def test_record_table_sets_recording_options():

@@ -10,6 +10,9 @@ Provenance tags used below:
 - [tuned]  the paper leaves it open; chosen by the experiments in `benchmarks/calibrate.py`,
            scored on the built-in mazes and on generated arenas against exact geodesics;
 - [choice] an implementation decision the paper does not need (documented where used).
+
+Each numeric field declares the values a scenario may give it, `param(default, Range(...))`
+(`wavewarp.ranges`); the scenario checks read the ranges from the fields.
 """
 
 from __future__ import annotations
@@ -18,32 +21,34 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from .ranges import TIME_CONSTANT_LIMIT, Range, non_negative, param, positive
+
 
 @dataclass(frozen=True, kw_only=True)
 class NeuronParameters:
     """Adapting leaky integrate-and-fire place cell (Eq. 1-2)."""
 
-    dt: float = 0.2
+    dt: float = param(0.2, Range(0.001, 1.0, note="ms"))
     """Integration step, ms. [paper]"""
-    capacitance: float = 1.0
+    capacitance: float = param(1.0, positive(1e3))
     """C_m, nF; tau_m = C_m R_m = 20 ms. [paper]"""
-    resistance: float = 20.0
+    resistance: float = param(20.0, positive(1e4))
     """R_m, MOhm. [paper]"""
-    u_rest: float = 0.0
+    u_rest: float = param(0.0, Range(-1000.0, 1000.0))
     """Resting potential, mV. [paper]"""
-    threshold: float = 10.0
+    threshold: float = param(10.0, Range(-1000.0, 1000.0))
     """Spike threshold, mV. [paper]"""
-    u_reset: float = 0.0
+    u_reset: float = param(0.0, Range(-1000.0, 1000.0))
     """Reset potential, mV. [paper]"""
-    refractory: float = 2.0
+    refractory: float = param(2.0, non_negative(1000.0, "ms"))
     """Absolute refractory period (membrane held at reset), ms. [paper]"""
-    tau_ca: float = 1000.0
+    tau_ca: float = param(1000.0, positive(TIME_CONSTANT_LIMIT, "ms"))
     """Adaptation time constant tau_Ca, ms. [range: paper says 1-5 s]"""
-    ca_increment: float = 12.0
+    ca_increment: float = param(12.0, non_negative(1e4, "nA"))
     """Jump of the adaptation current i_Ca per spike, nA. [tuned: above the largest synaptic
     drive a cell sees after its spike (all m inputs active, ~10 nA), so a passing front cannot
     fire a cell twice; 8 nA let a few cells next to the exciters fire twice]"""
-    noise_std: float = math.sqrt(5.0)
+    noise_std: float = param(math.sqrt(5.0), non_negative(1e3, "nA"))
     """Standard deviation of the background current i_ns, nA, drawn independently each step.
     [paper: "variance 5 nA"]. Phases switch it on or off."""
     noise_generator: str = "uniform4"
@@ -63,19 +68,20 @@ class NeuronParameters:
 class SynapseParameters:
     """Recurrent excitation with supralinear dendritic summation (Eq. 3)."""
 
-    tau_syn: float = 25.0
+    tau_syn: float = param(25.0, positive(TIME_CONSTANT_LIMIT, "ms"))
     """Decay of each synaptic current i_j, ms. [paper]"""
-    inputs_per_cell: int = 24
+    inputs_per_cell: int = param(24, Range(1, 256, text="must be between 1 and 256"))
     """m: incoming synapses each cell keeps after exploration. [tuned: about the cells inside a
     receptive-field footprint, which the paper puts at 25-50]"""
-    weight: float = 0.45
+    weight: float = param(0.45, non_negative(1e3, "nA"))
     """Weight of every synapse made by exploration, nA per unit current. [tuned]"""
-    a_syn: float = 1.0
+    a_syn: float = param(1.0, non_negative(1e3))
     """Eq. 3 gain. [tuned; weights carry the scale]"""
-    b_syn: float = 0.3
+    b_syn: float = param(0.3, non_negative(1e3))
     """Eq. 3 steepness per active input. [tuned: one or two inputs give little current, a
     front's worth saturates tanh]"""
-    active_fraction: float = 0.1
+    active_fraction: float = param(0.1, Range(1e-6, 1.0, hi_open=True,
+                                               text="must be between 0 and 1 (exclusive), and at least 1e-06"))
     """An input counts as active in Eq. 3 while its current i_j is above this fraction of one
     jump, i.e. for tau_syn * ln(1 / active_fraction) after its latest spike. [choice: the
     paper's H(i_j > 0) never switches off for an exponential current]"""
@@ -91,17 +97,18 @@ class SynapseParameters:
 class StdpParameters:
     """Exponential STDP windows (Eq. 7-8); the polarity d is set by each phase."""
 
-    amplitude_causal: float = 0.3
+    amplitude_causal: float = param(0.3, non_negative(1e3, "nA"))
     """A_ji, pre before post, nA. [tuned: A_ji > A_ij as the paper requires; close to the
     explored weight so a front almost silences the synapses it runs along]"""
-    amplitude_anticausal: float = 0.2
+    amplitude_anticausal: float = param(0.2, non_negative(1e3, "nA"))
     """A_ij, post before pre, nA. [tuned]"""
-    tau: float = 25.0
+    tau: float = param(25.0, positive(TIME_CONSTANT_LIMIT, "ms"))
     """tau_ji = tau_ij, ms. [tuned; the paper only requires them equal]"""
-    decay: float = 0.0
+    decay: float = param(0.0, Range(-1e3, 0.0, text="must be <= 0 and >= -1000 (Eq. 7: activity-independent decay, "
+                                                    "nA per ms)"))
     """a in Eq. 7, nA per ms, <= 0. [choice: 0, since phases here last seconds; set it
     negative to study forgetting]"""
-    w_min: float = 0.0
+    w_min: float = param(0.0, non_negative(1e3, "nA"))
     """Lower bound of a weight, nA. [choice: excitatory synapses stay excitatory]"""
 
 
@@ -109,14 +116,14 @@ class StdpParameters:
 class InhibitionParameters:
     """Global inhibitory population (Eq. 4-6)."""
 
-    tau: float = 100.0
+    tau: float = param(100.0, positive(TIME_CONSTANT_LIMIT, "ms"))
     """tau_e of Eq. 4, ms. [tuned: slow enough that the inhibition is steady while a bump of
     activity lasts, so noise spikes far from the agent stay suppressed between its spikes]"""
-    increment: float = 1.0
+    increment: float = param(1.0, non_negative(1e3))
     """a_e of Eq. 4, per spike. [choice: i_e then counts recent spikes]"""
-    threshold: float = 0.0
+    threshold: float = param(0.0, non_negative(1e6))
     """I_e0 of Eq. 5, in units of a_e. [tuned]"""
-    gain: float = 0.1
+    gain: float = param(0.1, non_negative(1e3, "nA per unit of i_e"))
     """Proportionality of Eq. 5 times a_inh when on, nA per unit of i_e above threshold. [tuned]"""
 
 
@@ -124,9 +131,9 @@ class InhibitionParameters:
 class OscillationParameters:
     """Subthreshold sinusoidal drive to every cell (the paper's 400 Hz experiments, Fig. 6)."""
 
-    amplitude: float = 0.0
+    amplitude: float = param(0.0, non_negative(1e3, "nA"))
     """nA; 0 switches it off. [choice: off unless a scenario asks]"""
-    frequency: float = 400.0
+    frequency: float = param(400.0, positive(1e5, "Hz"))
     """Hz. [paper]"""
 
 
@@ -134,12 +141,12 @@ class OscillationParameters:
 class PlaceCellParameters:
     """The sheet: centres on a jittered grid in free space, Gaussian receptive fields."""
 
-    cell_count: int = 2000
+    cell_count: int = param(2000, Range(2, 2_000_000, text="must be between 2 and 2000000"))
     """Approximate number of place cells. [range: paper uses 2000-4000; the lower end keeps a
     CPU run to about ten seconds]"""
-    jitter: float = 0.25
+    jitter: float = param(0.25, non_negative(10.0, "cell spacings"))
     """Standard deviation of the Gaussian jitter of each centre, in cell spacings. [tuned]"""
-    field_sigma: float = 2.5
+    field_sigma: float = param(2.5, positive(20.0, "cell spacings"))
     """Receptive-field width sigma, in cell spacings. [tuned: within 1.5 sigma a field holds
     ~45 cells, inside the paper's 25-50; under global inhibition 10-16 of them fire in any
     10-20 ms of exploration (measured on the T-maze); 1.5 spacings left cells silent]"""
@@ -149,32 +156,32 @@ class PlaceCellParameters:
 class ExploreParameters:
     """Phase 1 (d = +1): a wandering animal; co-active cells get synapses."""
 
-    speed: float = 0.2
+    speed: float = param(0.2, positive(100.0, "cell spacings per ms"))
     """Animal speed, cell spacings per ms. [tuned: 0.1 gives the same connectivity in twice
     the time, 0.4 a worse one]"""
-    persistence: float = 1.0
+    persistence: float = param(1.0, positive(1e3, "arena sizes"))
     """Directional persistence length as a fraction of the arena's largest dimension. [paper]"""
-    coverage: float = 16.0
+    coverage: float = param(16.0, positive(1000.0))
     """Path length as a multiple of free area / (6 h): how many times a strip six cell
     spacings wide along the path sweeps the arena on average. [tuned]"""
-    max_coverage: float = 48.0
+    max_coverage: float = param(48.0, positive(1000.0))
     """Exploration goes on past `coverage`, up to this, while some cell has never fired or more
     than `sparse_fraction` of the cells have fired fewer than `min_spikes` times. [choice]"""
-    min_spikes: int = 5
+    min_spikes: int = param(5, non_negative(1000))
     """See max_coverage. [choice]"""
-    sparse_fraction: float = 0.005
+    sparse_fraction: float = param(0.005, non_negative(1.0, "a fraction of the cells"))
     """See max_coverage: cells right at a wall are reached rarely by a bouncing animal, and
     waiting for every one of them doubled the exploration. [choice]"""
-    drive: float = 40.0
+    drive: float = param(40.0, non_negative(1e4, "nA"))
     """Peak sensory current at the animal's position, nA. [tuned: strong enough that a cell
     fires within ~1 ms of the animal's arrival despite the global inhibition]"""
-    adaptation_scale: float = 0.0667
+    adaptation_scale: float = param(0.0667, non_negative(100.0))
     """Multiplies the adaptation jump i_Ca while exploring (see NavigateParameters): 0.8 nA
     per spike. [tuned]"""
-    pair_tau: float = 2.5
+    pair_tau: float = param(2.5, positive(1e3, "ms"))
     """tau_e of the exploration pair window exp(-|t_i - t_j| / tau_e), ms. [tuned: pairs of
     near-simultaneous spikes; 20 ms favours partners far along the path]"""
-    pair_window: float = 5.0
+    pair_window: float = param(5.0, positive(1e3))
     """Pairs further apart than pair_window * pair_tau are not counted. [choice]"""
     noise: bool = True
     """Background noise i_ns during exploration. [paper]"""
@@ -189,15 +196,15 @@ class ExploreParameters:
 class WaveParameters:
     """Phase 2 (d = -1): a single-spike front from the targets rewrites the weights."""
 
-    exciter_radius: float = 2.5
+    exciter_radius: float = param(2.5, positive(100.0, "cell spacings"))
     """Cells within this many spacings of a target are excited. [tuned]"""
-    exciter_current: float = 10.0
+    exciter_current: float = param(10.0, non_negative(1e4, "nA"))
     """Exciter drive, nA. [tuned]"""
-    exciter_duration: float = 2.0
+    exciter_duration: float = param(2.0, positive(1e4, "ms"))
     """How long the exciter is on, ms. [tuned: long enough for one spike, too short for two]"""
-    max_duration: float = 3000.0
+    max_duration: float = param(3000.0, positive(60_000.0, "ms: a minute of model time"))
     """Upper bound on the wave phase, ms; it ends earlier once the sheet is quiet. [choice]"""
-    quiet_after: float = 30.0
+    quiet_after: float = param(30.0, positive(60_000.0, "ms"))
     """The wave is over after this long without a spike, ms. [choice]"""
     lazy: bool = True
     """With noise off, integrate only the cells that have input (or are refractory or driven)
@@ -209,7 +216,7 @@ class WaveParameters:
     noise experiments switch it on]"""
     inhibition: bool = False
     """Global inhibition gate a_inh. [paper: off during the wave]"""
-    reward_cost: float = 1.0
+    reward_cost: float = param(1.0, positive(1e6))
     """C, reward per unit path length, for delaying the fronts of lesser targets. [choice]"""
 
 
@@ -217,26 +224,27 @@ class WaveParameters:
 class NavigateParameters:
     """Phase 3 (d = 0): tonic input at the agent; spikes pull it (Eq. 10-11)."""
 
-    drive: float = 24.0
+    drive: float = param(24.0, non_negative(1e4, "nA"))
     """Peak tonic current at the agent's position, nA. [tuned: on the built-in and generated
     arenas the worst path ratio fell from 1.17 (12 nA) to 1.14; 36-48 nA gave no further gain]"""
-    drive_sigma: float = 1.5
+    drive_sigma: float = param(1.5, positive(100.0, "cell spacings"))
     """Width of the tonic drive, cell spacings. [tuned]"""
-    synaptic_gain: float = 1.0
+    synaptic_gain: float = param(1.0, non_negative(100.0))
     """Multiplies a_syn during navigation. [tuned]"""
-    adaptation_scale: float = 0.0667
+    adaptation_scale: float = param(0.0667, non_negative(100.0))
     """Multiplies the adaptation jump i_Ca during navigation: 0.8 nA per spike. [tuned: with the full jump a
     tonically driven cell fires ~1 Hz and the bump is too sparse to carry the SVF's bias;
     biologically, cholinergic modulation suppresses this calcium-activated current]"""
-    force_gain: float = 0.002
+    force_gain: float = param(0.002, non_negative(1e3, "per ms per spike"))
     """a_F / M: velocity gained per ms per unit displacement of one spike, per ms. [tuned]"""
-    damping: float = 0.02
+    damping: float = param(0.02, non_negative(1e3, "per ms"))
     """c / M, per ms. [tuned: the agent averages the pull of the spikes of ~50 ms]"""
-    goal_radius: float = 3.0
+    goal_radius: float = param(3.0, positive(1e3, "cell spacings"))
     """A trial has reached a target within this many spacings of it. [choice]"""
-    time_limit: float = 8000.0
+    time_limit: float = param(8000.0, positive(600_000.0, "ms: ten minutes of model time"))
     """Longest trial, ms of model time; then the trial is a timeout. [choice]"""
-    sample_every: float = 1.0
+    sample_every: float = param(1.0, positive(5.0, "ms: the output contract asks for a trajectory point every 5 ms "
+                                                   "or less"))
     """Trajectory sampling interval, ms. [choice: the output contract asks for <= 5 ms]"""
     noise: bool = True
     """Background noise during navigation. [paper]"""

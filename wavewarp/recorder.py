@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .ranges import non_negative, param, positive
+
 PHASES = ("explore", "wave", "navigate")
 """Class ids of the phases in the recording's annotation context (spikes carry the id)."""
 PHASE_COLORS = {
@@ -49,11 +51,11 @@ class RecordOptions:
     """Log every spike."""
     explore_spikes: bool = True
     """Log the spikes of the exploration too (most of a run's spikes)."""
-    adaptation_every_ms: float = 5.0
+    adaptation_every_ms: float = param(5.0, non_negative(1e5, "ms; 0 never samples"))
     """Sample i_Ca during the wave this often, ms of model time (0: never)."""
-    rate_bin_ms: float = 1.0
+    rate_bin_ms: float = param(1.0, positive(1e4, "ms"))
     """Bin of the population rate, ms."""
-    agent_every_ms: float = 1.0
+    agent_every_ms: float = param(1.0, positive(1e4, "ms"))
     """Log the agent's position this often, ms (a multiple of the trajectory's 1 ms sampling)."""
 
 

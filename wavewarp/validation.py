@@ -13,8 +13,9 @@ What an accepted scenario guarantees (so that no run takes days or allocates abs
     scenario's cell count; the grid the cells are placed on is at most GRID_POINT_LIMIT points and
     the polygon tests on it at most GRID_WORK_LIMIT point-vertex pairs; cell positions are well
     resolved in 32-bit floats;
-  - every numeric parameter lies in its RANGES entry (each has an upper bound), dt is at most a
-    tenth of the fastest time constant, and the spike-history windows are at most WINDOW_LIMIT steps;
+  - every numeric parameter lies in the range its field declares (`wavewarp.params`, gathered in
+    RANGES; each has an upper bound), dt is at most a tenth of the fastest time constant, and the
+    spike-history windows are at most WINDOW_LIMIT steps;
   - the run takes at most STEP_LIMIT steps of dt in all (the step counters are 32-bit) and at most
     WORK_LIMIT cell-steps, keeps at most TRAJECTORY_LIMIT trajectory samples, and its co-activity
     table and neighbour lists stay within SPIKING_CELL_LIMIT and NEIGHBOUR_SLOT_LIMIT.
@@ -23,13 +24,14 @@ What an accepted scenario guarantees (so that no run takes days or allocates abs
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+import typing
 
 import numpy as np
 from scipy import ndimage
 
-if TYPE_CHECKING:
-    from .params import ModelParameters
+from .params import GROUPS, ModelParameters
+from .ranges import Range, ranges_of
+from .recorder import RecordOptions
 
 COORDINATE_LIMIT = 1e6
 """Largest |x| or |y| of any vertex, target or start, arena units."""
@@ -261,111 +263,18 @@ WINDOW_LIMIT = 100_000
 """Steps of the spike-history ring (active synaptic window, exploration pair window)."""
 
 
-class Range(NamedTuple):
-    """Accepted values of a parameter: lo..hi, each end open or closed; `note` says why or in
-    what unit, `text` replaces the default message."""
-
-    lo: float
-    hi: float
-    lo_open: bool = False
-    hi_open: bool = False
-    note: str = ""
-    text: str = ""
-
-    def problem(self, v) -> str | None:
-        low = v < self.lo or (self.lo_open and v == self.lo)
-        high = v > self.hi or (self.hi_open and v == self.hi)
-        if not (low or high):
-            return None
-        if self.text:
-            return self.text
-        if low:
-            if self.lo == 0:
-                return "must be positive" if self.lo_open else "must not be negative"
-            return f"must be {'above' if self.lo_open else 'at least'} {self.lo:g}"
-        return f"must be {'below' if self.hi_open else 'at most'} {self.hi:g}" + (f" ({self.note})" if self.note else "")
+def parameter_tables() -> dict[str, type]:
+    """The dataclass behind each table of parameters a scenario may hold: the groups of
+    ModelParameters, and [record]."""
+    groups = typing.get_type_hints(ModelParameters)
+    return {**{g: groups[g] for g in GROUPS}, "record": RecordOptions}
 
 
-def positive(hi: float, note: str = "") -> Range:
-    return Range(0.0, hi, True, False, note)
-
-
-def non_negative(hi: float, note: str = "") -> Range:
-    return Range(0.0, hi, False, False, note)
-
-
-TIME = 1e6  # ms: the largest time constant accepted (1000 s)
 RANGES: dict[tuple[str, str], Range] = {
-    # neuron (ms, nF, MOhm, mV, nA)
-    ("neuron", "dt"): Range(0.001, 1.0, note="ms"),
-    ("neuron", "capacitance"): positive(1e3),
-    ("neuron", "resistance"): positive(1e4),
-    ("neuron", "u_rest"): Range(-1000.0, 1000.0),
-    ("neuron", "threshold"): Range(-1000.0, 1000.0),
-    ("neuron", "u_reset"): Range(-1000.0, 1000.0),
-    ("neuron", "refractory"): non_negative(1000.0, "ms"),
-    ("neuron", "tau_ca"): positive(TIME, "ms"),
-    ("neuron", "ca_increment"): non_negative(1e4, "nA"),
-    ("neuron", "noise_std"): non_negative(1e3, "nA"),
-    # synapse
-    ("synapse", "tau_syn"): positive(TIME, "ms"),
-    ("synapse", "inputs_per_cell"): Range(1, 256, text="must be between 1 and 256"),
-    ("synapse", "weight"): non_negative(1e3, "nA"),
-    ("synapse", "a_syn"): non_negative(1e3),
-    ("synapse", "b_syn"): non_negative(1e3),
-    ("synapse", "active_fraction"): Range(1e-6, 1.0, hi_open=True,
-                                          text="must be between 0 and 1 (exclusive), and at least 1e-06"),
-    # stdp
-    ("stdp", "amplitude_causal"): non_negative(1e3, "nA"),
-    ("stdp", "amplitude_anticausal"): non_negative(1e3, "nA"),
-    ("stdp", "tau"): positive(TIME, "ms"),
-    ("stdp", "decay"): Range(-1e3, 0.0, text="must be <= 0 and >= -1000 (Eq. 7: activity-independent decay, nA per ms)"),
-    ("stdp", "w_min"): non_negative(1e3, "nA"),
-    # inhibition
-    ("inhibition", "tau"): positive(TIME, "ms"),
-    ("inhibition", "increment"): non_negative(1e3),
-    ("inhibition", "threshold"): non_negative(1e6),
-    ("inhibition", "gain"): non_negative(1e3, "nA per unit of i_e"),
-    # oscillation
-    ("oscillation", "amplitude"): non_negative(1e3, "nA"),
-    ("oscillation", "frequency"): positive(1e5, "Hz"),
-    # cells (lengths in cell spacings)
-    ("cells", "cell_count"): Range(2, 2_000_000, text="must be between 2 and 2000000"),
-    ("cells", "jitter"): non_negative(10.0, "cell spacings"),
-    ("cells", "field_sigma"): positive(20.0, "cell spacings"),
-    # explore
-    ("explore", "speed"): positive(100.0, "cell spacings per ms"),
-    ("explore", "persistence"): positive(1e3, "arena sizes"),
-    ("explore", "coverage"): positive(1000.0),
-    ("explore", "max_coverage"): positive(1000.0),
-    ("explore", "min_spikes"): non_negative(1000),
-    ("explore", "sparse_fraction"): non_negative(1.0, "a fraction of the cells"),
-    ("explore", "drive"): non_negative(1e4, "nA"),
-    ("explore", "adaptation_scale"): non_negative(100.0),
-    ("explore", "pair_tau"): positive(1e3, "ms"),
-    ("explore", "pair_window"): positive(1e3),
-    # wave
-    ("wave", "exciter_radius"): positive(100.0, "cell spacings"),
-    ("wave", "exciter_current"): non_negative(1e4, "nA"),
-    ("wave", "exciter_duration"): positive(1e4, "ms"),
-    ("wave", "max_duration"): positive(60_000.0, "ms: a minute of model time"),
-    ("wave", "quiet_after"): positive(60_000.0, "ms"),
-    ("wave", "reward_cost"): positive(1e6),
-    # navigate
-    ("navigate", "drive"): non_negative(1e4, "nA"),
-    ("navigate", "drive_sigma"): positive(100.0, "cell spacings"),
-    ("navigate", "synaptic_gain"): non_negative(100.0),
-    ("navigate", "adaptation_scale"): non_negative(100.0),
-    ("navigate", "force_gain"): non_negative(1e3, "per ms per spike"),
-    ("navigate", "damping"): non_negative(1e3, "per ms"),
-    ("navigate", "goal_radius"): positive(1e3, "cell spacings"),
-    ("navigate", "time_limit"): positive(600_000.0, "ms: ten minutes of model time"),
-    ("navigate", "sample_every"): positive(5.0, "ms: the output contract asks for a trajectory point every 5 ms or less"),
-    # [record]: what a recording holds (wavewarp.recorder.RecordOptions)
-    ("record", "adaptation_every_ms"): non_negative(1e5, "ms; 0 never samples"),
-    ("record", "rate_bin_ms"): positive(1e4, "ms"),
-    ("record", "agent_every_ms"): positive(1e4, "ms"),
+    (table, name): accepted for table, cls in parameter_tables().items() for name, accepted in ranges_of(cls).items()
 }
+"""(table, key) -> accepted range, read from the fields (`param(default, Range(...))` in
+`wavewarp.params` and `wavewarp.recorder`): each range is written once, beside its default."""
 
 
 def check_consistency(p: ModelParameters, source: str) -> None:
