@@ -304,6 +304,20 @@ def test_cells_must_fit_the_free_space():
             "arena.free[0]", "repeated")
 
 
+def test_the_checked_grid_is_the_grid_cells_are_placed_on():
+    import numpy as np
+
+    from wavewarp.cells import grid_axes, grid_shape
+
+    rng = np.random.default_rng(5)
+    cases = [((0.0, 0.0, 1.0, 1.0), 0.25), ((0.0, 0.0, 1.25, 1.75), 0.5), ((-3.0, 2.0, 4.0, 2.5), 1.0)]
+    for _ in range(300):
+        x, y = np.sort(rng.uniform(-5, 5, 2)), np.sort(rng.uniform(-5, 5, 2))
+        cases.append(((x[0], y[0], x[1], y[1]), float(rng.uniform(0.01, 3))))
+    for box, h in cases:
+        assert grid_shape(box, h) == tuple(len(a) for a in grid_axes(box, h)), (box, h)
+
+
 def test_counts_of_targets_and_starts_and_names():
     many = GOOD + "".join(f"[[targets]]\nposition = [0.1, {0.1 + 0.001 * k:.4f}]\n" for k in range(300))
     rejects(many, "targets", "at most 256")

@@ -3,6 +3,7 @@ Procedures), and the sheet's length scale h, the spacing of that grid."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,11 +24,28 @@ class PlaceCells:
         return len(self.positions)
 
 
+def cell_spacing(area: float, cell_count: int) -> float:
+    """h = sqrt(free area / cell count), arena units: the sheet's length scale."""
+    return float(np.sqrt(area / cell_count))
+
+
+def grid_axes(bounds, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """x and y of the square grid the cells start from: every h across the bounding box, from
+    half a spacing inside it."""
+    x0, y0, x1, y1 = bounds
+    return np.arange(x0 + 0.5 * h, x1, h), np.arange(y0 + 0.5 * h, y1, h)
+
+
+def grid_shape(bounds, h: float) -> tuple[int, int]:
+    """The lengths of `grid_axes` (numpy's arange length, ceil((stop - start) / step)) without
+    building them, so that a grid too large to build can be refused by its size."""
+    x0, y0, x1, y1 = bounds
+    return max(0, math.ceil((x1 - (x0 + 0.5 * h)) / h)), max(0, math.ceil((y1 - (y0 + 0.5 * h)) / h))
+
+
 def place_cells(arena: Arena, params: PlaceCellParameters, rng: np.random.Generator) -> PlaceCells:
-    h = float(np.sqrt(arena.area / params.cell_count))
-    x0, y0, x1, y1 = arena.bounds
-    xs = np.arange(x0 + 0.5 * h, x1, h)
-    ys = np.arange(y0 + 0.5 * h, y1, h)
+    h = cell_spacing(arena.area, params.cell_count)
+    xs, ys = grid_axes(arena.bounds, h)
     grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
     grid = grid[arena.contains(grid)]
     if len(grid) < 2:

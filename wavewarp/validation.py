@@ -29,6 +29,7 @@ import typing
 import numpy as np
 from scipy import ndimage
 
+from .cells import cell_spacing, grid_axes, grid_shape
 from .params import GROUPS, ModelParameters
 from .ranges import Range, ranges_of
 from .recorder import RecordOptions
@@ -186,12 +187,11 @@ def check_cells_fit(arena, cell_count: int, source: str) -> float:
     if not arena.area > 0:
         raise ScenarioError(source, "arena", "free space is empty (obstacles cover every free polygon, "
                                              "or it is too thin to resolve)")
-    x0, y0, x1, y1 = arena.bounds
-    h = float(np.sqrt(arena.area / cell_count))
-    nx = max(0, math.ceil((x1 - (x0 + 0.5 * h)) / h))
-    ny = max(0, math.ceil((y1 - (y0 + 0.5 * h)) / h))
+    h = cell_spacing(arena.area, cell_count)
+    nx, ny = grid_shape(arena.bounds, h)
     grid = nx * ny
     if grid > GRID_POINT_LIMIT:
+        x0, y0, x1, y1 = arena.bounds
         fill = arena.area / max((x1 - x0) * (y1 - y0), 1e-300)
         raise ScenarioError(source, "cells.cell_count", f"free space fills {fill:.2%} of the arena's bounding box, so "
                             f"{cell_count} cells need a grid of {grid:.3g} points (at most {GRID_POINT_LIMIT:.0e}); "
@@ -219,9 +219,7 @@ def free_grid_points(arena, h: float, nx: int, ny: int, need: int) -> int:
     if nx == 0 or ny == 0:
         return 0
     r = arena.fine_raster
-    x0, y0 = arena.bounds[:2]
-    xs = np.arange(x0 + 0.5 * h, arena.bounds[2], h)
-    ys = np.arange(y0 + 0.5 * h, arena.bounds[3], h)
+    xs, ys = grid_axes(arena.bounds, h)
     if len(xs) == 0 or len(ys) == 0:
         return 0
     near = ndimage.binary_dilation(r.mask, iterations=1) & ~r.mask
