@@ -4,9 +4,11 @@ m nearest neighbours in free space, with nothing through walls."""
 import numpy as np
 import pytest
 
+from wavewarp.cells import cell_spacing
 from wavewarp.explore import knn_connectivity, strongest_partners
 from wavewarp.planner import Planner
 from wavewarp.scenario import parse_scenario
+from wavewarp.sizes import EXPLORE_CHUNK_MS, exploration_span
 
 ROOM = """
 name = "room"
@@ -37,6 +39,15 @@ def test_every_cell_took_part(explored):
     assert np.mean(inputs == m) >= 0.98  # a corner the animal rarely reaches may have fewer partners
     assert inputs.min() >= m // 2
 
+
+def test_exploration_lasts_as_long_as_the_scenario_check_assumed(explored):
+    """The run's budget check bounds exploration by the same spacing and span the run uses."""
+    planner, ex = explored
+    area, params = planner.scenario.arena.area, planner.params
+    spacing = cell_spacing(area, params.cells.cell_count)
+    least, most = exploration_span(area, spacing, params.explore)
+    assert planner.cells.spacing == spacing
+    assert least <= ex.duration_ms <= most + EXPLORE_CHUNK_MS
 
 def test_explored_inputs_are_mostly_the_nearest_neighbours(explored):
     planner, ex = explored

@@ -23,7 +23,7 @@ from .cells import PlaceCells
 from .errors import PlanningError
 from .kernel_params import PhaseSettings
 from .sheet import Sheet
-from .state import next_power_of_two
+from .sizes import EXPLORE_CHUNK_MS, exploration_span, knn_candidates, pair_table_capacity, pair_window_steps
 from .stepper import Coactivity
 from .params import ModelParameters
 from .wander import Walker
@@ -47,9 +47,7 @@ class Exploration:
 def exploration_duration(arena: Arena, cells: PlaceCells, params: ModelParameters) -> float:
     """Model time for a 6-spacing-wide strip along the path to sweep the free area `coverage`
     times, ms."""
-    e = params.explore
-    path_length = e.coverage * arena.area / (6.0 * cells.spacing)
-    return path_length / (e.speed * cells.spacing)
+    return exploration_span(arena.area, cells.spacing, params.explore)[0]
 
 
 def explore(
@@ -73,8 +71,7 @@ def explore(
     """
     e = params.explore
     dt = params.neuron.dt
-    minimum = exploration_duration(arena, cells, params)
-    maximum = minimum * max(1.0, e.max_coverage / e.coverage)
+    minimum, maximum = exploration_span(arena.area, cells.spacing, e)
     cell_region = arena.region_of(cells.positions)
     homes = cells.positions[:1] if homes is None else np.atleast_2d(homes)
     regions = [r for r in np.unique(arena.region_of(homes)) if np.any(cell_region == r)]
@@ -83,14 +80,14 @@ def explore(
 
     with wp.ScopedDevice(sheet.device):
         table = K.PairTable()
-        capacity = next_power_of_two(max(1 << 16, cells.count * 256))
+        capacity = pair_table_capacity(cells.count)
         table.keys = wp.full(capacity, -1, dtype=wp.int64)
         table.values = wp.zeros(capacity, dtype=wp.int64)
         table.mask = capacity - 1
         table.cell_count = cells.count
         table.overflow = wp.zeros(1, dtype=wp.int32)
 
-    chunk_ms = 2000.0
+    chunk_ms = EXPLORE_CHUNK_MS
     steps = int(round(chunk_ms / dt))
     with wp.ScopedDevice(sheet.device):
         path_dev = wp.zeros(steps, dtype=wp.vec2)  # one buffer for the whole phase, refilled per chunk
@@ -106,7 +103,7 @@ def explore(
         bump_sigma=params.cells.field_sigma,
         bump_on_path=True,
     )
-    window_steps = int(e.pair_window * e.pair_tau / dt)
+    window_steps = pair_window_steps(params)
     sheet.begin_phase(phase, center=path_dev, coactivity=Coactivity(table, window_steps, e.pair_tau))
 
     def under_explored(fired: np.ndarray) -> bool:
@@ -177,7 +174,7 @@ def knn_connectivity(arena: Arena, cells: PlaceCells, m: int, chunk: int = 1 << 
     (vectorised in chunks of cells) and dropped if a sample is not free."""
     n = cells.count
     pos = cells.positions.astype(np.float64)
-    k = min(n, 3 * m + 1)
+    k = min(n, knn_candidates(m))
     _, idx = cKDTree(pos).query(pos, k=k)
     idx = idx[:, 1:]
     raster = arena.fine_raster

@@ -203,7 +203,7 @@ def scenario_from_data(data: dict, source: str, text: str = "") -> Scenario:
     if "record" in data:
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
     scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record, text)
-    check_budget(params, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
+    check_budget(params, arena, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
     return scenario
 
 

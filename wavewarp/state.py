@@ -11,13 +11,10 @@ import warp as wp
 
 from . import kernels as K
 from .network import Network
+from .sizes import next_power_of_two, pair_window_steps
 
 NEVER = -(1 << 30)
 """Spike step of a cell that has not fired."""
-
-
-def next_power_of_two(n: int) -> int:
-    return 1 << max(0, int(n - 1).bit_length())
 
 
 def ring_steps_for(params) -> int:
@@ -25,8 +22,7 @@ def ring_steps_for(params) -> int:
     kernel (an input's active window, exploration's pair window), at least 512."""
     from .kernel_params import active_steps
 
-    pair = int(params.explore.pair_window * params.explore.pair_tau / params.neuron.dt)
-    return next_power_of_two(max(512, active_steps(params) + 2, pair + 2))
+    return next_power_of_two(max(512, active_steps(params) + 2, pair_window_steps(params) + 2))
 
 
 class SheetState:

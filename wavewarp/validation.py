@@ -19,6 +19,10 @@ What an accepted scenario guarantees (so that no run takes days or allocates abs
   - the run takes at most STEP_LIMIT steps of dt in all (the step counters are 32-bit) and at most
     WORK_LIMIT cell-steps, keeps at most TRAJECTORY_LIMIT trajectory samples, and its co-activity
     table and neighbour lists stay within SPIKING_CELL_LIMIT and NEIGHBOUR_SLOT_LIMIT.
+
+Where a bound is on a number the run derives, the check asks the code that derives it: the cell
+grid is `wavewarp.cells`'s, the exploration's duration and the table sizes are `wavewarp.sizes`'s
+(which `explore` and `state` use too), the windows are the parameters' own.
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ from .cells import cell_spacing, grid_axes, grid_shape
 from .params import GROUPS, ModelParameters
 from .ranges import Range, ranges_of
 from .recorder import RecordOptions
+from .sizes import (EXPLORE_CHUNK_MS, PAIR_SLOT_BYTES, exploration_span, knn_candidates, pair_table_capacity,
+                    pair_window_ms)
 
 COORDINATE_LIMIT = 1e6
 """Largest |x| or |y| of any vertex, target or start, arena units."""
@@ -294,38 +300,43 @@ def check_consistency(p: ModelParameters, source: str) -> None:
                             f"({p.neuron.u_reset:g} mV), or every cell fires at every chance")
     if p.stdp.amplitude_causal <= p.stdp.amplitude_anticausal:
         raise ScenarioError(source, "stdp.amplitude_causal", "the paper requires A_ji > A_ij (amplitude_causal > amplitude_anticausal)")
-    active_steps = p.synapse.tau_syn * -math.log(p.synapse.active_fraction) / dt
+    active_steps = p.synapse.active_ms / dt
     if active_steps > WINDOW_LIMIT:
         raise ScenarioError(source, "synapse.tau_syn", f"the active window tau_syn * ln(1 / active_fraction) is "
                             f"{active_steps:.3g} steps of dt, too long for the spike log (at most {WINDOW_LIMIT})")
-    if p.explore.pair_window * p.explore.pair_tau / dt > WINDOW_LIMIT:
+    if pair_window_ms(p.explore) / dt > WINDOW_LIMIT:
         raise ScenarioError(source, "explore.pair_window", "window too long for the spike log")
     if p.explore.max_coverage < p.explore.coverage:
         raise ScenarioError(source, "explore.max_coverage", f"must be at least explore.coverage ({p.explore.coverage:g})")
 
 
 SPIKING_CELL_LIMIT = 250_000
-"""Spiking exploration keeps a co-activity hash table of 256 slots per cell, 16 bytes a slot."""
+"""Spiking exploration keeps a co-activity hash table (`sizes.pair_table_capacity`: 256 slots
+per cell, rounded up to a power of two, 16 bytes a slot)."""
 NEIGHBOUR_SLOT_LIMIT = 200_000_000
-"""Cells x (3 m + 1): the k-d tree query of kNN connectivity, 16 bytes a slot."""
+"""Cells x (3 m + 1) (`sizes.knn_candidates`): the k-d tree query of kNN connectivity, 16 bytes a
+slot."""
 
 
-def check_budget(p: ModelParameters, starts: int, probe_wave: bool, source: str) -> None:
+def check_budget(p: ModelParameters, arena, starts: int, probe_wave: bool, source: str) -> None:
     """Bounds on the whole run: model steps, cell-steps, memory, trajectory samples."""
     dt, n, e = p.neuron.dt, p.cells.cell_count, p.explore
     m = p.synapse.inputs_per_cell
-    if n * (3 * m + 1) > NEIGHBOUR_SLOT_LIMIT:
+    if n * knn_candidates(m) > NEIGHBOUR_SLOT_LIMIT:
         raise ScenarioError(source, "cells.cell_count", f"{n} cells with {m} inputs each need too much memory for "
                             f"their synapses and neighbours (cells x (3 x inputs_per_cell + 1) at most "
                             f"{NEIGHBOUR_SLOT_LIMIT:.0e})")
     spiking = e.connectivity == "spiking"
     if spiking and n > SPIKING_CELL_LIMIT:
         raise ScenarioError(source, "cells.cell_count", f"spiking exploration of {n} cells needs a co-activity table of "
-                            f"{16 * 256 * n / 1e9:.3g} GB; at most {SPIKING_CELL_LIMIT} cells, or explore.connectivity = \"knn\"")
-    # model time of each phase, ms: exploration sweeps the area `coverage` times (up to
-    # `max_coverage`) at `speed`, in chunks of 2 s; the wave is bounded by max_duration (twice with
-    # a probe wave for unequal rewards); each trial by time_limit
-    explore_ms = max(e.coverage, e.max_coverage) * n / (6.0 * e.speed) + 2000.0 if spiking else 0.0
+                            f"{PAIR_SLOT_BYTES * pair_table_capacity(n) / 1e9:.3g} GB; at most {SPIKING_CELL_LIMIT} cells, "
+                            "or explore.connectivity = \"knn\"")
+    # model time of each phase, ms: exploration plans up to `max_coverage` and runs in whole
+    # chunks; the wave is bounded by max_duration (twice with a probe wave for unequal rewards);
+    # each trial by time_limit
+    explore_ms = 0.0
+    if spiking:
+        explore_ms = exploration_span(arena.area, cell_spacing(arena.area, n), e)[1] + EXPLORE_CHUNK_MS
     wave_ms = p.wave.max_duration * (2 if probe_wave else 1)
     navigate_ms = p.navigate.time_limit * starts
     steps = (explore_ms + wave_ms + navigate_ms) / dt
