@@ -77,6 +77,18 @@ def test_bad_scenario_is_one_line_exit_2(tmp_path, text, words):
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("item, words", [("rate_bin_ms=0", "rate_bin_ms must be positive"),
+                                         ("adaptation_every_ms=2e5", "at most 100000"),
+                                         ("agent_every_ms=nan", "finite"), ("spikes=maybe", "true or false")])
+def test_record_options_keep_the_ranges_of_a_scenario(item, words):
+    from wavewarp.cli import parse_record_options
+    from wavewarp.recorder import RecordOptions
+
+    assert parse_record_options(["rate_bin_ms=2", "spikes=no"], RecordOptions()) == {"rate_bin_ms": 2.0,
+                                                                                      "spikes": False}
+    with pytest.raises(ValueError, match=words):
+        parse_record_options([item], RecordOptions())
+
 def test_missing_scenario_and_bad_device(tmp_path):
     proc = wavewarp("run", "no-such-maze", "--out", str(tmp_path))
     assert proc.returncode == 2 and "no such file or built-in scenario" in proc.stderr

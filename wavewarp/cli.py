@@ -148,11 +148,16 @@ def _scenario_and_device(args):
 
 
 def parse_record_options(pairs: list[str], defaults) -> dict:
-    """KEY=VALUE pairs for RecordOptions, with the field's type; ValueError on a bad one."""
+    """KEY=VALUE pairs for RecordOptions, with the field's type, in the range the field declares
+    (as a scenario's [record] table); ValueError on a bad one."""
     import dataclasses
+    import math
     import typing
 
+    from .ranges import ranges_of
+
     hints = typing.get_type_hints(type(defaults))
+    ranges = ranges_of(type(defaults))
     out = {}
     for item in pairs:
         key, sep, value = item.partition("=")
@@ -169,8 +174,9 @@ def parse_record_options(pairs: list[str], defaults) -> dict:
                 out[key] = float(value)
             except ValueError:
                 raise ValueError(f"{key} must be a number, not '{value}'") from None
-            if not (out[key] >= 0 and out[key] < 1e6):
-                raise ValueError(f"{key} must be between 0 and 1e6")
+            problem = "must be a finite number" if not math.isfinite(out[key]) else ranges[key].problem(out[key])
+            if problem:
+                raise ValueError(f"{key} {problem}")
     return out
 
 
