@@ -13,23 +13,32 @@ What an accepted scenario guarantees (so that no run takes days or allocates abs
     scenario's cell count; the grid the cells are placed on is at most GRID_POINT_LIMIT points and
     the polygon tests on it at most GRID_WORK_LIMIT point-vertex pairs; cell positions are well
     resolved in 32-bit floats;
-  - every numeric parameter lies in its RANGES entry (each has an upper bound), dt is at most a
-    tenth of the fastest time constant, and the spike-history windows are at most WINDOW_LIMIT steps;
+  - every numeric parameter lies in the range its field declares (`wavewarp.params`, gathered in
+    RANGES; each has an upper bound), dt is at most a tenth of the fastest time constant, and the
+    spike-history windows are at most WINDOW_LIMIT steps;
   - the run takes at most STEP_LIMIT steps of dt in all (the step counters are 32-bit) and at most
     WORK_LIMIT cell-steps, keeps at most TRAJECTORY_LIMIT trajectory samples, and its co-activity
     table and neighbour lists stay within SPIKING_CELL_LIMIT and NEIGHBOUR_SLOT_LIMIT.
+
+Where a bound is on a number the run derives, the check asks the code that derives it: the cell
+grid is `wavewarp.cells`'s, the exploration's duration and the table sizes are `wavewarp.sizes`'s
+(which `explore` and `state` use too), the windows are the parameters' own.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+import typing
 
 import numpy as np
 from scipy import ndimage
 
-if TYPE_CHECKING:
-    from .params import ModelParameters
+from .cells import cell_spacing, grid_axes, grid_shape
+from .params import GROUPS, ModelParameters
+from .ranges import Range, ranges_of
+from .recorder import RecordOptions
+from .sizes import (EXPLORE_CHUNK_MS, PAIR_SLOT_BYTES, exploration_span, knn_candidates, pair_table_capacity,
+                    pair_window_ms)
 
 COORDINATE_LIMIT = 1e6
 """Largest |x| or |y| of any vertex, target or start, arena units."""
@@ -184,12 +193,11 @@ def check_cells_fit(arena, cell_count: int, source: str) -> float:
     if not arena.area > 0:
         raise ScenarioError(source, "arena", "free space is empty (obstacles cover every free polygon, "
                                              "or it is too thin to resolve)")
-    x0, y0, x1, y1 = arena.bounds
-    h = float(np.sqrt(arena.area / cell_count))
-    nx = max(0, math.ceil((x1 - (x0 + 0.5 * h)) / h))
-    ny = max(0, math.ceil((y1 - (y0 + 0.5 * h)) / h))
+    h = cell_spacing(arena.area, cell_count)
+    nx, ny = grid_shape(arena.bounds, h)
     grid = nx * ny
     if grid > GRID_POINT_LIMIT:
+        x0, y0, x1, y1 = arena.bounds
         fill = arena.area / max((x1 - x0) * (y1 - y0), 1e-300)
         raise ScenarioError(source, "cells.cell_count", f"free space fills {fill:.2%} of the arena's bounding box, so "
                             f"{cell_count} cells need a grid of {grid:.3g} points (at most {GRID_POINT_LIMIT:.0e}); "
@@ -217,9 +225,7 @@ def free_grid_points(arena, h: float, nx: int, ny: int, need: int) -> int:
     if nx == 0 or ny == 0:
         return 0
     r = arena.fine_raster
-    x0, y0 = arena.bounds[:2]
-    xs = np.arange(x0 + 0.5 * h, arena.bounds[2], h)
-    ys = np.arange(y0 + 0.5 * h, arena.bounds[3], h)
+    xs, ys = grid_axes(arena.bounds, h)
     if len(xs) == 0 or len(ys) == 0:
         return 0
     near = ndimage.binary_dilation(r.mask, iterations=1) & ~r.mask
@@ -261,112 +267,18 @@ WINDOW_LIMIT = 100_000
 """Steps of the spike-history ring (active synaptic window, exploration pair window)."""
 
 
-class Range(NamedTuple):
-    """Accepted values of a parameter: lo..hi, each end open or closed; `note` says why or in
-    what unit, `text` replaces the default message."""
-
-    lo: float
-    hi: float
-    lo_open: bool = False
-    hi_open: bool = False
-    note: str = ""
-    text: str = ""
-
-    def problem(self, v) -> str | None:
-        low = v < self.lo or (self.lo_open and v == self.lo)
-        high = v > self.hi or (self.hi_open and v == self.hi)
-        if not (low or high):
-            return None
-        if self.text:
-            return self.text
-        if low:
-            if self.lo == 0:
-                return "must be positive" if self.lo_open else "must not be negative"
-            return f"must be {'above' if self.lo_open else 'at least'} {self.lo:g}"
-        return f"must be {'below' if self.hi_open else 'at most'} {self.hi:g}" + (f" ({self.note})" if self.note else "")
+def parameter_tables() -> dict[str, type]:
+    """The dataclass behind each table of parameters a scenario may hold: the groups of
+    ModelParameters, and [record]."""
+    groups = typing.get_type_hints(ModelParameters)
+    return {**{g: groups[g] for g in GROUPS}, "record": RecordOptions}
 
 
-def positive(hi: float, note: str = "") -> Range:
-    return Range(0.0, hi, True, False, note)
-
-
-def non_negative(hi: float, note: str = "") -> Range:
-    return Range(0.0, hi, False, False, note)
-
-
-TIME = 1e6  # ms: the largest time constant accepted (1000 s)
 RANGES: dict[tuple[str, str], Range] = {
-    # neuron (ms, nF, MOhm, mV, nA)
-    ("neuron", "dt"): Range(0.001, 1.0, note="ms"),
-    ("neuron", "capacitance"): positive(1e3),
-    ("neuron", "resistance"): positive(1e4),
-    ("neuron", "u_rest"): Range(-1000.0, 1000.0),
-    ("neuron", "threshold"): Range(-1000.0, 1000.0),
-    ("neuron", "u_reset"): Range(-1000.0, 1000.0),
-    ("neuron", "refractory"): non_negative(1000.0, "ms"),
-    ("neuron", "tau_ca"): positive(TIME, "ms"),
-    ("neuron", "ca_increment"): non_negative(1e4, "nA"),
-    ("neuron", "noise_std"): non_negative(1e3, "nA"),
-    ("neuron", "injected_spike_rate"): non_negative(1e3, "Hz"),
-    # synapse
-    ("synapse", "tau_syn"): positive(TIME, "ms"),
-    ("synapse", "inputs_per_cell"): Range(1, 256, text="must be between 1 and 256"),
-    ("synapse", "weight"): non_negative(1e3, "nA"),
-    ("synapse", "a_syn"): non_negative(1e3),
-    ("synapse", "b_syn"): non_negative(1e3),
-    ("synapse", "active_fraction"): Range(1e-6, 1.0, hi_open=True,
-                                          text="must be between 0 and 1 (exclusive), and at least 1e-06"),
-    # stdp
-    ("stdp", "amplitude_causal"): non_negative(1e3, "nA"),
-    ("stdp", "amplitude_anticausal"): non_negative(1e3, "nA"),
-    ("stdp", "tau"): positive(TIME, "ms"),
-    ("stdp", "decay"): Range(-1e3, 0.0, text="must be <= 0 and >= -1000 (Eq. 7: activity-independent decay, nA per ms)"),
-    ("stdp", "w_min"): non_negative(1e3, "nA"),
-    # inhibition
-    ("inhibition", "tau"): positive(TIME, "ms"),
-    ("inhibition", "increment"): non_negative(1e3),
-    ("inhibition", "threshold"): non_negative(1e6),
-    ("inhibition", "gain"): non_negative(1e3, "nA per unit of i_e"),
-    # oscillation
-    ("oscillation", "amplitude"): non_negative(1e3, "nA"),
-    ("oscillation", "frequency"): positive(1e5, "Hz"),
-    # cells (lengths in cell spacings)
-    ("cells", "cell_count"): Range(2, 2_000_000, text="must be between 2 and 2000000"),
-    ("cells", "jitter"): non_negative(10.0, "cell spacings"),
-    ("cells", "field_sigma"): positive(20.0, "cell spacings"),
-    # explore
-    ("explore", "speed"): positive(100.0, "cell spacings per ms"),
-    ("explore", "persistence"): positive(1e3, "arena sizes"),
-    ("explore", "coverage"): positive(1000.0),
-    ("explore", "max_coverage"): positive(1000.0),
-    ("explore", "min_spikes"): non_negative(1000),
-    ("explore", "sparse_fraction"): non_negative(1.0, "a fraction of the cells"),
-    ("explore", "drive"): non_negative(1e4, "nA"),
-    ("explore", "adaptation_scale"): non_negative(100.0),
-    ("explore", "pair_tau"): positive(1e3, "ms"),
-    ("explore", "pair_window"): positive(1e3),
-    # wave
-    ("wave", "exciter_radius"): positive(100.0, "cell spacings"),
-    ("wave", "exciter_current"): non_negative(1e4, "nA"),
-    ("wave", "exciter_duration"): positive(1e4, "ms"),
-    ("wave", "max_duration"): positive(60_000.0, "ms: a minute of model time"),
-    ("wave", "quiet_after"): positive(60_000.0, "ms"),
-    ("wave", "reward_cost"): positive(1e6),
-    # navigate
-    ("navigate", "drive"): non_negative(1e4, "nA"),
-    ("navigate", "drive_sigma"): positive(100.0, "cell spacings"),
-    ("navigate", "synaptic_gain"): non_negative(100.0),
-    ("navigate", "adaptation_scale"): non_negative(100.0),
-    ("navigate", "force_gain"): non_negative(1e3, "per ms per spike"),
-    ("navigate", "damping"): non_negative(1e3, "per ms"),
-    ("navigate", "goal_radius"): positive(1e3, "cell spacings"),
-    ("navigate", "time_limit"): positive(600_000.0, "ms: ten minutes of model time"),
-    ("navigate", "sample_every"): positive(5.0, "ms: the output contract asks for a trajectory point every 5 ms or less"),
-    # [record]: what a recording holds (wavewarp.recorder.RecordOptions)
-    ("record", "adaptation_every_ms"): non_negative(1e5, "ms; 0 never samples"),
-    ("record", "rate_bin_ms"): positive(1e4, "ms"),
-    ("record", "agent_every_ms"): positive(1e4, "ms"),
+    (table, name): accepted for table, cls in parameter_tables().items() for name, accepted in ranges_of(cls).items()
 }
+"""(table, key) -> accepted range, read from the fields (`param(default, Range(...))` in
+`wavewarp.params` and `wavewarp.recorder`): each range is written once, beside its default."""
 
 
 def check_consistency(p: ModelParameters, source: str) -> None:
@@ -388,38 +300,43 @@ def check_consistency(p: ModelParameters, source: str) -> None:
                             f"({p.neuron.u_reset:g} mV), or every cell fires at every chance")
     if p.stdp.amplitude_causal <= p.stdp.amplitude_anticausal:
         raise ScenarioError(source, "stdp.amplitude_causal", "the paper requires A_ji > A_ij (amplitude_causal > amplitude_anticausal)")
-    active_steps = p.synapse.tau_syn * -math.log(p.synapse.active_fraction) / dt
+    active_steps = p.synapse.active_ms / dt
     if active_steps > WINDOW_LIMIT:
         raise ScenarioError(source, "synapse.tau_syn", f"the active window tau_syn * ln(1 / active_fraction) is "
                             f"{active_steps:.3g} steps of dt, too long for the spike log (at most {WINDOW_LIMIT})")
-    if p.explore.pair_window * p.explore.pair_tau / dt > WINDOW_LIMIT:
+    if pair_window_ms(p.explore) / dt > WINDOW_LIMIT:
         raise ScenarioError(source, "explore.pair_window", "window too long for the spike log")
     if p.explore.max_coverage < p.explore.coverage:
         raise ScenarioError(source, "explore.max_coverage", f"must be at least explore.coverage ({p.explore.coverage:g})")
 
 
 SPIKING_CELL_LIMIT = 250_000
-"""Spiking exploration keeps a co-activity hash table of 256 slots per cell, 16 bytes a slot."""
+"""Spiking exploration keeps a co-activity hash table (`sizes.pair_table_capacity`: 256 slots
+per cell, rounded up to a power of two, 16 bytes a slot)."""
 NEIGHBOUR_SLOT_LIMIT = 200_000_000
-"""Cells x (3 m + 1): the k-d tree query of kNN connectivity, 16 bytes a slot."""
+"""Cells x (3 m + 1) (`sizes.knn_candidates`): the k-d tree query of kNN connectivity, 16 bytes a
+slot."""
 
 
-def check_budget(p: ModelParameters, starts: int, probe_wave: bool, source: str) -> None:
+def check_budget(p: ModelParameters, arena, starts: int, probe_wave: bool, source: str) -> None:
     """Bounds on the whole run: model steps, cell-steps, memory, trajectory samples."""
     dt, n, e = p.neuron.dt, p.cells.cell_count, p.explore
     m = p.synapse.inputs_per_cell
-    if n * (3 * m + 1) > NEIGHBOUR_SLOT_LIMIT:
+    if n * knn_candidates(m) > NEIGHBOUR_SLOT_LIMIT:
         raise ScenarioError(source, "cells.cell_count", f"{n} cells with {m} inputs each need too much memory for "
                             f"their synapses and neighbours (cells x (3 x inputs_per_cell + 1) at most "
                             f"{NEIGHBOUR_SLOT_LIMIT:.0e})")
     spiking = e.connectivity == "spiking"
     if spiking and n > SPIKING_CELL_LIMIT:
         raise ScenarioError(source, "cells.cell_count", f"spiking exploration of {n} cells needs a co-activity table of "
-                            f"{16 * 256 * n / 1e9:.3g} GB; at most {SPIKING_CELL_LIMIT} cells, or explore.connectivity = \"knn\"")
-    # model time of each phase, ms: exploration sweeps the area `coverage` times (up to
-    # `max_coverage`) at `speed`, in chunks of 2 s; the wave is bounded by max_duration (twice with
-    # a probe wave for unequal rewards); each trial by time_limit
-    explore_ms = max(e.coverage, e.max_coverage) * n / (6.0 * e.speed) + 2000.0 if spiking else 0.0
+                            f"{PAIR_SLOT_BYTES * pair_table_capacity(n) / 1e9:.3g} GB; at most {SPIKING_CELL_LIMIT} cells, "
+                            "or explore.connectivity = \"knn\"")
+    # model time of each phase, ms: exploration plans up to `max_coverage` and runs in whole
+    # chunks; the wave is bounded by max_duration (twice with a probe wave for unequal rewards);
+    # each trial by time_limit
+    explore_ms = 0.0
+    if spiking:
+        explore_ms = exploration_span(arena.area, cell_spacing(arena.area, n), e)[1] + EXPLORE_CHUNK_MS
     wave_ms = p.wave.max_duration * (2 if probe_wave else 1)
     navigate_ms = p.navigate.time_limit * starts
     steps = (explore_ms + wave_ms + navigate_ms) / dt
