@@ -63,7 +63,7 @@ def test_a_step_with_thousands_of_spikes(device):
     """Every cell of a 3000-cell sheet is excited in the same step: the event kernels read the
     count on the device and loop over it, so no per-step capacity exists to exceed (the former
     graph mode stopped at 1024 spikes a step)."""
-    params = ModelParameters().replace(cells={"cell_count": 3000}, wave={"exciter_radius": 100.0})
+    params = ModelParameters().replace(cells={"cell_count": 3000}, wave={"exciter_radius": 100.0, "noise": False})
     results = {}
     for graph in (False, True):
         cells, sheet = build(graph, params, Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]]), device)
@@ -80,7 +80,7 @@ def test_the_cuda_layout_emulated_on_the_cpu():
     """CUDA's launch layout (many grid-stride threads, lanes sharing a spike's synapses, an
     active set split in sub-lists, several steps per captured loop iteration) run on the CPU:
     the same results as the CPU's layout, so CI guards the paths that only CUDA takes."""
-    params = ModelParameters().replace(cells={"cell_count": 400}, navigate={"time_limit": 600.0})
+    params = ModelParameters().replace(cells={"cell_count": 400}, navigate={"time_limit": 600.0}, wave={"noise": False})
     runs = []
     for emulate in (False, True):
         init_warp()

@@ -48,15 +48,17 @@ class NeuronParameters:
     """Jump of the adaptation current i_Ca per spike, nA. [tuned: above the largest synaptic
     drive a cell sees after its spike (all m inputs active, ~10 nA), so a passing front cannot
     fire a cell twice; 8 nA let a few cells next to the exciters fire twice]"""
-    noise_std: float = param(2.0, non_negative(1e3, "nA"))
+    noise_std: float = param(1.75, non_negative(1e3, "nA"))
     """Standard deviation of the background current i_ns, nA, drawn independently each step
-    (membrane noise ~2.8 mV against a 10 mV threshold). Phases switch it on or off; the level is
+    (membrane noise ~2.5 mV against a 10 mV threshold). Phases switch it on or off; the level is
     the same in every phase. [tuned, below the paper: its "variance 5 nA" (sd 2.24 nA) makes
     spontaneous fronts on the T-maze (r of first spike against geodesic 0.75-0.95, 1-4 of 5
-    starts reached, seeds 1-3); sd 2.0 nA gave r >= 0.994 and every start reached, 1.75 nA r >=
-    0.996. A more supralinear Eq. 3 (b_syn 0.04-0.08, weight 0.6-1.2) tolerated sd 2.24 in the
-    wave, but navigation then wandered (paths up to 2-3x the geodesic). See the README's model
-    notes and `wavewarp experiment noise`]"""
+    starts reached, noise seeds 1-3); at sd 2.0 nA the T-maze held (r >= 0.994, every start
+    reached) but one of three two-bifurcation waves did not (r 0.86, no start reached); at
+    1.75 nA both mazes held in every seed (r >= 0.995). A more supralinear Eq. 3 (b_syn
+    0.04-0.08, weight 0.6-1.2) tolerated sd 2.24 in the wave, but navigation then wandered
+    (paths up to 2-3x the geodesic). See the README's model notes and `wavewarp experiment
+    noise`]"""
     injected_spike_rate: float = param(0.0, non_negative(1e3, "Hz"))
     """Fig. 5's noise model: spike currents injected into randomly chosen cells at random steps,
     each a pulse that fires the cell in its step (unless refractory), at this rate per cell, Hz.

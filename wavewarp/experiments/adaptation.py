@@ -9,7 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import Study
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the CLI lists experiments without starting Warp
+    from .common import Study
 
 DEFAULT_SCENARIO = "t-maze"
 
@@ -43,6 +46,8 @@ def _row(study: Study, name: str, **groups) -> dict:
 
 
 def run(study: Study, args) -> dict:
+    from .common import Study
+
     rows = [
         _row(study, "defaults"),
         _row(study, "navigate_unscaled", navigate={"adaptation_scale": 1.0}),

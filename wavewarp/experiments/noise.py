@@ -8,7 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import Study, front_report
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the CLI lists experiments without starting Warp
+    from .common import Study
 
 DEFAULT_SCENARIO = "t-maze"
 SUMMATIONS = ("supralinear", "linear")
@@ -65,6 +68,8 @@ def matched_linear_gain(study: Study, tolerance: float = 0.05) -> tuple[float, f
 
 
 def run(study: Study, args) -> dict:
+    from .common import front_report
+
     gain, speed_supra, speed_linear = matched_linear_gain(study)
     summation = {"supralinear": {}, "linear": {"summation": "linear", "a_syn": gain}}
     points = []

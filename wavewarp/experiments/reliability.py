@@ -8,7 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import Study, rate_profile, variability, write_json
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the CLI lists experiments without starting Warp
+    from .common import Study
 
 DEFAULT_SCENARIO = "oscillation"
 
@@ -36,6 +39,8 @@ def summary(result: dict) -> str:
 
 
 def run(study: Study, args) -> dict:
+    from .common import rate_profile, variability
+
     osc = study.base.oscillation
     amplitude = osc.amplitude if args.amplitude is None else args.amplitude
     if amplitude <= 0.0:

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import Study
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the CLI lists experiments without starting Warp
+    from .common import Study
 
 DEFAULT_SCENARIO = "t-maze"
 
