@@ -80,7 +80,7 @@ def test_the_readme_example_runs(tmp_path, monkeypatch):
 
 
 def test_spike_export_holds_every_spike(tmp_path):
-    assert main(["run", str(TINY), "--out", str(tmp_path), "--no-record", "--quiet", "--spikes"]) == 0
+    assert main(["run", str(TINY), "--out", str(tmp_path), "--no-record", "--quiet"]) == 0  # written by default
     s = np.load(tmp_path / "spikes.npz")
     summary = json.loads((tmp_path / "summary.json").read_text())
     names = list(s["phase_names"])
@@ -94,6 +94,18 @@ def test_spike_export_holds_every_spike(tmp_path):
     for k, trial in enumerate(summary["trials"]):
         assert np.sum(s["trial"][nav] == k) == trial["spike_count"] > 0
     assert np.all(s["trial"][~nav] == -1)
+    # the population rate: every spike in its bin, per cell and second
+    width = float(s["rate_bin_ms"])
+    assert s["rate_hz"].sum() * summary["cell_count"] * width / 1000.0 == pytest.approx(len(s["cell"]))
+    k = int(s["time_ms"][len(s["time_ms"]) // 2] // width)
+    in_bin = np.sum((s["time_ms"] >= s["rate_t_ms"][k]) & (s["time_ms"] < s["rate_t_ms"][k] + width))
+    assert s["rate_hz"][k] == pytest.approx(in_bin / (summary["cell_count"] * width / 1000.0))
+
+
+def test_spike_export_can_be_turned_off(tmp_path):
+    assert main(["run", str(TINY), "--out", str(tmp_path), "--no-record", "--quiet",
+                 "--record", "spikes_npz=false"]) == 0
+    assert (tmp_path / "summary.json").is_file() and not (tmp_path / "spikes.npz").exists()
 
 
 def test_a_plan_can_keep_its_spikes(net):
@@ -102,3 +114,11 @@ def test_a_plan_can_keep_its_spikes(net):
     assert np.array_equal(np.bincount(plan.spikes["cell"][wave], minlength=len(plan.svf)),
                           plan.result.wave.spike_total)
     assert net.plan().spikes is None
+    monitor = plan.spike_monitor
+    assert monitor.num_spikes == len(plan.spikes["cell"])
+    np.testing.assert_array_equal(monitor.count, np.bincount(plan.spikes["cell"], minlength=len(plan.svf)))
+    trains = monitor.spike_trains(phase="wave")
+    fired = np.flatnonzero(plan.result.wave.spike_total)
+    assert sorted(trains) == fired.tolist()
+    c = int(fired[0])
+    assert np.all(np.diff(trains[c]) > 0) and len(trains[c]) == plan.result.wave.spike_total[c]

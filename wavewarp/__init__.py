@@ -13,7 +13,7 @@ if not _os.path.isdir(_os.path.join(_os.path.dirname(__file__), "kernels")) and 
 ):
     __path__.append(_root)
 
-__all__ = ["Plan", "PlanningNetwork", "__version__", "build", "load"]
+__all__ = ["Plan", "PlanningNetwork", "SpikeMonitor", "__version__", "build", "load"]
 
 
 def __getattr__(name: str):
@@ -22,4 +22,8 @@ def __getattr__(name: str):
         from . import api
 
         return getattr(api, name)
+    if name == "SpikeMonitor":
+        from .spikes import SpikeMonitor
+
+        return SpikeMonitor
     raise AttributeError(f"module 'wavewarp' has no attribute {name!r}")

@@ -25,7 +25,7 @@ from .explore import Exploration
 from .params import EXPLORATION_GROUPS
 from .planner import Planner, PlanResult
 from .scenario import Scenario, Target, load_scenario, parse_scenario
-from .spikes import SpikeCollector
+from .spikes import SpikeCollector, SpikeMonitor
 
 FORMAT = 1
 """Version of the .npz layout that `save` writes."""
@@ -39,6 +39,14 @@ class Plan:
     spikes: dict[str, np.ndarray] | None = None
     """With `plan(spikes=True)`: every spike's `cell`, `time_ms`, `phase` and `trial` (see
     wavewarp/spikes.py), as a spike monitor gives them."""
+
+    @property
+    def spike_monitor(self) -> SpikeMonitor:
+        """The plan's spikes as a SpikeMonitor (`i`, `t`, `spike_trains()`, `rate()`); needs
+        `plan(spikes=True)`."""
+        if self.spikes is None:
+            raise ValueError("this plan kept no spikes: plan(spikes=True)")
+        return SpikeMonitor(self.spikes, len(self.result.cells.positions))
 
     @property
     def trajectories(self) -> list[np.ndarray]:

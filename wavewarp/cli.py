@@ -43,7 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--figures", action="store_true", help="also draw the figures into DIR/figures")
     run.add_argument("--spikes", action="store_true",
-                     help="also write spikes.npz: every spike's cell, time, phase and trial")
+                     help="write spikes.npz (every spike's cell, time, phase and trial, and the population "
+                          "rate) even where --record spikes_npz=false or [record] says otherwise; it is "
+                          "written by default")
     run.add_argument("--network", type=Path, default=None, metavar="NET.npz",
                      help="plan on a network saved by `wavewarp explore` instead of exploring; its arena, seed "
                           "and exploration parameters must match the scenario's")
@@ -447,7 +449,7 @@ def cmd_run(args) -> int:
     planner = None
     try:
         planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress, cells=cells,
-                          spikes=args.spikes)
+                          spikes=args.spikes or options.spikes_npz)
         if args.network is not None:
             from .api import install_network
 
@@ -473,10 +475,10 @@ def cmd_run(args) -> int:
         recorder.abort()
         raise
     write_outputs(out, result)
-    if args.spikes:
+    if planner.spikes is not None:
         from .outputs import write_spikes
 
-        write_spikes(out, planner.spikes.arrays())
+        write_spikes(out, planner.spikes.arrays(), planner.cells.count, options.rate_bin_ms)
     if args.figures:
         from .figures import render_run
 

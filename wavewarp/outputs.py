@@ -116,10 +116,15 @@ def summary_dict(result: PlanResult) -> dict:
     }
 
 
-def write_spikes(out_dir: Path, arrays: dict) -> None:
-    """spikes.npz: every spike's `cell`, `time_ms`, `phase` (into `phase_names`) and `trial`."""
+def write_spikes(out_dir: Path, arrays: dict, cell_count: int, rate_bin_ms: float = 1.0) -> None:
+    """spikes.npz: every spike's `cell`, `time_ms`, `phase` (into `phase_names`) and `trial`, and
+    the population rate `rate_t_ms` / `rate_hz` (mean per cell, bins of `rate_bin_ms`)."""
+    from .spikes import population_rate
+
+    t, hz = population_rate(arrays["time_ms"], cell_count, rate_bin_ms)
     buf = io.BytesIO()
-    np.savez(buf, schema_version=np.int64(SCHEMA_VERSION), **arrays)
+    np.savez(buf, schema_version=np.int64(SCHEMA_VERSION), rate_t_ms=t, rate_hz=hz, rate_bin_ms=np.float64(rate_bin_ms),
+             **arrays)
     atomic_write_bytes(out_dir / "spikes.npz", buf.getvalue())
 
 

@@ -49,6 +49,8 @@ class RecordOptions:
 
     spikes: bool = True
     """Log every spike."""
+    spikes_npz: bool = True
+    """Write every spike to spikes.npz in the run directory (`wavewarp run`)."""
     explore_spikes: bool = True
     """Log the spikes of the exploration too (most of a run's spikes)."""
     adaptation_every_ms: float = param(5.0, non_negative(1e5, "ms; 0 never samples"))

@@ -1,5 +1,6 @@
 """Every spike of a run, as a spike monitor gives them (Brian2's SpikeMonitor, NEST's
-spike_recorder): cell index, time, phase and trial. Written to `spikes.npz` with `--spikes`."""
+spike_recorder): cell index, time, phase and trial. `wavewarp run` writes them to `spikes.npz`
+unless `--record spikes_npz=false`."""
 
 from __future__ import annotations
 
@@ -43,6 +44,53 @@ class SpikeCollector:
             return np.concatenate(a).astype(dtype) if a else np.zeros(0, dtype)
         return {"cell": cat(cells, np.int32), "time_ms": cat(steps, np.float64) * self.dt_ms,
                 "phase": cat(phases, np.int8), "trial": cat(trials, np.int32), "phase_names": np.array(PHASE_NAMES)}
+
+
+def population_rate(time_ms: np.ndarray, cell_count: int, bin_ms: float, end_ms: float | None = None):
+    """(bin start times in ms, mean rate per cell in Hz): every spike of every trial counted in
+    its bin of `bin_ms` from 0, divided by the cells and the bin's length."""
+    end = float(time_ms.max()) if end_ms is None and len(time_ms) else float(end_ms or 0.0)
+    edges = np.arange(0.0, end + bin_ms, bin_ms)
+    if len(edges) < 2:
+        edges = np.array([0.0, bin_ms])
+    counts = np.histogram(time_ms, bins=edges)[0]
+    return edges[:-1], counts / (max(1, cell_count) * bin_ms / 1000.0)
+
+
+class SpikeMonitor:
+    """Every spike of a plan, read like Brian2's SpikeMonitor: `i` (cell), `t` (ms), plus the
+    `phase` name and `trial` (the start's index while navigating, -1 otherwise) of each."""
+
+    def __init__(self, arrays: dict[str, np.ndarray], cell_count: int):
+        self.i = arrays["cell"]
+        self.t = arrays["time_ms"]
+        names = arrays["phase_names"]
+        self.phase = np.asarray(names)[arrays["phase"]] if len(arrays["phase"]) else np.zeros(0, str)
+        self.trial = arrays["trial"]
+        self.cell_count = cell_count
+
+    @property
+    def num_spikes(self) -> int:
+        return len(self.i)
+
+    @property
+    def count(self) -> np.ndarray:
+        """[N] spikes of each cell."""
+        return np.bincount(self.i, minlength=self.cell_count)
+
+    def spike_trains(self, phase: str | None = None) -> dict[int, np.ndarray]:
+        """Cell -> its sorted spike times, ms (only `phase`'s spikes if given)."""
+        keep = np.ones(len(self.i), bool) if phase is None else self.phase == phase
+        i, t = self.i[keep], self.t[keep]
+        order = np.lexsort((t, i))
+        i, t = i[order], t[order]
+        cells, first = np.unique(i, return_index=True)
+        return dict(zip(cells.tolist(), np.split(t, first[1:])))
+
+    def rate(self, bin_ms: float = 1.0, phase: str | None = None):
+        """Population rate: (bin start, mean rate per cell in Hz)."""
+        t = self.t if phase is None else self.t[self.phase == phase]
+        return population_rate(t, self.cell_count, bin_ms)
 
 
 class SpikeFanout:
