@@ -18,10 +18,10 @@ SUMMATIONS = ("supralinear", "linear")
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--levels", default="0,1,1.5,2,2.5,3,4",
-                   help="standard deviations of i_ns to try, nA (default: 0,1,1.5,2,2.5,3,4)")
-    p.add_argument("--rates", default="0,2,5,10,20",
-                   help="injected-spike rates per cell to try, Hz (default: 0,2,5,10,20)")
+    p.add_argument("--levels", default="0,1,1.5,1.75,2,2.25,2.5,3",
+                   help="standard deviations of i_ns to try, nA (default: 0,1,1.5,1.75,2,2.25,2.5,3)")
+    p.add_argument("--rates", default="0,0.1,0.2,0.5,1,2,5",
+                   help="injected-spike rates per cell to try, Hz, with i_ns off (default: 0,0.1,0.2,0.5,1,2,5)")
     p.add_argument("--repeats", type=int, default=1, help="noise seeds per point (default: 1)")
 
 
