@@ -22,6 +22,8 @@ import numpy as np
 
 from .cells import PlaceCells
 from .explore import Exploration
+from .map_arena import MapArena
+from .maps import OccupancyGrid
 from .params import EXPLORATION_GROUPS
 from .planner import Planner, PlanResult
 from .scenario import Scenario, Target, load_scenario, parse_scenario
@@ -133,7 +135,12 @@ class PlanningNetwork:
 
         ex = self._planner.exploration
         buf = io.BytesIO()
-        np.savez(buf, format=np.int64(FORMAT), scenario=np.array(self.scenario.text), seed=np.int64(self.seed),
+        arena = self.scenario.arena
+        grid = {}
+        if isinstance(arena, MapArena):  # the map travels with the network
+            grid = dict(map_free=arena.grid.free, map_resolution=np.float64(arena.resolution),
+                        map_origin=np.array(arena.grid.origin, float), map_source=np.array(arena.source))
+        np.savez(buf, format=np.int64(FORMAT), scenario=np.array(self.scenario.text), seed=np.int64(self.seed), **grid,
                  positions=self.positions, spacing=np.float64(self._planner.cells.spacing), pre=ex.pre,
                  potential=ex.potential, weights=self.explored_weights,
                  exploration=np.array([ex.spike_count, ex.pair_count, ex.duration_ms, ex.silent_cells], float))
@@ -157,7 +164,11 @@ class NetworkMismatch(ValueError):
 def _saved_scenario(z, path) -> Scenario:
     if int(z["format"]) != FORMAT:
         raise ValueError(f"{path}: network file format {int(z['format'])}, this version reads {FORMAT}")
-    return parse_scenario(str(z["scenario"]), f"<network {path}>")
+    arena = None
+    if "map_free" in z:
+        arena = MapArena(OccupancyGrid(z["map_free"].astype(bool), float(z["map_resolution"]),
+                                       tuple(float(v) for v in z["map_origin"])), str(z["map_source"]))
+    return parse_scenario(str(z["scenario"]), f"<network {path}>", arena=arena)
 
 
 def check_network(path: str | Path, scenario: Scenario, seed: int) -> None:

@@ -2,7 +2,8 @@
 
 Polygon tests are exact (even-odd ray casting); the raster serves everything that needs a
 walk through space: wall contact for the agent, bounces of the exploring animal, connected
-regions and the geodesic reference.
+regions and the geodesic reference. `RasterQueries` holds what any free space answers from its
+raster, so an occupancy map (`wavewarp.map_arena`) answers it the same way.
 """
 
 from __future__ import annotations
@@ -54,8 +55,70 @@ class Raster:
         return out
 
 
+class RasterQueries:
+    """Questions answered on the fine raster; a subclass gives `bounds`, `fine_raster`,
+    `contains` and `area`."""
+
+    region_structure = np.ones((3, 3), dtype=bool)
+    """Neighbours that join raster cells into one connected region (8-connected)."""
+    sight_raster = None
+    """The raster on which a receptive field's line of sight is tested, or None: fields reach
+    across walls (polygon arenas keep the paper's plain Gaussian fields)."""
+
+    @property
+    def size(self) -> float:
+        """Largest dimension of the bounding box."""
+        x0, y0, x1, y1 = self.bounds
+        return max(x1 - x0, y1 - y0)
+
+    @cached_property
+    def region_labels(self) -> np.ndarray:
+        """[ny, nx] connected region of each free raster cell (from 1; 0: not free)."""
+        from scipy import ndimage
+
+        labels, _ = ndimage.label(self.fine_raster.mask, structure=self.region_structure)
+        return labels
+
+    def region_of(self, points) -> np.ndarray:
+        """Region label of each point; a free point on a raster cell that is not free (a sliver
+        at a wall) takes the label of the nearest free cell."""
+        from scipy import ndimage
+
+        r = self.fine_raster
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        iy, ix = r.index(pts)
+        ny, nx = r.mask.shape
+        iy, ix = np.clip(iy, 0, ny - 1), np.clip(ix, 0, nx - 1)
+        labels = self.region_labels
+        out = labels[iy, ix]
+        if (out == 0).any():
+            _, (ny_idx, nx_idx) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+            miss = out == 0
+            out[miss] = labels[ny_idx[iy[miss], ix[miss]], nx_idx[iy[miss], ix[miss]]]
+        return out
+
+    def visible_from(self, a, points, raster: Raster | None = None) -> np.ndarray:
+        """For each point, whether the straight segment from `a` stays in free space."""
+        r = raster or self.fine_raster
+        a = np.asarray(a, float)
+        pts = np.atleast_2d(np.asarray(points, float))
+        n = int(np.ceil(np.linalg.norm(pts - a, axis=1).max(initial=0.0) / (0.5 * r.cell))) + 2
+        ok = np.ones(len(pts), dtype=bool)
+        for t in np.linspace(0.0, 1.0, n):
+            ok &= r.is_free(a + t * (pts - a))
+        return ok
+
+    def segment_is_free(self, a, b, raster: Raster | None = None) -> bool:
+        """True when the straight segment a-b stays in free space (sampled on the raster)."""
+        r = raster or self.fine_raster
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        n = int(np.ceil(np.linalg.norm(b - a) / (0.5 * r.cell))) + 2
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        return bool(r.is_free(a + t * (b - a)).all())
+
+
 @dataclass(frozen=True)
-class Arena:
+class Arena(RasterQueries):
     """Free space of a scenario, in arena units."""
 
     free: tuple[np.ndarray, ...]
@@ -75,12 +138,6 @@ class Arena:
     def bounds(self) -> tuple[float, float, float, float]:
         pts = np.concatenate(self.free)
         return float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()), float(pts[:, 1].max())
-
-    @property
-    def size(self) -> float:
-        """Largest dimension of the bounding box."""
-        x0, y0, x1, y1 = self.bounds
-        return max(x1 - x0, y1 - y0)
 
     def contains(self, points) -> np.ndarray:
         pts = np.atleast_2d(np.asarray(points, dtype=float))
@@ -109,51 +166,14 @@ class Arena:
         return self.raster(self.size / 600.0)
 
     @cached_property
-    def region_labels(self) -> np.ndarray:
-        """[ny, nx] connected region of each free raster cell (8-connected, from 1; 0: not free)."""
-        from scipy import ndimage
-
-        labels, _ = ndimage.label(self.fine_raster.mask, structure=np.ones((3, 3), dtype=bool))
-        return labels
-
-    def region_of(self, points) -> np.ndarray:
-        """Region label of each point; a free point on a raster cell that is not free (a sliver
-        at a wall) takes the label of the nearest free cell."""
-        from scipy import ndimage
-
-        r = self.fine_raster
-        pts = np.atleast_2d(np.asarray(points, dtype=float))
-        iy, ix = r.index(pts)
-        ny, nx = r.mask.shape
-        iy, ix = np.clip(iy, 0, ny - 1), np.clip(ix, 0, nx - 1)
-        labels = self.region_labels
-        out = labels[iy, ix]
-        if (out == 0).any():
-            _, (ny_idx, nx_idx) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
-            miss = out == 0
-            out[miss] = labels[ny_idx[iy[miss], ix[miss]], nx_idx[iy[miss], ix[miss]]]
-        return out
-
-    @cached_property
     def area(self) -> float:
         r = self.fine_raster
         return float(r.mask.sum()) * r.cell**2
 
-    def visible_from(self, a, points, raster: Raster | None = None) -> np.ndarray:
-        """For each point, whether the straight segment from `a` stays in free space."""
-        r = raster or self.fine_raster
-        a = np.asarray(a, float)
-        pts = np.atleast_2d(np.asarray(points, float))
-        n = int(np.ceil(np.linalg.norm(pts - a, axis=1).max(initial=0.0) / (0.5 * r.cell))) + 2
-        ok = np.ones(len(pts), dtype=bool)
-        for t in np.linspace(0.0, 1.0, n):
-            ok &= r.is_free(a + t * (pts - a))
-        return ok
+    def outline(self) -> list[np.ndarray]:
+        """Closed polylines of the walls, for a recording."""
+        return [np.vstack([p, p[:1]]) for p in (*self.free, *self.obstacles)]
 
-    def segment_is_free(self, a, b, raster: Raster | None = None) -> bool:
-        """True when the straight segment a-b stays in free space (sampled on the raster)."""
-        r = raster or self.fine_raster
-        a, b = np.asarray(a, float), np.asarray(b, float)
-        n = int(np.ceil(np.linalg.norm(b - a) / (0.5 * r.cell))) + 2
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        return bool(r.is_free(a + t * (b - a)).all())
+    def as_dict(self) -> dict:
+        """The arena as summary.json holds it: its polygons."""
+        return {"free": [p.tolist() for p in self.free], "obstacles": [p.tolist() for p in self.obstacles]}

@@ -3,6 +3,7 @@ Procedures), and the sheet's length scale h, the spacing of that grid."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,3 +43,35 @@ def place_cells(arena: Arena, params: PlaceCellParameters, rng: np.random.Genera
         if len(pending) == 0:
             break
     return PlaceCells(points.astype(np.float32), h)
+
+
+@dataclass(frozen=True)
+class MapDensity:
+    """How many place cells an [arena] map gets, and why (the run prints `note`)."""
+
+    cell_count: int
+    note: str
+
+
+def map_density(arena, per_map_cell: float, cell_count: int, count_given: bool) -> MapDensity:
+    """The place cells of a map: `per_map_cell` per free cell where it is set, else `cell_count`
+    where the scenario gave it, else enough that the grid spacing h is at most half the
+    narrowest opening (so at least 2 cells lie across it) and at least `cell_count` cells.
+
+    Any interval of length w holds at least floor(w / h) points of a grid of spacing h, so
+    h <= w / 2 puts two grid points across every opening of width w."""
+    free_cells = int(arena.mask.sum())
+    narrowest = arena.narrowest_opening()
+    if per_map_cell > 0:
+        count, why = math.ceil(per_map_cell * free_cells), f"cells.per_map_cell = {per_map_cell:g}"
+    elif count_given:
+        count, why = cell_count, f"cells.cell_count = {cell_count}"
+    else:
+        count = max(math.ceil(4.0 * free_cells / max(narrowest, 1) ** 2), cell_count)
+        why = f"at least 2 across the narrowest opening ({narrowest} map cell{'s' if narrowest != 1 else ''}) " \
+              f"and at least {cell_count} in all"
+    h = math.sqrt(arena.area / max(count, 1)) / arena.resolution
+    across = math.floor(narrowest / h + 1e-9) if h > 0 else 0
+    note = (f"{count} place cells on {free_cells} free map cells ({count / max(free_cells, 1):.3g} per cell, "
+            f"spacing {h:.3g} map cells, {across} across the narrowest opening): {why}")
+    return MapDensity(count, note)

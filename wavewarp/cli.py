@@ -213,6 +213,8 @@ def cmd_explore(args) -> int:
     from .planner import Planner
     from .progress import Progress
 
+    if scenario.cell_note and not args.quiet:
+        print(f"{scenario.name}: {scenario.cell_note}")
     folder = args.out.parent if str(args.out.parent) else Path(".")
     if not folder.is_dir() or not os.access(folder, os.W_OK):
         print(f"wavewarp: --out: cannot write into {folder}", file=sys.stderr)
@@ -256,6 +258,8 @@ def cmd_check(args) -> int:
         print(f"wavewarp: warning: {sc.source}: {w}", file=sys.stderr)
     print(f"{sc.source}: ok: '{sc.name}', free area {sc.arena.area:.4g}, {len(sc.targets)} target(s), "
           f"{len(sc.starts)} start(s), ~{sc.params.cells.cell_count} cells")
+    if sc.cell_note:
+        print(f"{sc.name}: {sc.cell_note}")
     return EXIT_OK
 
 
@@ -361,6 +365,8 @@ def cmd_run(args) -> int:
     if not args.quiet:
         for w in scenario.warnings():
             print(f"wavewarp: warning: {scenario.source}: {w}", file=sys.stderr)
+        if scenario.cell_note:
+            print(f"{scenario.name}: {scenario.cell_note}")
 
     from .outputs import clear_outputs, write_outputs
     from .planner import Planner

@@ -37,8 +37,8 @@ def clear_outputs(out_dir: Path) -> None:
 
 
 def arena_dict(arena) -> dict:
-    """The arena's polygons, as summary.json holds them."""
-    return {"free": [p.tolist() for p in arena.free], "obstacles": [p.tolist() for p in arena.obstacles]}
+    """The arena as summary.json holds it: polygons, or a map's rows under "map"."""
+    return arena.as_dict()
 
 
 def arena_from_summary(summary: dict):
@@ -46,10 +46,16 @@ def arena_from_summary(summary: dict):
     from .arena import Arena
 
     a = summary.get("arena")
+    if a is not None and "map" in a:
+        from .map_arena import MapArena
+
+        return MapArena.from_dict(a["map"])
     return None if a is None else Arena.from_lists(a["free"], a["obstacles"])
 
 
 def same_arena(a, b) -> bool:
+    if hasattr(a, "same_as") or hasattr(b, "same_as"):
+        return hasattr(a, "same_as") and a.same_as(b)
     return len(a.free) == len(b.free) and len(a.obstacles) == len(b.obstacles) and all(
         p.shape == q.shape and np.allclose(p, q, rtol=0, atol=1e-9)
         for p, q in zip(a.free + a.obstacles, b.free + b.obstacles))

@@ -137,6 +137,10 @@ class PlaceCellParameters:
     cell_count: int = 2000
     """Approximate number of place cells. [range: paper uses 2000-4000; the lower end keeps a
     CPU run to about ten seconds]"""
+    per_map_cell: float = 0.0
+    """Place cells per free cell of an [arena] map, instead of cell_count; 0 chooses the
+    density: at least 2 cells across the map's narrowest opening, and at least cell_count
+    cells in all. [choice: two cells span any gap the front must cross]"""
     jitter: float = 0.25
     """Standard deviation of the Gaussian jitter of each centre, in cell spacings. [tuned]"""
     field_sigma: float = 2.5

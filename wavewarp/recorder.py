@@ -193,7 +193,7 @@ class RerunRecorder(NullRecorder):
     def _log_static(self, name: str) -> None:
         rr = self._rr
         arena, pos = self._layouts[name]
-        strips = [np.vstack([p, p[:1]]) for p in (*arena.free, *arena.obstacles)]
+        strips = arena.outline()
         self.rec.log(f"{name}/outline", rr.LineStrips2D(strips, colors=[(200, 200, 200)], radii=0.1 * self._spacing),
                      static=True)
         self.rec.log(f"{name}/cells", rr.Points2D(pos, colors=[(90, 90, 90)], radii=0.15 * self._spacing), static=True)

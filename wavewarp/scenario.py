@@ -9,6 +9,7 @@ the arena, parameter ranges, run budgets, connected regions). No other exception
 Keys (see README for a full example):
   name, description, seed
   [arena] free = [polygon, ...], obstacles = [polygon, ...]   (polygon = [[x, y], ...])
+     or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R
   [[targets]] position = [x, y], reward = R (optional)
   [[starts]]  position = [x, y]
   [neuron] [synapse] [stdp] [inhibition] [oscillation] [cells] [explore] [wave] [navigate]:
@@ -33,6 +34,9 @@ from pathlib import Path
 import numpy as np
 
 from .arena import Arena
+from .cells import map_density
+from .map_arena import MapArena
+from .maps import read_map
 from .params import GROUPS, ModelParameters
 from .recorder import RecordOptions
 from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency,
@@ -44,6 +48,8 @@ __all__ = ["Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text
 TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", *GROUPS, "record")
 FILE_LIMIT = 1_000_000
 """Bytes (characters) of a scenario file."""
+CELL_LIMIT = RANGES[("cells", "cell_count")].hi
+"""Place cells a map may ask for (the range of cells.cell_count)."""
 TARGET_LIMIT = 256
 START_LIMIT = 1000
 @dataclass(frozen=True)
@@ -66,6 +72,8 @@ class Scenario:
     """What a recording of this scenario holds ([record])."""
     text: str = ""
     """The TOML the scenario was read from."""
+    cell_note: str = ""
+    """How the place cells of a map were counted (empty for polygons); the run prints it."""
 
     @property
     def target_positions(self) -> np.ndarray:
@@ -104,6 +112,19 @@ def builtin_text(name: str) -> str:
     return resources.files("wavewarp.scenarios").joinpath(f"{name}.toml").read_text(encoding="utf-8")
 
 
+def builtin_folder() -> Path:
+    """Where built-in scenarios live: their maps are named relative to it."""
+    return Path(str(resources.files("wavewarp.scenarios")))
+
+
+def base_of(source: str) -> Path:
+    """The folder a scenario's map paths are relative to: the scenario file's, the built-in
+    scenarios' for a built-in one, or the working folder for a scenario that is not a file."""
+    if source.startswith("<built-in "):
+        return builtin_folder()
+    return Path(source).parent if source and not source.startswith("<") else Path(".")
+
+
 def load_scenario(spec: str | Path | None = None) -> Scenario:
     """A scenario from a path, or a built-in one by name (default: the T-maze)."""
     spec = "t-maze" if spec is None else str(spec)
@@ -124,18 +145,21 @@ def load_scenario(spec: str | Path | None = None) -> Scenario:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as e:
             raise ScenarioError(spec, "", f"not UTF-8 text (byte {e.start})") from None
-        return parse_scenario(text, spec)
+        return parse_scenario(text, spec, base=path.parent)
     if spec in builtin_names():
-        return parse_scenario(builtin_text(spec), f"<built-in {spec}>")
+        return parse_scenario(builtin_text(spec), f"<built-in {spec}>", base=builtin_folder())
     near = difflib.get_close_matches(spec, builtin_names(), n=1)
     hint = f"; did you mean '{near[0]}'?" if near else f"; built-in scenarios: {', '.join(builtin_names())}"
     raise ScenarioError(spec, "", "no such file or built-in scenario" + hint)
 
 
-def parse_scenario(text: str, source: str = "<string>") -> Scenario:
-    """The scenario in TOML `text`, fully validated; any problem is a ScenarioError."""
+def parse_scenario(text: str, source: str = "<string>", base: Path | None = None,
+                   arena: MapArena | None = None) -> Scenario:
+    """The scenario in TOML `text`, fully validated; any problem is a ScenarioError. A map is
+    read relative to `base` (default: the folder of `source`), unless `arena` gives it (a saved
+    network keeps its map)."""
     try:
-        scenario = _parse(text, source)
+        scenario = _parse(text, source, base, arena)
         scenario.regions  # computed now, so that warnings() cannot fail later
         return scenario
     except ScenarioError:
@@ -147,7 +171,7 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
                                         "please report it") from None
 
 
-def _parse(text: str, source: str) -> Scenario:
+def _parse(text: str, source: str, base: Path | None, arena: MapArena | None) -> Scenario:
     if len(text) > FILE_LIMIT:
         raise ScenarioError(source, "", f"too large for a scenario ({len(text)} characters; at most {FILE_LIMIT})")
     try:
@@ -159,12 +183,13 @@ def _parse(text: str, source: str) -> Scenario:
     except ValueError as e:  # tomllib lets Python's limit on integer digits through
         problem = "a number has too many digits" if "digits" in str(e) else str(e)
         raise ScenarioError(source, "", f"invalid TOML: {problem}") from None
-    return scenario_from_data(data, source, text)
+    return scenario_from_data(data, source, text, base=base, arena=arena)
 
 
-def scenario_from_data(data: dict, source: str, text: str = "") -> Scenario:
+def scenario_from_data(data: dict, source: str, text: str = "", base: Path | None = None,
+                       arena: MapArena | None = None) -> Scenario:
     """The scenario in a decoded TOML table, fully validated (a sweep's points come this way, with
-    their parameters set in `data`)."""
+    their parameters set in `data`). `base` and `arena` as for `parse_scenario`."""
     check_keys(data, TOP_KEYS, "", source)
     name = require(data, "name", str, source)
     if not name.strip():
@@ -179,7 +204,10 @@ def scenario_from_data(data: dict, source: str, text: str = "") -> Scenario:
     if not 0 <= seed < 2**63:
         raise ScenarioError(source, "seed", "must be a non-negative integer below 2^63")
 
-    arena = parse_arena(require(data, "arena", dict, source), source)
+    arena = parse_arena(require(data, "arena", dict, source), source, base_of(source) if base is None else base,
+                        arena)
+    if arena.area <= 0 and isinstance(arena, MapArena):
+        raise ScenarioError(source, "arena.map", "the map has no free cell")
     if arena.area <= 0:
         raise ScenarioError(source, "arena", "free space is empty (obstacles cover every free polygon, "
                                              "or it is too thin to resolve)")
@@ -189,7 +217,11 @@ def scenario_from_data(data: dict, source: str, text: str = "") -> Scenario:
         inside = arena.contains(np.array(pts))
         for i, ok in enumerate(inside):
             if not ok:
-                raise ScenarioError(source, f"{label}[{i}].position", f"{pts[i].tolist()} is not in free space")
+                where = ""
+                if isinstance(arena, MapArena):
+                    row, col = (int(v[0]) for v in arena.cell_of(pts[i]))
+                    where = f" (map row {row}, column {col}: {'blocked' if arena.on_map(row, col) else 'off the map'})"
+                raise ScenarioError(source, f"{label}[{i}].position", f"{pts[i].tolist()} is not in free space{where}")
 
     params = ModelParameters()
     overrides = {}
@@ -198,16 +230,36 @@ def scenario_from_data(data: dict, source: str, text: str = "") -> Scenario:
             overrides[group] = group_overrides(data[group], group, getattr(params, group), source)
     params = params.replace(**overrides)
     check_consistency(params, source)
+    cell_note = ""
+    if isinstance(arena, MapArena):
+        density = map_density(arena, params.cells.per_map_cell, params.cells.cell_count,
+                              "cell_count" in overrides.get("cells", {}))
+        if "cell_count" in overrides.get("cells", {}) and params.cells.per_map_cell > 0:
+            raise ScenarioError(source, "cells.per_map_cell", "give cells.cell_count or cells.per_map_cell, not both")
+        if not 2 <= density.cell_count <= CELL_LIMIT:
+            raise ScenarioError(source, "arena.map", f"{density.note}; at most {CELL_LIMIT} place cells fit the "
+                                "budget: use a coarser map or set cells.per_map_cell lower")
+        params = params.replace(cells={"cell_count": density.cell_count})
+        cell_note = density.note
     check_cells_fit(arena, params.cells.cell_count, source)
     record = RecordOptions()
     if "record" in data:
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
-    scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record, text)
-    check_budget(params, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
+    scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record, text,
+                        cell_note)
+    try:
+        check_budget(params, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
+    except ScenarioError as e:
+        if not cell_note or e.key != "cells.cell_count":
+            raise
+        raise ScenarioError(source, "arena.map", f"{cell_note}; {e.problem}") from None
     return scenario
 
 
-def parse_arena(table: dict, source: str) -> Arena:
+def parse_arena(table: dict, source: str, base: Path | None = None, given: MapArena | None = None):
+    """The arena of an [arena] table: polygons, or a map file (or `given`, the map it names)."""
+    if "map" in table:
+        return parse_map(table, source, base or Path("."), given)
     check_keys(table, ("free", "obstacles"), "arena", source)
     free = require_list(table, "free", "arena", source)
     obstacles = require_list(table, "obstacles", "arena", source, optional=True)
@@ -217,6 +269,24 @@ def parse_arena(table: dict, source: str) -> Arena:
     obstacles = [polygon(p, f"arena.obstacles[{i}]", source) for i, p in enumerate(obstacles)]
     check_vertex_total(free + obstacles, source)
     return Arena.from_lists(free, obstacles)
+
+
+def parse_map(table: dict, source: str, base: Path, given: MapArena | None) -> MapArena:
+    check_keys(table, ("map", "resolution"), "arena", source)
+    name = require(table, "map", str, source, "arena")
+    resolution = None
+    if "resolution" in table:
+        resolution = finite_number(table["resolution"], "arena.resolution", source, limit=1e6)
+        if resolution <= 0:
+            raise ScenarioError(source, "arena.resolution", "must be positive (world units per map cell)")
+    if given is not None:
+        return given
+    if not name.strip():
+        raise ScenarioError(source, "arena.map", "must name a map file")
+    path = Path(name) if Path(name).is_absolute() else base / name
+    if not path.is_file():
+        raise ScenarioError(source, "arena.map", f"no such map file: {path}")
+    return MapArena(read_map(path, resolution), name)
 
 
 def parse_target(t, i: int, source: str) -> Target:

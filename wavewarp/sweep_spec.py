@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .params import EXPLORATION_GROUPS, GROUPS
-from .scenario import Scenario, ScenarioError, builtin_names, builtin_text, scenario_from_data
+from .scenario import Scenario, ScenarioError, base_of, builtin_names, builtin_text, scenario_from_data
 
 SPEC_KEYS = ("scenario", "device", "seeds", "metrics", "axes")
 AGGREGATES = ("mean", "min", "max", "fraction")
@@ -78,7 +78,8 @@ class SweepSpec:
             group, field = axis.split(".", 1)
             data.setdefault(group, {})[field] = value
         data["seed"] = point.seed
-        return scenario_from_data(data, f"{self.source}: point {point.key}", self.scenario_text)
+        return scenario_from_data(data, f"{self.source}: point {point.key}", self.scenario_text,
+                                  base=base_of(self.scenario_source))
 
     def exploration_key(self, scenario: Scenario) -> str:
         """What an explored network depends on: arena, seed, and the exploration's parameters."""

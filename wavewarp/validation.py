@@ -199,7 +199,7 @@ def check_cells_fit(arena, cell_count: int, source: str) -> float:
         raise ScenarioError(source, "cells.cell_count", f"{cell_count} cells on a {grid:.3g}-point grid against "
                             f"{vertices} vertices is too much polygon work (at most {GRID_WORK_LIMIT:.0e} tests); "
                             "use fewer cells or fewer vertices")
-    largest = max(float(np.abs(np.concatenate(arena.free)).max()), 1e-300)
+    largest = max(float(np.abs(arena.bounds).max()), 1e-300)
     if h < FLOAT32_RESOLUTION * largest:
         raise ScenarioError(source, "arena", f"cells {h:.3g} apart at coordinates up to {largest:.3g} are too close "
                             "for 32-bit positions; move the arena nearer the origin or use fewer cells")
@@ -331,6 +331,7 @@ RANGES: dict[tuple[str, str], Range] = {
     ("oscillation", "frequency"): positive(1e5, "Hz"),
     # cells (lengths in cell spacings)
     ("cells", "cell_count"): Range(2, 2_000_000, text="must be between 2 and 2000000"),
+    ("cells", "per_map_cell"): non_negative(1e4, "place cells per map cell"),
     ("cells", "jitter"): non_negative(10.0, "cell spacings"),
     ("cells", "field_sigma"): positive(20.0, "cell spacings"),
     # explore
