@@ -10,6 +10,7 @@ from .inhibition import Inhibition
 from .navigation import Agent, FreeSpace
 from .neuron import Drive, NeuronParams, catch_up_cells, integrate_cells
 from .noise import BOX_MULLER, UNIFORM4
+from .sight import in_sight
 from .state import ActiveSet, CellState, SpikeLog, Trials
 from .step import Control, end_step
 from .stdp import StdpParams
@@ -39,6 +40,7 @@ __all__ = [
     "decay_weights",
     "end_step",
     "finish_svf",
+    "in_sight",
     "integrate_cells",
     "propagate_spikes",
 ]

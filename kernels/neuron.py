@@ -15,6 +15,8 @@ decays when an input next reaches it.
 import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT, to_fixed
+from .navigation import FreeSpace
+from .sight import in_sight
 from .noise import cell_noise_bits, trial_noise_key, unit_normal
 from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, list_slot, trial_of
 
@@ -64,6 +66,8 @@ class Drive:
     cell_off_step: wp.array(dtype=wp.int32)  # [N] first step it is off again
     exciter_window: wp.array(dtype=wp.int32)  # [2] first step any exciter is on, first step none is
     pull: int  # 1: each spike adds x_j - center[b] to its trial's force (Eq. 10)
+    sight: FreeSpace  # the raster a receptive field's line of sight is tested on
+    sight_gate: int  # 1: the bump drives a cell only in line of sight of the bump's centre
 
 
 @wp.func
@@ -203,8 +207,12 @@ def integrate_cells(
                 j = b
                 if drive.center_on_path != 0:
                     j = trial_step % drive.center.shape[0]
-                current += bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2,
-                                        cell_position[i] - drive.center[j])
+                bump = bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2,
+                                    cell_position[i] - drive.center[j])
+                if bump != 0.0 and drive.sight_gate != 0:  # a field does not reach through a wall
+                    if not in_sight(drive.sight, cell_position[i], drive.center[j]):
+                        bump = 0.0
+                current += bump
             if exciters_on:
                 if step >= drive.cell_on_step[i] and step < drive.cell_off_step[i]:
                     current += drive.cell_amplitude[i]

@@ -93,7 +93,9 @@ def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, devi
 
 
 def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude, exciter_on, exciter_off,
-                 exciter_window, pull: bool) -> K.Drive:
+                 exciter_window, pull: bool, sight: K.FreeSpace, sight_gate: bool) -> K.Drive:
+    """The sensory drive; with `sight_gate` the bump reaches only cells in line of sight of its
+    centre on the `sight` raster."""
     d = K.Drive()
     d.center = center
     d.center_on_path = 1 if phase.bump_on_path else 0
@@ -106,6 +108,8 @@ def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude
     d.cell_off_step = exciter_off
     d.exciter_window = exciter_window
     d.pull = 1 if pull else 0
+    d.sight = sight
+    d.sight_gate = 1 if sight_gate else 0
     return d
 
 

@@ -29,6 +29,17 @@ class Network:
             """[N] vec2 place-field centres, arena units."""
         self.synapses: K.Synapses | None = None
         self.max_out_degree = 0
+        self.sight: K.FreeSpace | None = None
+        """Raster of walls that receptive fields do not reach through (None: they reach everywhere)."""
+
+    def set_sight(self, raster) -> None:
+        """Gate the sensory drive by line of sight on `raster` (a Raster of free cells)."""
+        with wp.ScopedDevice(self.device):
+            s = K.FreeSpace()
+            s.free = wp.array(raster.mask.astype(np.uint8), dtype=wp.uint8)
+            s.origin = wp.vec2(*np.asarray(raster.origin, np.float32))
+            s.inv_cell = 1.0 / raster.cell
+        self.sight = s
 
     def set_synapses(self, pre: np.ndarray, weights: np.ndarray) -> None:
         """Install incoming synapses: pre[j, k] is the k-th input of cell j (-1: none)."""

@@ -74,6 +74,8 @@ class Planner:
         self.cells = place_cells(scenario.arena, self.params.cells, self.rng) if cells is None else cells
         self.sheet = Sheet(self.cells.positions, self.params, self.device, self.seed, self.cells.spacing,
                            stop_check=interrupt.check)
+        if scenario.arena.sight_raster is not None:  # walls of a map are real for the receptive fields
+            self.sheet.network.set_sight(scenario.arena.sight_raster)
         self.recorder.begin(scenario.arena, self.cells, scenario.target_positions, np.array(scenario.starts),
                             self.params.neuron.dt)
         self.recorder.describe(f"{scenario.name} (seed {self.seed}, {self.device})", {

@@ -162,7 +162,8 @@ class Stepper:
         event_threads = self.threads
         drive = drive_params(phase, net.spacing, center if center is not None else self._no_center,
                              st.exciter_amplitude, st.exciter_on, st.exciter_off, self.ctl.exciter_window,
-                             pull=agent is not None)
+                             pull=agent is not None, sight=self._no_space if net.sight is None else net.sight,
+                             sight_gate=net.sight is not None)
         ctl = self.ctl
         self._list_exciters()
         if self.lazy:
