@@ -153,3 +153,11 @@ def test_missing_and_unknown_files(tmp_path):
     assert "no such map file" in error_of(tmp_path / "none.map").problem
     (tmp_path / "m.txt").write_text("x")
     assert "unknown map format" in error_of(tmp_path / "m.txt").problem
+
+
+def test_builtin_maps_are_what_the_generator_writes():
+    from wavewarp.map_generators import BUILT_IN
+    from wavewarp.scenario import builtin_folder
+
+    for name, make in BUILT_IN.items():
+        np.testing.assert_array_equal(read_map(builtin_folder() / "maps" / name).free, make(), err_msg=name)

@@ -117,9 +117,17 @@ class GridGeodesic:
 
     def distance(self, a, b) -> float:
         """Length of the shortest path from a to b in world units (inf: not connected)."""
+        return self.shortest(a, b)[0]
+
+    def path(self, a, b) -> np.ndarray:
+        """[K, 2] the corners of a shortest path from a to b, world units (empty: not connected)."""
+        return self.shortest(a, b)[1]
+
+    def shortest(self, a, b) -> tuple[float, np.ndarray]:
         p, q = self.to_cells(a)[0], self.to_cells(b)[0]
+        res, origin = self.arena.resolution, self.arena.origin
         if segments_free(self.mask, p[None], q[None])[0]:
-            return float(np.linalg.norm(q - p)) * self.arena.resolution
+            return float(np.linalg.norm(q - p)) * res, np.stack([p, q]) * res + origin
         v = len(self.corners)
         rows, cols, weights = (list(x) for x in self.edges)
         for node, point in ((v, p), (v + 1, q)):
@@ -130,7 +138,15 @@ class GridGeodesic:
             cols += list(k) + [node] * len(k)
             weights += list(dist) + list(dist)
         graph = coo_matrix((weights, (rows, cols)), shape=(v + 2, v + 2)).tocsr()
-        return float(dijkstra(graph, indices=v)[v + 1]) * self.arena.resolution
+        dist, before = dijkstra(graph, indices=v, return_predecessors=True)
+        if not np.isfinite(dist[v + 1]):
+            return float("inf"), np.zeros((0, 2))
+        chain, k = [], v + 1
+        nodes = np.vstack([self.corners, p, q])
+        while k >= 0:
+            chain.append(nodes[k])
+            k = before[k]
+        return float(dist[v + 1]) * res, np.array(chain[::-1]) * res + origin
 
 
 def distance_outside(arena: MapArena, points, reach: int = 2) -> np.ndarray:
