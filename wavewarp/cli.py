@@ -43,6 +43,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--figures", action="store_true", help="also draw the figures into DIR/figures")
     run.add_argument("--spikes", action="store_true",
                      help="also write spikes.npz: every spike's cell, time, phase and trial")
+    run.add_argument("--scen", type=Path, default=None, metavar="FILE.scen",
+                     help="run a Moving AI scenario file instead: one network per map (default parameters), one "
+                          "plan per line, each path judged against the line's optimal length")
+    run.add_argument("--bucket", type=int, default=None, metavar="K", help="with --scen: only the lines of bucket K")
     run.add_argument("--network", type=Path, default=None, metavar="NET.npz",
                      help="plan on a network saved by `wavewarp explore` instead of exploring; its arena, seed "
                           "and exploration parameters must match the scenario's")
@@ -358,7 +362,50 @@ def figures_of_run(args) -> int:
     return EXIT_OK
 
 
+def cmd_scen(args) -> int:
+    """`wavewarp run --scen FILE.scen [--bucket K]`: a plan per line of a Moving AI scenario file."""
+    import numpy as np
+
+    from .device import resolve_device
+    from .errors import PlanningError
+    from .scen import run_scen
+    from .scenario import ScenarioError
+
+    if args.scenario is not None or args.network is not None:
+        print("wavewarp: --scen takes no SCENARIO and no --network", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.seed is not None and not 0 <= args.seed < 2**63:
+        print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        device = resolve_device(args.device)
+    except ValueError as e:
+        print(f"wavewarp: --device: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = args.out if args.out is not None else Path("runs") / args.scen.stem
+    echo = (lambda *a: None) if args.quiet else print
+    try:
+        rows = run_scen(args.scen, args.bucket, out, device, 1 if args.seed is None else args.seed, echo=echo)
+    except ScenarioError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
+    except OSError as e:
+        print(f"wavewarp: --out: cannot write into {out}: {e.strerror}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    reached = [r for r in rows if r["outcome"] == "reached"]
+    if not args.quiet:
+        ratios = [r["ratio"] for r in reached if r["ratio"] is not None]
+        tail = f"; path / optimal mean {np.mean(ratios):.3f}, max {max(ratios):.3f}" if ratios else ""
+        print(f"{args.scen.name}: {len(reached)}/{len(rows)} reached{tail}; results in {out / 'scen.csv'}")
+    return EXIT_OK if reached else EXIT_NOT_REACHED
+
+
 def cmd_run(args) -> int:
+    if args.scen is not None:
+        return cmd_scen(args)
     scenario, device, status = _scenario_and_device(args)
     if status is not None:
         return status

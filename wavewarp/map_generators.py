@@ -118,7 +118,7 @@ def rooms(rows: int, cols: int, size: int, wall: int, door: int, pillars: int, s
 
 BUILT_IN = {
     "maze.map": lambda: maze(15, 15, corridor=16, wall=4, loops=0.08, seed=12),
-    "rooms.map": lambda: rooms(4, 4, size=64, wall=4, door=10, pillars=3, seed=7),
+    "rooms.map": lambda: rooms(4, 4, size=64, wall=4, door=20, pillars=3, seed=7),
     "maze-small.map": lambda: maze(4, 4, corridor=6, wall=2, loops=0.2, seed=5, sealed=(3, 2, 4, 4)),
 }
 """File name -> the free cells it holds, row 0 first (the top)."""
