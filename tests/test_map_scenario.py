@@ -134,3 +134,32 @@ def test_bad_map_scenarios_exit_2(tmp_path, ring, case, key):
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in r.stderr and key in lines[0]
+
+
+def test_a_saved_map_network_keeps_its_map(ring, tmp_path):
+    import wavewarp
+
+    path = write(ring, scenario_text("ring.map", extra="") + '[cells]\ncell_count = 300\n[explore]\nconnectivity = "knn"\n')
+    net = wavewarp.build(str(path))
+    net.save(tmp_path / "net.npz")
+    (ring / "ring.map").unlink()  # the map travels in the network file
+    again = wavewarp.load(tmp_path / "net.npz")
+    assert again.scenario.arena.same_as(net.scenario.arena)
+    a, b = net.plan(), again.plan()
+    np.testing.assert_array_equal(a.trajectories[0], b.trajectories[0])
+    assert a.outcomes == b.outcomes == ["reached"]
+
+
+def test_run_and_figures_of_a_map_run(ring, tmp_path):
+    import json
+
+    path = write(ring, scenario_text("ring.map") + '[cells]\ncell_count = 300\n[explore]\nconnectivity = "knn"\n')
+    out = tmp_path / "run"
+    r = cli("run", str(path), "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    arena = json.loads((out / "summary.json").read_text())["arena"]
+    assert arena["map"]["rows"] == RING and arena["free"] == []
+    assert (out / "recording.rrd").stat().st_size > 0
+    r = cli("figures", str(path), "--run", str(out), "--out", str(tmp_path / "fig"), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "fig" / "overview.png").is_file()
