@@ -16,8 +16,8 @@ import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT, to_fixed
 from .navigation import FreeSpace
-from .sight import in_sight
 from .noise import cell_noise_bits, trial_noise_key, unit_normal
+from .sight import in_sight
 from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, list_slot, trial_of
 
 wp.set_module_options({"enable_backward": False})

@@ -106,6 +106,9 @@ def cli(*args):
     ("too large for the cell budget", "arena.map"),
     ("both counts", "cells.per_map_cell"),
     ("polygons and a map", "arena.free"),
+    ("ragged rows", "line 6"),
+    ("unknown characters", "line 7"),
+    ("missing header", "line 2"),
 ])
 def test_bad_map_scenarios_exit_2(tmp_path, ring, case, key):
     text = scenario_text("ring.map")
@@ -126,6 +129,15 @@ def test_bad_map_scenarios_exit_2(tmp_path, ring, case, key):
         text = scenario_text("ring.map") + "[cells]\ncell_count = 3000\nper_map_cell = 2.0\n"
     elif case == "polygons and a map":
         text = scenario_text("ring.map", extra="free = [[[0, 0], [1, 0], [1, 1]]]")
+    elif case in ("ragged rows", "unknown characters", "missing header"):
+        rows = list(RING)
+        if case == "ragged rows":
+            rows[1] = rows[1][:-1]
+        if case == "unknown characters":
+            rows[2] = "@.@@?@.@"
+        head = "type octile\nmap\n" if case == "missing header" else "type octile\nheight 6\nwidth 8\nmap\n"
+        (tmp_path / "bad.map").write_text(head + "\n".join(rows) + "\n")
+        text = scenario_text("bad.map")
     path = write(tmp_path, text)
     with pytest.raises(ScenarioError) as e:
         load_scenario(path)
