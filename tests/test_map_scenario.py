@@ -175,3 +175,21 @@ def test_run_and_figures_of_a_map_run(ring, tmp_path):
     r = cli("figures", str(path), "--run", str(out), "--out", str(tmp_path / "fig"), "--quiet")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "fig" / "overview.png").is_file()
+
+
+def test_a_sweep_over_a_map_scenario_keys_the_map(ring):
+    from wavewarp.sweep_spec import load_spec
+
+    write(ring, scenario_text("ring.map"))
+    (ring / "spec.toml").write_text('scenario = "s.toml"\nseeds = [1]\nmetrics = ["wave.fired_fraction"]\n'
+                                    '[axes]\n"navigate.drive" = [20.0, 24.0]\n')
+    spec = load_spec(ring / "spec.toml")
+    points = spec.points()
+    scenarios = [spec.scenario(p) for p in points]
+    assert all(isinstance(s.arena, MapArena) for s in scenarios)
+    key = spec.exploration_key(scenarios[0])
+    assert key == spec.exploration_key(scenarios[1])  # navigation does not change the network
+    rows = list(RING)
+    rows[1] = "@..@...@"
+    write_movingai(ring / "ring.map", np.array([[c == "." for c in r] for r in rows]))
+    assert spec.exploration_key(spec.scenario(points[0])) != key  # another map, another network

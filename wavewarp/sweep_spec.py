@@ -86,6 +86,10 @@ class SweepSpec:
         p = scenario.params
         parts = [self.scenario_text, scenario.seed, *(repr(getattr(p, g)) for g in EXPLORATION_GROUPS),
                  p.synapse.inputs_per_cell, p.synapse.weight, scenario.target_positions.tolist()]
+        grid = getattr(scenario.arena, "grid", None)
+        if grid is not None:  # a map file is not in the scenario's text: key its cells too
+            placing = repr((grid.shape, grid.resolution, tuple(grid.origin))).encode()
+            parts.append(hashlib.sha256(np.packbits(grid.free).tobytes() + placing).hexdigest())
         return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
 
