@@ -157,6 +157,10 @@ class PlaceCellParameters:
     cell_count: int = param(2000, Range(2, 2_000_000, text="must be between 2 and 2000000"))
     """Approximate number of place cells. [range: paper uses 2000-4000; the lower end keeps a
     CPU run to about ten seconds]"""
+    per_map_cell: float = param(0.0, non_negative(1e4, "place cells per map cell"))
+    """Place cells per free cell of an [arena] map, instead of cell_count; 0 chooses the
+    density: at least 2 cells across the map's narrowest opening, and at least cell_count
+    cells in all. [choice: two cells span any gap the front must cross]"""
     jitter: float = param(0.25, non_negative(10.0, "cell spacings"))
     """Standard deviation of the Gaussian jitter of each centre, in cell spacings. [tuned]"""
     field_sigma: float = param(2.5, positive(20.0, "cell spacings"))

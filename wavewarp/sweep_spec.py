@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .params import EXPLORATION_GROUPS, GROUPS
-from .scenario import Scenario, ScenarioError, builtin_names, builtin_text, scenario_from_data
+from .scenario import Scenario, ScenarioError, base_of, builtin_names, builtin_text, scenario_from_data
 
 SPEC_KEYS = ("scenario", "device", "seeds", "metrics", "axes")
 AGGREGATES = ("mean", "min", "max", "fraction")
@@ -78,13 +78,18 @@ class SweepSpec:
             group, field = axis.split(".", 1)
             data.setdefault(group, {})[field] = value
         data["seed"] = point.seed
-        return scenario_from_data(data, f"{self.source}: point {point.key}", self.scenario_text)
+        return scenario_from_data(data, f"{self.source}: point {point.key}", self.scenario_text,
+                                  base=base_of(self.scenario_source))
 
     def exploration_key(self, scenario: Scenario) -> str:
         """What an explored network depends on: arena, seed, and the exploration's parameters."""
         p = scenario.params
         parts = [self.scenario_text, scenario.seed, *(repr(getattr(p, g)) for g in EXPLORATION_GROUPS),
                  p.synapse.inputs_per_cell, p.synapse.weight, scenario.target_positions.tolist()]
+        grid = getattr(scenario.arena, "grid", None)
+        if grid is not None:  # a map file is not in the scenario's text: key its cells too
+            placing = repr((grid.shape, grid.resolution, tuple(grid.origin))).encode()
+            parts.append(hashlib.sha256(np.packbits(grid.free).tobytes() + placing).hexdigest())
         return hashlib.sha256(repr(parts).encode()).hexdigest()[:16]
 
 

@@ -207,7 +207,7 @@ def check_cells_fit(arena, cell_count: int, source: str) -> float:
         raise ScenarioError(source, "cells.cell_count", f"{cell_count} cells on a {grid:.3g}-point grid against "
                             f"{vertices} vertices is too much polygon work (at most {GRID_WORK_LIMIT:.0e} tests); "
                             "use fewer cells or fewer vertices")
-    largest = max(float(np.abs(np.concatenate(arena.free)).max()), 1e-300)
+    largest = max(float(np.abs(arena.bounds).max()), 1e-300)
     if h < FLOAT32_RESOLUTION * largest:
         raise ScenarioError(source, "arena", f"cells {h:.3g} apart at coordinates up to {largest:.3g} are too close "
                             "for 32-bit positions; move the arena nearer the origin or use fewer cells")
