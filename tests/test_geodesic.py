@@ -3,7 +3,7 @@
 import numpy as np
 
 from wavewarp.arena import Arena
-from wavewarp.geodesic import geodesic_field
+from wavewarp.geodesic import geodesic_field, raster_graph
 
 
 def test_open_square_gives_euclidean_distance():
@@ -41,3 +41,22 @@ def test_disconnected_region_is_unreachable():
     field = geodesic_field(arena, np.array([[0.2, 0.5]]))
     assert np.isinf(field.at(np.array([[0.8, 0.5]]))[0])
     assert np.isfinite(field.at(np.array([[0.3, 0.2]]))[0])
+
+
+def test_path_has_the_field_length_and_stays_free():
+    arena = Arena.from_lists([[[0, 0], [1, 0], [1, 0.3], [0.3, 0.3], [0.3, 1], [0, 1]]])
+    a, b = np.array([0.15, 0.9]), np.array([0.9, 0.15])
+    graph = raster_graph(arena, 0.01)
+    field = geodesic_field(arena, a[None], graph=graph)
+    path = field.path(b)
+    assert np.allclose(path[0], b) and np.allclose(path[-1], a)
+    assert np.isclose(np.linalg.norm(np.diff(path, axis=0), axis=1).sum(), field.at(b[None])[0])
+    assert all(arena.segment_is_free(p, q) for p, q in zip(path[:-1], path[1:]))
+    assert len(path) > 3  # guard: the path bends at the corner, it is no single hop
+    np.testing.assert_array_equal(geodesic_field(arena, a[None], cell=0.01).distance, field.distance)
+
+
+def test_no_path_to_a_disconnected_region():
+    arena = Arena.from_lists([[[0, 0], [0.4, 0], [0.4, 1], [0, 1]], [[0.6, 0], [1, 0], [1, 1], [0.6, 1]]])
+    field = geodesic_field(arena, np.array([[0.2, 0.5]]), cell=0.02)
+    assert field.path([0.8, 0.5]) is None and field.path([0.3, 0.2]) is not None

@@ -4,6 +4,9 @@ Moves go to every cell within an 11 x 11 neighbourhood whose straight segment st
 coprime offsets: 96 directions, at most 11.3 degrees apart), so the grid metric overestimates a
 straight line by at most 1 / cos(5.7 deg) - 1 = 0.5 %. Used as the reference for wave timing,
 SVF directions and path lengths.
+
+Building the move graph costs far more than searching it, so `raster_graph` builds it once per
+arena and raster, and `geodesic_field(..., graph=)` searches it from any sources.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from dataclasses import dataclass
 from math import gcd
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from .arena import Arena, Raster
@@ -32,13 +35,19 @@ class GeodesicField:
     raster: Raster
     distance: np.ndarray
     """[ny, nx] geodesic distance from the sources, inf where unreachable or not free."""
+    predecessor: np.ndarray | None = None
+    """[ny, nx] flat raster index of the previous cell on the shortest path from the sources,
+    -1 at a cell joined to a source directly (and where unreachable or not free)."""
+    sources: np.ndarray | None = None
+    """[K, 2] the source points, arena units."""
 
-    def at(self, points: np.ndarray) -> np.ndarray:
-        """Distance at arbitrary free points: the best nearby raster node plus the straight hop."""
-        pts = np.atleast_2d(np.asarray(points, dtype=float))
+    def _best_cell(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For each point, the shortest distance through one of its 3 x 3 raster cells plus the
+        straight hop, and that cell's flat index (-1 where none is finite)."""
         iy, ix = self.raster.index(pts)
         ny, nx = self.distance.shape
         best = np.full(len(pts), np.inf)
+        cell = np.full(len(pts), -1, dtype=np.int64)
         c = self.raster.cell
         for oy in (-1, 0, 1):
             for ox in (-1, 0, 1):
@@ -48,8 +57,32 @@ class GeodesicField:
                 cy, cx = jy[ok], jx[ok]
                 centre = self.raster.origin + (np.stack([cx, cy], axis=1) + 0.5) * c
                 d[ok] = self.distance[cy, cx] + np.linalg.norm(pts[ok] - centre, axis=1)
+                better = d < best
+                cell[better] = (jy * nx + jx)[better]
                 best = np.minimum(best, d)
-        return best
+        return best, cell
+
+    def at(self, points: np.ndarray) -> np.ndarray:
+        """Distance at arbitrary free points: the best nearby raster node plus the straight hop."""
+        return self._best_cell(np.atleast_2d(np.asarray(points, dtype=float)))[0]
+
+    def path(self, point) -> np.ndarray | None:
+        """[P, 2] the shortest path from `point` to the nearest source: the hop to the best
+        nearby raster cell, the cells' centres back along the search, the hop to the source.
+        None where the point is unreachable (or the field was made without predecessors)."""
+        p = np.asarray(point, dtype=float)
+        d, cell = self._best_cell(p[None])
+        if self.predecessor is None or not np.isfinite(d[0]):
+            return None
+        ny, nx = self.distance.shape
+        chain = [int(cell[0])]
+        while self.predecessor.ravel()[chain[-1]] >= 0:
+            chain.append(int(self.predecessor.ravel()[chain[-1]]))
+        iy, ix = np.divmod(np.asarray(chain), nx)
+        centres = self.raster.origin + (np.stack([ix, iy], axis=1) + 0.5) * self.raster.cell
+        last = centres[-1]
+        source = self.sources[np.argmin(np.linalg.norm(self.sources - last, axis=1))]
+        return np.vstack([p, centres, source])
 
     def direction(self, points: np.ndarray) -> np.ndarray:
         """Unit vectors of steepest descent of the distance (towards the nearest source)."""
@@ -72,10 +105,21 @@ class GeodesicField:
         return np.where(norm > 0, g / np.maximum(norm, 1e-300), 0.0)
 
 
-def geodesic_field(arena: Arena, sources: np.ndarray, cell: float | None = None,
-                   offsets: np.ndarray | None = None) -> GeodesicField:
-    """Distance from the nearest of `sources` (optionally with a head start `offsets` each:
-    the field is min_k (offset_k + geodesic_k))."""
+@dataclass
+class RasterGraph:
+    """The moves between free raster cells, with one spare node (the last) for the sources."""
+
+    raster: Raster
+    index: np.ndarray
+    """[ny, nx] node of each free raster cell, -1 where not free."""
+    free: np.ndarray
+    """[n] flat raster index of each node."""
+    graph: csr_matrix
+    """[n + 1, n + 1] move lengths, arena units."""
+
+
+def raster_graph(arena: Arena, cell: float | None = None) -> RasterGraph:
+    """The move graph of `arena` on a raster of `cell` (default: 400 cells along its longest side)."""
     raster = arena.raster(cell if cell is not None else arena.size / 400.0)
     mask = raster.mask
     ny, nx = mask.shape
@@ -102,6 +146,18 @@ def geodesic_field(arena: Arena, sources: np.ndarray, cell: float | None = None,
         weights.append(np.full(len(src), np.hypot(dx, dy) * raster.cell))
     n = len(free)
     graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n + 1, n + 1))
+    return RasterGraph(raster, index, free, graph.tocsr())
+
+
+def geodesic_field(arena: Arena, sources: np.ndarray, cell: float | None = None,
+                   offsets: np.ndarray | None = None, graph: RasterGraph | None = None) -> GeodesicField:
+    """Distance from the nearest of `sources` (optionally with a head start `offsets` each:
+    the field is min_k (offset_k + geodesic_k)); `graph` reuses a `raster_graph` of `arena`
+    (then `cell` is its own)."""
+    g = graph if graph is not None else raster_graph(arena, cell)
+    raster, mask, index, free = g.raster, g.raster.mask, g.index, g.free
+    ny, nx = mask.shape
+    n = len(free)
     # a virtual node n joined to each source's cell by its offset plus the hop to the cell centre
     sources = np.atleast_2d(np.asarray(sources, dtype=float))
     offsets = np.zeros(len(sources)) if offsets is None else np.asarray(offsets, dtype=float)
@@ -117,9 +173,11 @@ def geodesic_field(arena: Arena, sources: np.ndarray, cell: float | None = None,
                     extra_r.append(n)
                     extra_c.append(index[jy, jx])
                     extra_w.append(off + np.linalg.norm(centres[jy, jx] - p) + 1e-12)
-    graph = graph.tocsr()
     extra = coo_matrix((extra_w, (extra_r, extra_c)), shape=(n + 1, n + 1)).tocsr()
-    dist = dijkstra(graph + extra, directed=True, indices=n)
+    dist, pred = dijkstra(g.graph + extra, directed=True, indices=n, return_predecessors=True)
     field = np.full(mask.shape, np.inf)
     field.ravel()[free] = dist[:n]
-    return GeodesicField(raster, field)
+    before = np.full(mask.shape, -1, dtype=np.int64)
+    inner = (pred[:n] >= 0) & (pred[:n] < n)  # -9999: unreachable, n: the virtual source node
+    before.ravel()[free[inner]] = free[pred[:n][inner]]
+    return GeodesicField(raster, field, before, sources)
