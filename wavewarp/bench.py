@@ -130,15 +130,11 @@ def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3) -> 
 def dijkstra_seconds(positions: np.ndarray, pre: np.ndarray, sources: np.ndarray) -> float:
     """One scipy Dijkstra from the exciter cells over the synapse graph (edge length: distance
     between centres); the time of the call alone."""
-    from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
-    n, m = pre.shape
-    post = np.repeat(np.arange(n), m)
-    src = pre.reshape(-1)
-    ok = src >= 0
-    length = np.linalg.norm(positions[post[ok]] - positions[src[ok]], axis=1)
-    graph = csr_matrix((length, (src[ok], post[ok])), shape=(n, n))
+    from .synapse_graph import synapse_graph
+
+    graph = synapse_graph(positions, pre)
     t = time.perf_counter()
     dijkstra(graph, directed=True, indices=sources, min_only=True)
     return time.perf_counter() - t
