@@ -85,6 +85,11 @@ class PlanningNetwork:
         return self._planner.cells.positions
 
     @property
+    def spacing(self) -> float:
+        """h, the spacing of the place-cell grid, arena units."""
+        return self._planner.cells.spacing
+
+    @property
     def synapses(self) -> np.ndarray:
         """[N, m] presynaptic cell of each input slot (-1: empty)."""
         return self._planner.exploration.pre
