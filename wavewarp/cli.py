@@ -1,5 +1,5 @@
 """Command line: `wavewarp run`, `explore`, `check`, `list`, `show`, `figures`, `bench`, `sweep`,
-`experiment`.
+`experiment`, `compare`.
 
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
 says so), 2 for bad input (scenario, options) with a one-line message, 4 when the run cannot go
@@ -91,6 +91,17 @@ def build_parser() -> argparse.ArgumentParser:
     from .experiments import add_parsers
 
     add_parsers(ex.add_subparsers(dest="experiment", required=True))
+    cmp = sub.add_parser("compare", help="path length and time per plan beside Dijkstra and the free-space geodesic")
+    cmp.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
+    cmp.add_argument("--out", type=Path, required=True, metavar="DIR", help="compare.json and compare.png go here")
+    cmp.add_argument("--pairs", type=int, default=0, metavar="K",
+                     help="also K random start/target pairs in the explored free space (default: 0)")
+    cmp.add_argument("--seed", type=int, default=None,
+                     help="override the scenario's seed, which explores the network and draws the pairs")
+    cmp.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default: cpu)")
+    cmp.add_argument("--network", type=Path, default=None, metavar="NET.npz",
+                     help="compare on a network saved by `wavewarp explore` instead of exploring")
+    cmp.add_argument("--quiet", action="store_true", help="no progress output")
     sub.add_parser("list", help="list the built-in scenarios")
     show = sub.add_parser("show", help="print a built-in scenario's TOML, a template to copy")
     show.add_argument("name", help="a built-in scenario (see `wavewarp list`)")
@@ -116,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_sweep(args)
         if args.command == "experiment":
             return cmd_experiment(args)
+        if args.command == "compare":
+            return cmd_compare(args)
         return cmd_run(args)
     except KeyboardInterrupt:
         print("wavewarp: interrupted", file=sys.stderr)
@@ -277,6 +290,48 @@ def cmd_experiment(args) -> int:
     if not args.quiet:
         print(f"{args.experiment}: {path} and {args.out / (args.experiment + '.png')}")
         print(m.summary(result))
+    return EXIT_OK
+
+
+def cmd_compare(args) -> int:
+    scenario, device, status = _scenario_and_device(args)
+    if status is not None:
+        return status
+    if args.pairs < 0:
+        print("wavewarp: --pairs must not be negative", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from .compare import compared_network, run_compare, table
+    from .errors import PlanningError
+    from .progress import Progress
+    from .queries import QueryError
+
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        print(f"wavewarp: --out: cannot create {args.out}: {e.strerror}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        net, explore_s = compared_network(scenario, device, args.seed, args.network,
+                                          Progress(enabled=False if args.quiet else None))
+    except (OSError, ValueError, KeyError) as e:  # only a --network file raises these
+        print(f"wavewarp: --network: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
+    try:
+        doc = run_compare(net, explore_s, args.out, args.pairs, net.seed,
+                          echo=(lambda *a: None) if args.quiet else print)
+    except QueryError as e:
+        print(f"wavewarp: --pairs: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
+    if not args.quiet:
+        print(f"{scenario.name}: {len(doc['rows']) // len(doc['summary'])} queries; {args.out / 'compare.json'} "
+              f"and {args.out / 'compare.png'}")
+        print(table(doc["summary"]))
     return EXIT_OK
 
 
