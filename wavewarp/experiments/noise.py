@@ -1,6 +1,12 @@
 """`wavewarp experiment noise`: front diagnostics and navigation success against the noise level
 (Fig. 5), for both noise models (the background current i_ns and injected spikes) and for
-supralinear (Eq. 3) and linear summation at matched front speed."""
+supralinear (Eq. 3) and linear summation at matched front speed.
+
+The background level is one parameter for the wave and navigation alike. Injected spikes go into
+the wave alone (navigation then runs with the default background noise): a forced spike far from
+the agent pulls it as hard as its distance (Eq. 10), and inhibition cannot stop a forced spike,
+so injected spikes while navigating measure the motor model, not the SVF (the paper: "the major
+noise issues concern setting up the SVF")."""
 
 from __future__ import annotations
 
@@ -80,6 +86,8 @@ def run(study: Study, args) -> dict:
             for repeat in range(args.repeats):
                 study.use(synapse=summation[name], neuron=neuron, wave={"noise": True}, navigate={"noise": True})
                 result = study.wave(noise_key=repeat + 1)
+                if model == "injected":  # forced spikes anywhere would drag the agent (Eq. 10): wave only
+                    study.use(synapse=summation[name])
                 nav = study.navigate()
                 points.append({"summation": name, "model": model, "level": level, "repeat": repeat,
                                **front_report(study, result), "success": nav.success,
@@ -88,7 +96,7 @@ def run(study: Study, args) -> dict:
         "scenario": study.scenario.name,
         "linear_gain": gain,
         "front_speed": {"supralinear": speed_supra, "linear": speed_linear},
-        "units": {"background": "nA (standard deviation of i_ns)", "injected": "Hz per cell"},
+        "units": {"background": "nA (standard deviation of i_ns)", "injected": "Hz per cell, in the wave"},
         "points": points,
         "breakdown": breakdown(points),
     }
