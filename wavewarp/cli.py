@@ -173,6 +173,16 @@ def _scenario_and_device(args):
     return scenario, device, None
 
 
+def _made(folder: Path) -> bool:
+    """Create an output folder, or say in one line why not."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        return True
+    except OSError as e:
+        print(f"wavewarp: --out: cannot create {folder}: {e.strerror}", file=sys.stderr)
+        return False
+
+
 def parse_record_options(pairs: list[str], defaults) -> dict:
     """KEY=VALUE pairs for RecordOptions, with the field's type, in the range the field declares
     (as a scenario's [record] table); ValueError on a bad one."""
@@ -278,10 +288,7 @@ def cmd_experiment(args) -> int:
     scenario, device, status = _scenario_and_device(args)
     if status is not None:
         return status
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        print(f"wavewarp: --out: cannot create {args.out}: {e.strerror}", file=sys.stderr)
+    if not _made(args.out):
         return EXIT_BAD_INPUT
     try:
         m.check_arguments(args)
@@ -313,10 +320,7 @@ def cmd_compare(args) -> int:
     from .progress import Progress
     from .queries import QueryError
 
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        print(f"wavewarp: --out: cannot create {args.out}: {e.strerror}", file=sys.stderr)
+    if not _made(args.out):
         return EXIT_BAD_INPUT
     try:
         net, explore_s = compared_network(scenario, device, args.seed, args.network,
@@ -544,10 +548,7 @@ def cmd_run(args) -> int:
             print(f"wavewarp: --network: {e}", file=sys.stderr)
             return EXIT_BAD_INPUT
     out = args.out if args.out is not None else Path("runs") / scenario.name
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        print(f"wavewarp: --out: cannot create {out}: {e.strerror}", file=sys.stderr)
+    if not _made(out):
         return EXIT_BAD_INPUT
     clear_outputs(out)
     recorder = NullRecorder() if args.no_record else RerunRecorder(out / "recording.rrd", options=options,

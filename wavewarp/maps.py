@@ -85,13 +85,18 @@ def check_size(source: str, key: str, height: int, width: int) -> None:
         raise ScenarioError(source, key, f"{height} x {width} cells is too large a map (at most {MAP_CELL_LIMIT} cells)")
 
 
+def read_text(path: Path, encoding: str) -> str:
+    """A map's text file, or a one-line error naming the first byte that is not `encoding`."""
+    try:
+        return read_bytes(path).decode(encoding)
+    except UnicodeDecodeError as e:
+        raise ScenarioError(str(path), "", f"not {'ASCII' if encoding == 'ascii' else 'UTF-8'} text (byte {e.start})") from None
+
+
 # ---- Moving AI ---------------------------------------------------------------------------------
 def read_movingai(path: Path) -> OccupancyGrid:
     source = str(path)
-    try:
-        text = read_bytes(path).decode("ascii")
-    except UnicodeDecodeError as e:
-        raise ScenarioError(source, "", f"not ASCII text (byte {e.start})") from None
+    text = read_text(path, "ascii")
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
     header: dict[str, str] = {}
     for key in ("type", "height", "width", "map"):
@@ -149,10 +154,7 @@ ROS_KEYS = (*ROS_REQUIRED, "mode")
 
 def read_ros(path: Path) -> OccupancyGrid:
     source = str(path)
-    try:
-        text = read_bytes(path).decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise ScenarioError(source, "", f"not UTF-8 text (byte {e.start})") from None
+    text = read_text(path, "utf-8")
     meta = parse_flat_yaml(text, source)
     for key in meta:
         if key not in ROS_KEYS:
