@@ -6,7 +6,9 @@ straight line by at most 1 / cos(5.7 deg) - 1 = 0.5 %. Used as the reference for
 SVF directions and path lengths.
 
 Building the move graph costs far more than searching it, so `raster_graph` builds it once per
-arena and raster, and `geodesic_field(..., graph=)` searches it from any sources.
+arena and raster, and `geodesic_field(..., graph=)` searches it from any sources. With a cost
+factor per point (`raster_graph(..., cost=)`), a move's length is weighted by the mean factor
+along its segment: the distance is then a path's cost, the reference for cost regions.
 """
 
 from __future__ import annotations
@@ -118,11 +120,14 @@ class RasterGraph:
     """[n + 1, n + 1] move lengths, arena units."""
 
 
-def raster_graph(arena: Arena, cell: float | None = None) -> RasterGraph:
-    """The move graph of `arena` on a raster of `cell` (default: 400 cells along its longest side)."""
+def raster_graph(arena: Arena, cell: float | None = None, cost=None) -> RasterGraph:
+    """The move graph of `arena` on a raster of `cell` (default: 400 cells along its longest side);
+    `cost(points) -> factors` weights each move by the mean factor along it (trapezoid rule over
+    the raster cells its segment crosses)."""
     raster = arena.raster(cell if cell is not None else arena.size / 400.0)
     mask = raster.mask
     ny, nx = mask.shape
+    factor = None if cost is None else np.asarray(cost(raster.centers().reshape(-1, 2)), float).reshape(ny, nx)
     index = -np.ones(mask.shape, dtype=np.int64)
     free = np.flatnonzero(mask.ravel())
     index.ravel()[free] = np.arange(len(free))
@@ -133,28 +138,36 @@ def raster_graph(arena: Arena, cell: float | None = None) -> RasterGraph:
         ok = (tx >= 0) & (ty >= 0) & (tx < nx) & (ty < ny)
         ok[ok] = mask[ty[ok], tx[ok]]
         steps = max(abs(dx), abs(dy)) * 2
+        along = np.zeros(len(fx))  # sum of the cost factor at the segment's inner points
         for s in range(1, steps):  # the segment must stay in free cells
             px = np.floor(fx + 0.5 + dx * s / steps).astype(np.int64)
             py = np.floor(fy + 0.5 + dy * s / steps).astype(np.int64)
             inb = (px >= 0) & (py >= 0) & (px < nx) & (py < ny)
             ok &= inb
             ok[ok] = mask[py[ok], px[ok]]
+            if factor is not None:
+                along[ok] += factor[py[ok], px[ok]]
         src = index[fy[ok], fx[ok]]
         dst = index[ty[ok], tx[ok]]
         rows.append(src)
         cols.append(dst)
-        weights.append(np.full(len(src), np.hypot(dx, dy) * raster.cell))
+        length = np.full(len(src), np.hypot(dx, dy) * raster.cell)
+        if factor is not None:
+            ends = 0.5 * (factor[fy[ok], fx[ok]] + factor[ty[ok], tx[ok]])
+            length = length * (ends + along[ok]) / steps
+        weights.append(length)
     n = len(free)
     graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n + 1, n + 1))
     return RasterGraph(raster, index, free, graph.tocsr())
 
 
 def geodesic_field(arena: Arena, sources: np.ndarray, cell: float | None = None,
-                   offsets: np.ndarray | None = None, graph: RasterGraph | None = None) -> GeodesicField:
+                   offsets: np.ndarray | None = None, graph: RasterGraph | None = None, cost=None) -> GeodesicField:
     """Distance from the nearest of `sources` (optionally with a head start `offsets` each:
     the field is min_k (offset_k + geodesic_k)); `graph` reuses a `raster_graph` of `arena`
-    (then `cell` is its own)."""
-    g = graph if graph is not None else raster_graph(arena, cell)
+    (then `cell` and `cost` are its own); `cost` as for `raster_graph` (the hops off the raster,
+    at most a cell and a half, stay unweighted)."""
+    g = graph if graph is not None else raster_graph(arena, cell, cost)
     raster, mask, index, free = g.raster, g.raster.mask, g.index, g.free
     ny, nx = mask.shape
     n = len(free)
