@@ -74,6 +74,12 @@ class Network:
     def set_weights(self, weights: np.ndarray) -> None:
         self.synapses.w.assign(np.asarray(weights, np.float32).reshape(-1))
 
+    def set_explored_weights(self, weights: np.ndarray) -> None:
+        """Replace the weights every wave starts from (and the current ones): cost regions are
+        part of the explored state (wavewarp/cost.py)."""
+        self.synapses.w_explored.assign(np.asarray(weights, np.float32).reshape(-1))
+        self.restore_explored_weights()
+
     def restore_explored_weights(self) -> None:
         """Every weight back to the value exploration gave it (set_synapses), exactly."""
         wp.copy(self.synapses.w, self.synapses.w_explored)

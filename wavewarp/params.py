@@ -298,3 +298,24 @@ EXPLORATION_GROUPS = ("neuron", "inhibition", "oscillation", "cells", "explore")
 """Parameter groups a spiking exploration depends on (with synapse.inputs_per_cell and
 synapse.weight, the arena, the targets and the seed): a saved network is reused only where they
 match."""
+
+
+FRONT_SPEED = ((1.0, 1.0), (0.9, 0.891), (0.8, 0.777), (0.7, 0.658), (0.6, 0.552), (0.55, 0.488), (0.5, 0.436),
+               (0.45, 0.381))
+"""(weight scale s, front speed v(s) / v(1)): the synapses onto the cells of a band 15 spacings
+wide scaled by s, at the default parameters. [measured: `wavewarp.cost_calibration.measure`, the
+mean of seeds 1-3 on a 1000-cell room (spread +-0.03); with the whole room at s = 0.4 a front
+without noise missed 3-5 % of the cells, at 0.35 it died at its start]"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class CostParameters:
+    """A costly region (a scenario's [[costs]]; beyond the paper, see wavewarp/cost.py): the
+    synapses onto its cells are weakened until the front there runs at 1 / factor of its speed."""
+
+    factor: float = param(1.0, Range(1.0, math.floor(10.0 / FRONT_SPEED[-1][1]) / 10.0,
+                                     note="the dearest cost the front can carry"))
+    """Cost per unit length relative to free ground. [choice: >= 1, ground no cheaper than free
+    space; the top is 1 / the slowest speed of front_speed, rounded down]"""
+    front_speed: tuple[tuple[float, float], ...] = FRONT_SPEED
+    """The calibration the factor is mapped by, from `wavewarp.cost_calibration.measure`."""
