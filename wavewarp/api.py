@@ -21,12 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from .cells import PlaceCells
+from .cost import CostMap
 from .explore import Exploration
 from .map_arena import MapArena
 from .maps import OccupancyGrid
 from .params import EXPLORATION_GROUPS
 from .planner import Planner, PlanResult
-from .scenario import Scenario, Target, load_scenario, parse_scenario
+from .scenario import Scenario, Target, load_scenario, parse_costs, parse_scenario
 from .spikes import SpikeCollector, SpikeMonitor
 
 FORMAT = 1
@@ -86,8 +87,8 @@ class PlanningNetwork:
     def __init__(self, planner: Planner):
         self._planner = planner
         self.scenario = planner.scenario
-        self.explored_weights = planner.sheet.weights()
-        """[N, m] the weights exploration made; every plan starts from them."""
+        self.explored_weights = planner.explored_weights
+        """[N, m] the weights exploration made; every plan starts from them, with its costs."""
 
     @property
     def positions(self) -> np.ndarray:
@@ -112,10 +113,11 @@ class PlanningNetwork:
     def seed(self) -> int:
         return self._planner.seed
 
-    def plan(self, targets=None, starts=None, rewards=None, spikes: bool = False) -> Plan:
+    def plan(self, targets=None, starts=None, rewards=None, spikes: bool = False, costs=None) -> Plan:
         """A wave from `targets` (default: the scenario's) and navigation from `starts` (default:
         the scenario's); `rewards` gives each target's reward (default: all equal); `spikes`
-        keeps every spike of the plan."""
+        keeps every spike of the plan; `costs` replaces the scenario's costly regions, as a
+        CostMap or as [[costs]] tables would give them: [{"polygon": [[x, y], ...], "factor": c}]."""
         sc = self.scenario
         if targets is None:
             chosen = sc.targets
@@ -130,8 +132,12 @@ class PlanningNetwork:
             outside = [k for k, p in enumerate(points) if not sc.arena.contains(np.asarray(p)[None])[0]]
             if outside:
                 raise ValueError(f"{what} {outside[0]} at {list(points[outside[0]])} is not in free space")
+        chosen_costs = sc.costs if costs is None else costs if isinstance(costs, CostMap) else CostMap(
+            parse_costs(list(costs), "<plan costs>"))
         planner = self._planner
-        planner.scenario = dataclasses.replace(sc, targets=chosen, starts=chosen_starts)
+        if chosen_costs is not planner.costs:
+            planner.set_costs(chosen_costs)
+        planner.scenario = dataclasses.replace(sc, targets=chosen, starts=chosen_starts, costs=chosen_costs)
         collector = SpikeCollector(planner.params.neuron.dt) if spikes else None
         planner.spikes, planner.sheet.spike_sink = collector, collector
         try:
@@ -206,9 +212,8 @@ def install_network(planner: Planner, path: str | Path) -> None:
     """Give `planner` the saved exploration of `path` (its cells must be the saved ones)."""
     with np.load(path) as z:
         spikes, pairs, duration, silent = z["exploration"]
-        planner.exploration = Exploration(z["pre"], z["potential"], None, int(spikes), int(pairs), float(duration),
-                                          int(silent))
-        planner.sheet.set_synapses(z["pre"], z["weights"])
+        planner.install(Exploration(z["pre"], z["potential"], None, int(spikes), int(pairs), float(duration),
+                                    int(silent)), z["weights"])
 
 
 def saved_cells(path: str | Path) -> PlaceCells:

@@ -15,6 +15,8 @@ import numpy as np
 from .cells import PlaceCells, place_cells
 from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
+from .cost import CostMap, costed_weights
+from .cost_calibration import speed_table
 from .explore import Exploration, exploration_duration, explore, knn_connectivity
 from .front import FrontDiagnostics, wave_front
 from .navigate import Trial, navigate
@@ -97,6 +99,10 @@ class Planner:
         if recording is not None or self.spikes is not None:
             self.sheet.spike_sink = SpikeFanout(recording, self.spikes)
         self.exploration: Exploration | None = None
+        self.explored_weights: np.ndarray | None = None
+        """[N, m] the weights exploration made, before any cost."""
+        self.costs = CostMap()
+        """The costs the explored weights carry now (`set_costs`)."""
         self.wave_result: WaveResult | None = None
         self.front: FrontDiagnostics | None = None
 
@@ -112,6 +118,8 @@ class Planner:
         self.params = params
         self.scenario = dataclasses.replace(self.scenario, params=params)
         self.sheet.params = self.sheet.network.params = self.sheet.stepper.params = params
+        if self.costs:  # the calibration follows the parameters
+            self.set_costs(self.costs)
 
     def _tick(self):
         """Progress of a phase: done of total in the phase's own units, and its model time."""
@@ -138,13 +146,28 @@ class Planner:
         else:
             ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick(),
                          homes=self.scenario.target_positions)
-        weights = np.where(ex.pre >= 0, self.params.synapse.weight, 0.0)
-        self.sheet.set_synapses(ex.pre, weights)
+        self.install(ex, np.where(ex.pre >= 0, self.params.synapse.weight, 0.0))
         self.sheet.drain()
         self.progress.end(f"({ex.spike_count} spikes, {ex.pair_count} pairs)")
         self.phase_seconds["explore"] = time.perf_counter() - t
-        self.exploration = ex
         return ex
+
+    def install(self, ex: Exploration, weights: np.ndarray) -> None:
+        """Take an exploration's synapses and weights (made here, or saved); the scenario's costs
+        go on top of them."""
+        self.exploration = ex
+        self.explored_weights = np.asarray(weights, np.float32)
+        self.sheet.set_synapses(ex.pre, self.explored_weights)
+        self.set_costs(self.scenario.costs)
+
+    def set_costs(self, costs: CostMap) -> None:
+        """Weaken the synapses onto the cells of costly regions (wavewarp/cost.py). The result is
+        the state every wave starts from, so plans under the same costs agree in any order."""
+        weights = self.explored_weights
+        if costs:
+            weights = costed_weights(weights, self.cells.positions, costs, speed_table(self.params, self.device))
+        self.sheet.network.set_explored_weights(weights)
+        self.costs = costs
 
     def _speed(self, wave: WaveResult, source: int) -> float:
         target = self.scenario.target_positions[source]

@@ -12,6 +12,7 @@ Keys (see README for a full example):
      or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R
   [[targets]] position = [x, y], reward = R (optional)
   [[starts]]  position = [x, y]
+  [[costs]]   polygon = [[x, y], ...], factor = C   (cost per unit length there; wavewarp/cost.py)
   [neuron] [synapse] [stdp] [inhibition] [oscillation] [cells] [explore] [wave] [navigate]:
       overrides of the fields of the same-named groups in wavewarp.params
 
@@ -35,9 +36,11 @@ import numpy as np
 
 from .arena import Arena
 from .cells import map_density
+from .cost import CostMap, CostRegion
 from .map_arena import MapArena
 from .maps import read_map
-from .params import GROUPS, ModelParameters
+from .params import GROUPS, CostParameters, ModelParameters
+from .ranges import ranges_of
 from .recorder import RecordOptions
 from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency,
                          check_vertex_total, finite_number, point, polygon, type_name)
@@ -45,13 +48,14 @@ from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cel
 __all__ = ["Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario",
            "scenario_from_data"]
 
-TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", *GROUPS, "record")
+TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", "costs", *GROUPS, "record")
 FILE_LIMIT = 1_000_000
 """Bytes (characters) of a scenario file."""
 CELL_LIMIT = RANGES[("cells", "cell_count")].hi
 """Place cells a map may ask for (the range of cells.cell_count)."""
 TARGET_LIMIT = 256
 START_LIMIT = 1000
+COST_LIMIT = 256
 @dataclass(frozen=True)
 class Target:
     position: np.ndarray
@@ -74,6 +78,8 @@ class Scenario:
     """The TOML the scenario was read from."""
     cell_note: str = ""
     """How the place cells of a map were counted (empty for polygons); the run prints it."""
+    costs: CostMap = CostMap()
+    """Costly regions ([[costs]]): applied to the explored weights before every plan."""
 
     @property
     def target_positions(self) -> np.ndarray:
@@ -213,6 +219,7 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
                                              "or it is too thin to resolve)")
     targets = [parse_target(t, i, source) for i, t in enumerate(require_list(data, "targets", "", source, limit=TARGET_LIMIT))]
     starts = [parse_start(s, i, source) for i, s in enumerate(require_list(data, "starts", "", source, limit=START_LIMIT))]
+    costs = CostMap(parse_costs(require_list(data, "costs", "", source, optional=True, limit=COST_LIMIT), source))
     for label, pts in (("targets", [t.position for t in targets]), ("starts", starts)):
         inside = arena.contains(np.array(pts))
         for i, ok in enumerate(inside):
@@ -246,7 +253,7 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     if "record" in data:
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
     scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record, text,
-                        cell_note)
+                        cell_note, costs)
     try:
         check_budget(params, arena, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
     except ScenarioError as e:
@@ -309,6 +316,28 @@ def parse_start(s, i: int, source: str) -> np.ndarray:
         raise ScenarioError(source, key, "must be a table with a position")
     check_keys(s, ("position",), key, source)
     return point(require(s, "position", list, source, key), f"{key}.position", source)
+
+
+def parse_costs(entries: list, source: str) -> tuple[CostRegion, ...]:
+    """[[costs]] tables: a polygon (validated as the arena's are) and its cost factor."""
+    raw = [e.get("polygon") for e in entries if isinstance(e, dict) and isinstance(e.get("polygon"), list)]
+    check_vertex_total(raw, source, closing=len(raw))
+    accepted = ranges_of(CostParameters)["factor"]
+    out = []
+    for i, e in enumerate(entries):
+        key = f"costs[{i}]"
+        if not isinstance(e, dict):
+            raise ScenarioError(source, key, "must be a table with a polygon and a factor")
+        check_keys(e, ("polygon", "factor"), key, source)
+        poly = polygon(require(e, "polygon", list, source, key), f"{key}.polygon", source)
+        if "factor" not in e:
+            raise ScenarioError(source, f"{key}.factor", "missing")
+        factor = finite_number(e["factor"], f"{key}.factor", source)
+        problem = accepted.problem(factor)
+        if problem:
+            raise ScenarioError(source, f"{key}.factor", problem)
+        out.append(CostRegion(poly, factor))
+    return tuple(out)
 
 
 # ---- helpers -----------------------------------------------------------------------------------
