@@ -61,6 +61,17 @@ def same_arena(a, b) -> bool:
         for p, q in zip(a.free + a.obstacles, b.free + b.obstacles))
 
 
+def cost_dicts(sc) -> list[dict]:
+    """The costly regions a run used, each with the weight scale its factor mapped to."""
+    if not sc.costs:
+        return []
+    from .cost_calibration import speed_table
+
+    table = speed_table(sc.params)
+    return [{**d, "weight_scale": float(table.weight_scale(d["factor"] if "factor" in d else d["max_factor"]))}
+            for d in sc.costs.as_dict()]
+
+
 def summary_dict(result: PlanResult) -> dict:
     w = result.wave
     sc = result.scenario
@@ -89,7 +100,7 @@ def summary_dict(result: PlanResult) -> dict:
         "cell_count": result.cells.count,
         "cell_spacing": result.cells.spacing,
         "synapse_count": result.synapse_count,
-        "arena": arena_dict(sc.arena),
+        "arena": {**arena_dict(sc.arena), "costs": cost_dicts(sc)},
         "targets": [[float(v) for v in t.position] for t in sc.targets],
         "starts": [[float(v) for v in s] for s in sc.starts],
         "rewards": sc.rewards.tolist(),
