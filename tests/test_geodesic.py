@@ -60,3 +60,25 @@ def test_no_path_to_a_disconnected_region():
     arena = Arena.from_lists([[[0, 0], [0.4, 0], [0.4, 1], [0, 1]], [[0.6, 0], [1, 0], [1, 1], [0.6, 1]]])
     field = geodesic_field(arena, np.array([[0.2, 0.5]]), cell=0.02)
     assert field.path([0.8, 0.5]) is None and field.path([0.3, 0.2]) is not None
+
+
+def test_a_cost_factor_weights_the_distance_through_its_region():
+    # a band 0.4 wide across the room at factor 3: straight across, 0.6 of free ground and 0.4 x 3
+    arena = Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]])
+    band = lambda p: np.where((p[:, 0] > 0.3) & (p[:, 0] < 0.7), 3.0, 1.0)  # noqa: E731
+    a, b = np.array([0.1, 0.5]), np.array([0.9, 0.5])
+    field = geodesic_field(arena, a[None], cost=band, cell=0.01)
+    assert abs(field.at(b[None])[0] - (0.4 + 0.4 * 3.0)) <= 0.01 * 1.6
+    ones = geodesic_field(arena, a[None], cost=lambda p: np.ones(len(p)), cell=0.01)
+    np.testing.assert_allclose(ones.distance, geodesic_field(arena, a[None], cell=0.01).distance, rtol=1e-12)
+
+
+def test_a_dear_region_is_gone_around_when_the_detour_is_cheaper():
+    # the band stops at y = 0.3: round its end costs 2 * hypot(0.2, 0.2) + 0.4 < 0.4 + 0.4 * 3
+    arena = Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]])
+    band = lambda p: np.where((p[:, 0] > 0.3) & (p[:, 0] < 0.7) & (p[:, 1] > 0.3), 3.0, 1.0)  # noqa: E731
+    a, b = np.array([0.1, 0.5]), np.array([0.9, 0.5])
+    field = geodesic_field(arena, a[None], cost=band, cell=0.005)
+    exact = 2 * np.hypot(0.2, 0.2) + 0.4
+    assert abs(field.at(b[None])[0] - exact) <= 0.01 * exact
+    assert field.path(b)[:, 1].min() < 0.31  # guard: the path dips to the band's end
