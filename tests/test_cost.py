@@ -184,3 +184,33 @@ def test_bad_costs_name_the_key(entry, key, words):
 def test_costs_must_be_tables():
     with pytest.raises(ScenarioError, match="costs"):
         parse_scenario('costs = [1]\n' + TINY.read_text(), "x.toml")
+
+
+def test_a_run_records_and_draws_its_costs(tmp_path):
+    import json
+
+    from rerun.chunk import RrdReader
+
+    from wavewarp.cli import main
+
+    scenario = tmp_path / "corner.toml"
+    scenario.write_text(TINY.read_text() + CORNER)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "run"), "--figures", "--quiet"]) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert [c["factor"] for c in summary["arena"]["costs"]] == [2.0]
+    strips = [c for c in RrdReader(str(tmp_path / "run" / "recording.rrd")).stream().collect().stream()
+              if str(c.entity_path) == "/arena/costs"]
+    assert len(strips) == 1
+    assert (tmp_path / "run" / "figures" / "trajectories.png").is_file()
+
+
+def test_figures_hatch_the_costly_regions():
+    from wavewarp.figures import _pyplot, draw_arena
+
+    plt = _pyplot()
+    fig, ax = plt.subplots()
+    arena = load_scenario(TINY).arena
+    draw_arena(ax, arena, [{"polygon": [[0, 0], [0.3, 0], [0.3, 0.3]], "factor": 2.0}])
+    assert len(ax.patches) == 1 and ax.patches[0].get_hatch() == "//"
+    assert [t.get_text() for t in ax.texts] == ["x2"]
+    plt.close(fig)

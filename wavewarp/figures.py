@@ -8,6 +8,8 @@ default, pdf or svg on request. Axes are in arena units, with a scale bar in cel
   trajectories  the agent's paths from every start, coloured by outcome (Fig. 3E-F)
   basins        which target's front reached each cell, when there are several (Fig. 4)
   overview      SVF and trajectories side by side
+Costly regions (summary.json's arena.costs) are drawn hatched in first_spike, trajectories and
+overview.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ SOURCE = "#00c8e6"
 TRAJ = "#1f4e9c"
 OUTCOME_STYLE = {"reached": ("#1f4e9c", "-"), "timeout": ("#d9822b", ":"), "unreachable": ("#888888", ":")}
 START = "#f2c500"
+COST = "#e8b27a"
+COST_EDGE = "#8a4b12"
 BASIN_COLORS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3", "#8c8c8c")
 
 
@@ -38,9 +42,9 @@ def _pyplot():
     return plt
 
 
-def draw_arena(ax, arena: Arena) -> None:
+def draw_arena(ax, arena: Arena, costs=()) -> None:
     """Free space in light grey with its walls, drawn from the raster so overlapping free
-    polygons show no inner edges."""
+    polygons show no inner edges; `costs` (summary.json's arena.costs) adds the costly regions."""
     from matplotlib.colors import ListedColormap
 
     r = arena.fine_raster
@@ -52,6 +56,7 @@ def draw_arena(ax, arena: Arena) -> None:
     xs = x0 + (np.arange(-1, nx + 1) + 0.5) * r.cell
     ys = y0 + (np.arange(-1, ny + 1) + 0.5) * r.cell
     ax.contour(xs, ys, np.pad(r.mask, 1).astype(float), levels=[0.5], colors=WALL, linewidths=0.8, zorder=0.5)
+    draw_costs(ax, costs)
     bx0, by0, bx1, by1 = arena.bounds
     pad = 0.03 * arena.size
     ax.set_xlim(bx0 - pad, bx1 + pad)
@@ -60,6 +65,17 @@ def draw_arena(ax, arena: Arena) -> None:
     ax.tick_params(labelsize=7)
     ax.set_xlabel("x (arena units)", fontsize=7)
     ax.set_ylabel("y (arena units)", fontsize=7)
+
+
+def draw_costs(ax, costs) -> None:
+    """Costly polygons, hatched, each labelled with its factor."""
+    from matplotlib.patches import Polygon
+
+    for k, c in enumerate(c for c in costs if "polygon" in c):
+        ax.add_patch(Polygon(c["polygon"], closed=True, facecolor=COST, edgecolor=COST_EDGE, alpha=0.35, hatch="//",
+                             lw=0.8, zorder=0.6, label="costly regions" if k == 0 else None))
+        ax.text(*np.mean(c["polygon"], axis=0), f"x{c['factor']:g}", fontsize=7, ha="center", va="center",
+                color=COST_EDGE, zorder=0.7)
 
 
 def scale_bar(ax, spacing: float | None) -> None:
@@ -102,11 +118,11 @@ def wavefront(arena, positions, first_spike_ms, sources, path: Path, panels: int
     save(fig, path)
 
 
-def first_spike(arena, positions, first_spike_ms, targets, path: Path, spacing=None) -> None:
+def first_spike(arena, positions, first_spike_ms, targets, path: Path, spacing=None, costs=()) -> None:
     """The wave as a map: first-spike time of every cell (grey: never fired)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    draw_arena(ax, arena)
+    draw_arena(ax, arena, costs)
     fired = np.isfinite(first_spike_ms)
     if (~fired).any():
         ax.scatter(*positions[~fired].T, s=9, c="#999999", lw=0, label="never fired")
@@ -181,8 +197,8 @@ def grid_average(arena: Arena, positions: np.ndarray, vectors: np.ndarray, bins:
     return centres[keep], means[keep], size
 
 
-def _svf_axes(ax, arena, positions, vectors, targets, spacing=None):
-    draw_arena(ax, arena)
+def _svf_axes(ax, arena, positions, vectors, targets, spacing=None, costs=()):
+    draw_arena(ax, arena, costs)
     centres, means, size = grid_average(arena, positions, vectors)
     lengths = np.linalg.norm(means, axis=1)
     scale = (np.percentile(lengths, 90) if len(lengths) else 1.0) / (0.8 * size)  # a long arrow: 0.8 squares
@@ -191,8 +207,8 @@ def _svf_axes(ax, arena, positions, vectors, targets, spacing=None):
     scale_bar(ax, spacing)
 
 
-def _trajectory_axes(ax, arena, trials, targets, spacing=None):
-    draw_arena(ax, arena)
+def _trajectory_axes(ax, arena, trials, targets, spacing=None, costs=()):
+    draw_arena(ax, arena, costs)
     seen = set()
     for k, t in enumerate(trials):
         traj = np.asarray(t["trajectory"])
@@ -220,21 +236,22 @@ def legend_below(fig, ax, ncol: int = 3) -> None:
                fontsize=7, frameon=False, bbox_transform=offset_copy(ax.transAxes, fig, y=-26, units="points"))
 
 
-def overview(arena, positions, vectors, trials, targets, path: Path, title: str = "", spacing=None) -> None:
+def overview(arena, positions, vectors, trials, targets, path: Path, title: str = "", spacing=None,
+             costs=()) -> None:
     plt = _pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 4.2))
-    _svf_axes(a, arena, positions, vectors, targets, spacing)
+    _svf_axes(a, arena, positions, vectors, targets, spacing, costs)
     a.set_title(f"{title}: synaptic vector field" if title else "synaptic vector field", fontsize=9)
-    _trajectory_axes(b, arena, trials, targets, spacing)
+    _trajectory_axes(b, arena, trials, targets, spacing, costs)
     legend_below(fig, b)
     b.set_title("spike-driven trajectories", fontsize=9)
     save(fig, path)
 
 
-def trajectories(arena, trials: list[dict], targets, path: Path, spacing=None) -> None:
+def trajectories(arena, trials: list[dict], targets, path: Path, spacing=None, costs=()) -> None:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 5.2))
-    _trajectory_axes(ax, arena, trials, targets, spacing)
+    _trajectory_axes(ax, arena, trials, targets, spacing, costs)
     legend_below(fig, ax)
     ax.set_title("trajectories (Eq. 10-11)", fontsize=9)
     save(fig, path)
@@ -275,12 +292,13 @@ def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> li
     pos, vec, first = z["positions"], z["vectors"], z["first_spike_ms"]
     targets = np.array(summary["targets"])
     spacing = summary.get("cell_spacing")
+    costs = summary.get("arena", {}).get("costs", [])
     if sources is None:
         sources = [np.flatnonzero(np.linalg.norm(pos - t, axis=1) <= 2.5 * (spacing or 0.01)) for t in targets]
     written = []
     wavefront(arena, pos, first, sources, out / f"wavefront.{fmt}", spacing=spacing)
     written.append(out / f"wavefront.{fmt}")
-    first_spike(arena, pos, first, targets, out / f"first_spike.{fmt}", spacing=spacing)
+    first_spike(arena, pos, first, targets, out / f"first_spike.{fmt}", spacing=spacing, costs=costs)
     written.append(out / f"first_spike.{fmt}")
     if "adaptation_nA" in z.files:
         adaptation(arena, pos, z["adaptation_nA"], out / f"adaptation.{fmt}", spacing=spacing)
@@ -288,10 +306,10 @@ def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> li
     starts = [t["start"] for t in summary["trials"]]
     svf(arena, pos, vec, targets, out / f"svf.{fmt}", focus=starts[0] if starts else None, spacing=spacing)
     written.append(out / f"svf.{fmt}")
-    trajectories(arena, summary["trials"], targets, out / f"trajectories.{fmt}", spacing=spacing)
+    trajectories(arena, summary["trials"], targets, out / f"trajectories.{fmt}", spacing=spacing, costs=costs)
     written.append(out / f"trajectories.{fmt}")
     overview(arena, pos, vec, summary["trials"], targets, out / f"overview.{fmt}", title=summary["name"],
-             spacing=spacing)
+             spacing=spacing, costs=costs)
     written.append(out / f"overview.{fmt}")
     if "basin" in z.files and len(targets) > 1:
         basins(arena, pos, z["basin"], targets, out / f"basins.{fmt}", summary["trials"], spacing=spacing)

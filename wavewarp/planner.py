@@ -88,6 +88,7 @@ class Planner:
             self.sheet.network.set_sight(scenario.arena.sight_raster)
         self.recorder.begin(scenario.arena, self.cells, scenario.target_positions, np.array(scenario.starts),
                             self.params.neuron.dt)
+        self.recorder.costs([r.polygon for r in scenario.costs.regions], [r.factor for r in scenario.costs.regions])
         self.recorder.describe(f"{scenario.name} (seed {self.seed}, {self.device})", {
             "scenario": {"name": scenario.name, "description": scenario.description, "source": scenario.source,
                          "seed": self.seed, "device": self.device, "cells": self.cells.count},

@@ -88,6 +88,8 @@ class NullRecorder:
 
     def add_layout(self, name: str, arena, positions: np.ndarray) -> None: ...
 
+    def costs(self, polygons: list[np.ndarray], factors: list[float]) -> None: ...
+
     def phase(self, name: str, step: int) -> None: ...
 
     def spikes(self, cells: np.ndarray, steps: np.ndarray) -> None: ...
@@ -139,12 +141,13 @@ class RerunRecorder(NullRecorder):
                                       end=rrb.TimeRangeBoundary.cursor_relative())
         views = []
         for name in self._layouts:
-            static = [f"/{name}/outline", f"/{name}/cells", f"/{name}/targets", f"/{name}/starts"]
+            static = [f"/{name}/outline", f"/{name}/costs", f"/{name}/cells", f"/{name}/targets", f"/{name}/starts"]
             views.append(rrb.Spatial2DView(origin=f"/{name}", name=f"{name}: last 2 ms",
                                            contents=static + [f"/{name}/spikes", f"/{name}/agent"], time_ranges=recent))
             views.append(rrb.Spatial2DView(origin=f"/{name}", name=f"{name}: SVF, basins, trajectories",
-                                           contents=[f"/{name}/outline", f"/{name}/targets", f"/{name}/starts",
-                                                     f"/{name}/basins", f"/{name}/basin_boundaries", f"/{name}/svf",
+                                           contents=[f"/{name}/outline", f"/{name}/costs", f"/{name}/targets",
+                                                     f"/{name}/starts", f"/{name}/basins",
+                                                     f"/{name}/basin_boundaries", f"/{name}/svf",
                                                      f"/{name}/trajectories/**"]))
         first = next(iter(self._layouts))
         maps = rrb.Horizontal(
@@ -193,6 +196,14 @@ class RerunRecorder(NullRecorder):
     def add_layout(self, name: str, arena, positions: np.ndarray) -> None:
         """Another view of the same cells: their place-field centres in another environment."""
         self._layouts[name] = (arena, np.asarray(positions, np.float32))
+
+    def costs(self, polygons: list[np.ndarray], factors: list[float]) -> None:
+        """Costly regions of the arena, outlined and labelled with their factors (static)."""
+        if len(polygons):
+            strips = [np.vstack([p, p[:1]]) for p in polygons]
+            lines = self._rr.LineStrips2D(strips, colors=[(230, 140, 40)], radii=0.15 * self._spacing,
+                                          labels=[f"x{f:g}" for f in factors])
+            self.rec.log("arena/costs", lines, static=True)
 
     def _log_static(self, name: str) -> None:
         rr = self._rr
