@@ -214,3 +214,76 @@ def test_figures_hatch_the_costly_regions():
     assert len(ax.patches) == 1 and ax.patches[0].get_hatch() == "//"
     assert [t.get_text() for t in ax.texts] == ["x2"]
     plt.close(fig)
+
+
+# ---- a map's cost image ----------------------------------------------------------------------
+def map_with_cost_image(folder: Path, grey: np.ndarray, extra: str = "") -> Path:
+    """A walled 16 x 10 room as a .map, the cost image `grey` beside it, and a scenario."""
+    from wavewarp.maps import write_movingai
+
+    free = np.ones((10, 16), bool)
+    free[0], free[-1], free[:, 0], free[:, -1] = False, False, False, False
+    write_movingai(folder / "room.map", free)
+    h, w = grey.shape
+    (folder / "cost.pgm").write_text(f"P2\n{w} {h}\n255\n" + "\n".join(" ".join(str(int(v)) for v in r) for r in grey))
+    text = (f'name = "m"\nseed = 2\n[arena]\nmap = "room.map"\ncost = "cost.pgm"\n{extra}\n[[targets]]\n'
+            'position = [13.5, 5.0]\n[[starts]]\nposition = [2.5, 5.0]\n[cells]\ncell_count = 400\n')
+    (folder / "s.toml").write_text(text)
+    return folder / "s.toml"
+
+
+def stripe() -> np.ndarray:
+    grey = np.full((10, 16), 255)
+    grey[:, 7:9] = 0  # the dearest
+    grey[1, 2] = 51  # one pixel of 4/5 the darkness, in the second row from the top
+    return grey
+
+
+def test_a_cost_image_maps_grey_to_factors_cell_by_cell(tmp_path):
+    from wavewarp.cost_image import grey_to_factor
+
+    sc = load_scenario(map_with_cost_image(tmp_path, stripe()))
+    rows, cols = np.mgrid[0:10, 0:16]
+    centres = np.stack([cols.ravel() + 0.5, 10 - 1 - rows.ravel() + 0.5], axis=1)  # the map convention
+    np.testing.assert_allclose(sc.costs.factor_at(centres), grey_to_factor(stripe(), DEAREST).ravel())
+    assert sc.costs.factor_at([[2.5, 8.5]])[0] == pytest.approx(1 + 0.8 * (DEAREST - 1))
+    half = load_scenario(map_with_cost_image(tmp_path, stripe(), "cost_max = 2.0"))
+    assert half.costs.factor_at([[7.5, 5.0]])[0] == pytest.approx(2.0)
+
+
+def test_a_cost_image_weakens_its_cells_and_travels_with_a_saved_network(tmp_path):
+    source = map_with_cost_image(tmp_path, stripe())
+    net = wavewarp.build(source)
+    w = net._planner.sheet.network.synapses.w_explored.numpy().reshape(net.explored_weights.shape)
+    dark = (net.positions[:, 0] > 7.05) & (net.positions[:, 0] < 8.95)
+    assert dark.sum() > 10 and (net.explored_weights[dark] > 0).any()  # guard: the stripe holds cells
+    s = speed_table(net.scenario.params).weight_scale(DEAREST)
+    np.testing.assert_allclose(w[dark], net.explored_weights[dark] * s, rtol=1e-6)
+    first = net.plan()
+    net.save(tmp_path / "net.npz")
+    (tmp_path / "cost.pgm").unlink()  # the saved network holds the image
+    loaded = wavewarp.load(tmp_path / "net.npz")
+    np.testing.assert_array_equal(loaded.plan().first_spike_ms, first.first_spike_ms)
+    assert summary_dict(first.result)["arena"]["costs"] == [{"image": "cost.pgm", "max_factor": DEAREST,
+                                                             "weight_scale": pytest.approx(s)}]
+
+
+@pytest.mark.parametrize("grey, extra, key, words", [
+    (np.full((9, 16), 255), "", "arena.cost", "the map has 10 rows of 16 cells"),
+    (None, "", "arena.cost", "no such cost image"),
+    (np.full((10, 16), 255), "cost_max = 9.0", "arena.cost_max", "at most"),
+    (np.full((10, 16), 255), "cost_mx = 2.0", "arena.cost_mx", "did you mean"),
+])
+def test_bad_cost_images_name_the_key(tmp_path, grey, extra, key, words):
+    source = map_with_cost_image(tmp_path, np.full((10, 16), 255) if grey is None else grey, extra)
+    if grey is None:
+        (tmp_path / "cost.pgm").unlink()
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(source)
+    assert e.value.key == key and words in e.value.problem
+
+
+def test_a_cost_image_needs_a_map():
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(TINY.read_text().replace("[arena]\n", '[arena]\ncost = "c.pgm"\n'), "x.toml")
+    assert e.value.key == "arena.cost" and "unknown key" in e.value.problem

@@ -22,6 +22,7 @@ import numpy as np
 
 from .cells import PlaceCells
 from .cost import CostMap
+from .cost_image import cost_raster
 from .explore import Exploration
 from .map_arena import MapArena
 from .maps import OccupancyGrid
@@ -155,9 +156,11 @@ class PlanningNetwork:
         buf = io.BytesIO()
         arena = self.scenario.arena
         grid = {}
-        if isinstance(arena, MapArena):  # the map travels with the network
+        if isinstance(arena, MapArena):  # the map travels with the network, and its cost image
             grid = dict(map_free=arena.grid.free, map_resolution=np.float64(arena.resolution),
                         map_origin=np.array(arena.grid.origin, float), map_source=np.array(arena.source))
+            if self.scenario.costs.image is not None:
+                grid["cost_factors"] = self.scenario.costs.image.mask[::-1]
         np.savez(buf, format=np.int64(FORMAT), scenario=np.array(self.scenario.text), seed=np.int64(self.seed), **grid,
                  positions=self.positions, spacing=np.float64(self._planner.cells.spacing), pre=ex.pre,
                  potential=ex.potential, weights=self.explored_weights,
@@ -182,11 +185,13 @@ class NetworkMismatch(ValueError):
 def _saved_scenario(z, path) -> Scenario:
     if int(z["format"]) != FORMAT:
         raise ValueError(f"{path}: network file format {int(z['format'])}, this version reads {FORMAT}")
-    arena = None
+    arena = image = None
     if "map_free" in z:
         arena = MapArena(OccupancyGrid(z["map_free"].astype(bool), float(z["map_resolution"]),
                                        tuple(float(v) for v in z["map_origin"])), str(z["map_source"]))
-    return parse_scenario(str(z["scenario"]), f"<network {path}>", arena=arena)
+    if "cost_factors" in z:
+        image = cost_raster(z["cost_factors"], arena)
+    return parse_scenario(str(z["scenario"]), f"<network {path}>", arena=arena, cost_image=image)
 
 
 def check_network(path: str | Path, scenario: Scenario, seed: int) -> None:

@@ -9,7 +9,8 @@ the arena, parameter ranges, run budgets, connected regions). No other exception
 Keys (see README for a full example):
   name, description, seed
   [arena] free = [polygon, ...], obstacles = [polygon, ...]   (polygon = [[x, y], ...])
-     or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R
+     or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R,
+          cost = "IMAGE" (optional grey cost per map cell, wavewarp/cost_image.py), cost_max = F
   [[targets]] position = [x, y], reward = R (optional)
   [[starts]]  position = [x, y]
   [[costs]]   polygon = [[x, y], ...], factor = C   (cost per unit length there; wavewarp/cost.py)
@@ -37,6 +38,7 @@ import numpy as np
 from .arena import Arena
 from .cells import map_density
 from .cost import CostMap, CostRegion
+from .cost_image import parse_cost_image
 from .map_arena import MapArena
 from .maps import read_map
 from .params import GROUPS, CostParameters, ModelParameters
@@ -160,12 +162,12 @@ def load_scenario(spec: str | Path | None = None) -> Scenario:
 
 
 def parse_scenario(text: str, source: str = "<string>", base: Path | None = None,
-                   arena: MapArena | None = None) -> Scenario:
+                   arena: MapArena | None = None, cost_image=None) -> Scenario:
     """The scenario in TOML `text`, fully validated; any problem is a ScenarioError. A map is
     read relative to `base` (default: the folder of `source`), unless `arena` gives it (a saved
-    network keeps its map)."""
+    network keeps its map), and so is its cost image, unless `cost_image` gives it."""
     try:
-        scenario = _parse(text, source, base, arena)
+        scenario = _parse(text, source, base, arena, cost_image)
         scenario.regions  # computed now, so that warnings() cannot fail later
         return scenario
     except ScenarioError:
@@ -177,7 +179,7 @@ def parse_scenario(text: str, source: str = "<string>", base: Path | None = None
                                         "please report it") from None
 
 
-def _parse(text: str, source: str, base: Path | None, arena: MapArena | None) -> Scenario:
+def _parse(text: str, source: str, base: Path | None, arena: MapArena | None, cost_image) -> Scenario:
     if len(text) > FILE_LIMIT:
         raise ScenarioError(source, "", f"too large for a scenario ({len(text)} characters; at most {FILE_LIMIT})")
     try:
@@ -189,13 +191,13 @@ def _parse(text: str, source: str, base: Path | None, arena: MapArena | None) ->
     except ValueError as e:  # tomllib lets Python's limit on integer digits through
         problem = "a number has too many digits" if "digits" in str(e) else str(e)
         raise ScenarioError(source, "", f"invalid TOML: {problem}") from None
-    return scenario_from_data(data, source, text, base=base, arena=arena)
+    return scenario_from_data(data, source, text, base=base, arena=arena, cost_image=cost_image)
 
 
 def scenario_from_data(data: dict, source: str, text: str = "", base: Path | None = None,
-                       arena: MapArena | None = None) -> Scenario:
+                       arena: MapArena | None = None, cost_image=None) -> Scenario:
     """The scenario in a decoded TOML table, fully validated (a sweep's points come this way, with
-    their parameters set in `data`). `base` and `arena` as for `parse_scenario`."""
+    their parameters set in `data`). `base`, `arena` and `cost_image` as for `parse_scenario`."""
     check_keys(data, TOP_KEYS, "", source)
     name = require(data, "name", str, source)
     if not name.strip():
@@ -210,8 +212,8 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     if not 0 <= seed < 2**63:
         raise ScenarioError(source, "seed", "must be a non-negative integer below 2^63")
 
-    arena = parse_arena(require(data, "arena", dict, source), source, base_of(source) if base is None else base,
-                        arena)
+    base = base_of(source) if base is None else base
+    arena = parse_arena(require(data, "arena", dict, source), source, base, arena)
     if arena.area <= 0 and isinstance(arena, MapArena):
         raise ScenarioError(source, "arena.map", "the map has no free cell")
     if arena.area <= 0:
@@ -219,7 +221,12 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
                                              "or it is too thin to resolve)")
     targets = [parse_target(t, i, source) for i, t in enumerate(require_list(data, "targets", "", source, limit=TARGET_LIMIT))]
     starts = [parse_start(s, i, source) for i, s in enumerate(require_list(data, "starts", "", source, limit=START_LIMIT))]
-    costs = CostMap(parse_costs(require_list(data, "costs", "", source, optional=True, limit=COST_LIMIT), source))
+    image, image_name = None, ""
+    if isinstance(arena, MapArena) and "cost" in data["arena"]:
+        image, image_name = (cost_image, str(data["arena"]["cost"])) if cost_image is not None else \
+            parse_cost_image(data["arena"], arena, source, base)
+    costs = CostMap(parse_costs(require_list(data, "costs", "", source, optional=True, limit=COST_LIMIT), source),
+                    image, image_name)
     for label, pts in (("targets", [t.position for t in targets]), ("starts", starts)):
         inside = arena.contains(np.array(pts))
         for i, ok in enumerate(inside):
@@ -279,7 +286,7 @@ def parse_arena(table: dict, source: str, base: Path | None = None, given: MapAr
 
 
 def parse_map(table: dict, source: str, base: Path, given: MapArena | None) -> MapArena:
-    check_keys(table, ("map", "resolution"), "arena", source)
+    check_keys(table, ("map", "resolution", "cost", "cost_max"), "arena", source)
     name = require(table, "map", str, source, "arena")
     resolution = None
     if "resolution" in table:
