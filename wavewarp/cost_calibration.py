@@ -23,6 +23,7 @@ from functools import lru_cache
 import numpy as np
 
 from .cost import SpeedTable
+from .errors import PlanningError
 from .params import CostParameters, ModelParameters
 
 SCALES = (1.0, 0.9, 0.8, 0.7, 0.6, 0.55, 0.5, 0.45, 0.4, 0.35, 0.3)
@@ -83,8 +84,8 @@ class Calibration:
         ok = (self.reached >= SURVIVAL).all(axis=0) & np.isfinite(self.speed).all(axis=0)
         last = int(np.argmin(ok)) if not ok.all() else len(ok)
         if last < 2:
-            raise ValueError("the front does not survive weakened synapses with these parameters: no cost can be "
-                             "expressed")
+            raise PlanningError("the front does not survive weakened synapses with these parameters: no cost can "
+                                "be expressed")
         mean = np.minimum.accumulate(self.speed[:, :last].mean(axis=0))  # monotone, as the model is
         return SpeedTable(tuple(float(s) for s in self.scales[:last]), tuple(float(v) for v in mean))
 
