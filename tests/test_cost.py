@@ -205,12 +205,11 @@ def test_a_run_records_and_draws_its_costs(tmp_path):
 
 
 def test_figures_hatch_the_costly_regions():
-    from wavewarp.figures import _pyplot, draw_arena
+    from wavewarp.figures import _pyplot, draw_costs
 
     plt = _pyplot()
     fig, ax = plt.subplots()
-    arena = load_scenario(TINY).arena
-    draw_arena(ax, arena, [{"polygon": [[0, 0], [0.3, 0], [0.3, 0.3]], "factor": 2.0}])
+    draw_costs(ax, [{"polygon": [[0, 0], [0.3, 0], [0.3, 0.3]], "factor": 2.0}, {"image": "c.pgm", "max_factor": 2.0}])
     assert len(ax.patches) == 1 and ax.patches[0].get_hatch() == "//"
     assert [t.get_text() for t in ax.texts] == ["x2"]
     plt.close(fig)

@@ -42,9 +42,9 @@ def _pyplot():
     return plt
 
 
-def draw_arena(ax, arena: Arena, costs=()) -> None:
+def draw_arena(ax, arena: Arena) -> None:
     """Free space in light grey with its walls, drawn from the raster so overlapping free
-    polygons show no inner edges; `costs` (summary.json's arena.costs) adds the costly regions."""
+    polygons show no inner edges."""
     from matplotlib.colors import ListedColormap
 
     r = arena.fine_raster
@@ -56,7 +56,6 @@ def draw_arena(ax, arena: Arena, costs=()) -> None:
     xs = x0 + (np.arange(-1, nx + 1) + 0.5) * r.cell
     ys = y0 + (np.arange(-1, ny + 1) + 0.5) * r.cell
     ax.contour(xs, ys, np.pad(r.mask, 1).astype(float), levels=[0.5], colors=WALL, linewidths=0.8, zorder=0.5)
-    draw_costs(ax, costs)
     bx0, by0, bx1, by1 = arena.bounds
     pad = 0.03 * arena.size
     ax.set_xlim(bx0 - pad, bx1 + pad)
@@ -68,7 +67,7 @@ def draw_arena(ax, arena: Arena, costs=()) -> None:
 
 
 def draw_costs(ax, costs) -> None:
-    """Costly polygons, hatched, each labelled with its factor."""
+    """Costly polygons (summary.json's arena.costs), hatched, each labelled with its factor."""
     from matplotlib.patches import Polygon
 
     for k, c in enumerate(c for c in costs if "polygon" in c):
@@ -122,7 +121,8 @@ def first_spike(arena, positions, first_spike_ms, targets, path: Path, spacing=N
     """The wave as a map: first-spike time of every cell (grey: never fired)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    draw_arena(ax, arena, costs)
+    draw_arena(ax, arena)
+    draw_costs(ax, costs)
     fired = np.isfinite(first_spike_ms)
     if (~fired).any():
         ax.scatter(*positions[~fired].T, s=9, c="#999999", lw=0, label="never fired")
@@ -198,7 +198,8 @@ def grid_average(arena: Arena, positions: np.ndarray, vectors: np.ndarray, bins:
 
 
 def _svf_axes(ax, arena, positions, vectors, targets, spacing=None, costs=()):
-    draw_arena(ax, arena, costs)
+    draw_arena(ax, arena)
+    draw_costs(ax, costs)
     centres, means, size = grid_average(arena, positions, vectors)
     lengths = np.linalg.norm(means, axis=1)
     scale = (np.percentile(lengths, 90) if len(lengths) else 1.0) / (0.8 * size)  # a long arrow: 0.8 squares
@@ -208,7 +209,8 @@ def _svf_axes(ax, arena, positions, vectors, targets, spacing=None, costs=()):
 
 
 def _trajectory_axes(ax, arena, trials, targets, spacing=None, costs=()):
-    draw_arena(ax, arena, costs)
+    draw_arena(ax, arena)
+    draw_costs(ax, costs)
     seen = set()
     for k, t in enumerate(trials):
         traj = np.asarray(t["trajectory"])
