@@ -9,9 +9,11 @@ the arena, parameter ranges, run budgets, connected regions). No other exception
 Keys (see README for a full example):
   name, description, seed
   [arena] free = [polygon, ...], obstacles = [polygon, ...]   (polygon = [[x, y], ...])
-     or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R
+     or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R,
+          cost = "IMAGE" (optional grey cost per map cell, wavewarp/cost_image.py), cost_max = F
   [[targets]] position = [x, y], reward = R (optional)
   [[starts]]  position = [x, y]
+  [[costs]]   polygon = [[x, y], ...], factor = C   (cost per unit length there; wavewarp/cost.py)
   [neuron] [synapse] [stdp] [inhibition] [oscillation] [cells] [explore] [wave] [navigate]:
       overrides of the fields of the same-named groups in wavewarp.params
 
@@ -35,9 +37,12 @@ import numpy as np
 
 from .arena import Arena
 from .cells import map_density
+from .cost import CostMap, CostRegion
+from .cost_image import parse_cost_image
 from .map_arena import MapArena
 from .maps import read_map
-from .params import GROUPS, ModelParameters
+from .params import GROUPS, CostParameters, ModelParameters
+from .ranges import ranges_of
 from .recorder import RecordOptions
 from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency,
                          check_vertex_total, finite_number, point, polygon, type_name)
@@ -45,13 +50,14 @@ from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cel
 __all__ = ["Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario",
            "scenario_from_data"]
 
-TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", *GROUPS, "record")
+TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", "costs", *GROUPS, "record")
 FILE_LIMIT = 1_000_000
 """Bytes (characters) of a scenario file."""
 CELL_LIMIT = RANGES[("cells", "cell_count")].hi
 """Place cells a map may ask for (the range of cells.cell_count)."""
 TARGET_LIMIT = 256
 START_LIMIT = 1000
+COST_LIMIT = 256
 @dataclass(frozen=True)
 class Target:
     position: np.ndarray
@@ -74,6 +80,8 @@ class Scenario:
     """The TOML the scenario was read from."""
     cell_note: str = ""
     """How the place cells of a map were counted (empty for polygons); the run prints it."""
+    costs: CostMap = CostMap()
+    """Costly regions ([[costs]]): applied to the explored weights before every plan."""
 
     @property
     def target_positions(self) -> np.ndarray:
@@ -154,12 +162,12 @@ def load_scenario(spec: str | Path | None = None) -> Scenario:
 
 
 def parse_scenario(text: str, source: str = "<string>", base: Path | None = None,
-                   arena: MapArena | None = None) -> Scenario:
+                   arena: MapArena | None = None, cost_image=None) -> Scenario:
     """The scenario in TOML `text`, fully validated; any problem is a ScenarioError. A map is
     read relative to `base` (default: the folder of `source`), unless `arena` gives it (a saved
-    network keeps its map)."""
+    network keeps its map), and so is its cost image, unless `cost_image` gives it."""
     try:
-        scenario = _parse(text, source, base, arena)
+        scenario = _parse(text, source, base, arena, cost_image)
         scenario.regions  # computed now, so that warnings() cannot fail later
         return scenario
     except ScenarioError:
@@ -171,7 +179,7 @@ def parse_scenario(text: str, source: str = "<string>", base: Path | None = None
                                         "please report it") from None
 
 
-def _parse(text: str, source: str, base: Path | None, arena: MapArena | None) -> Scenario:
+def _parse(text: str, source: str, base: Path | None, arena: MapArena | None, cost_image) -> Scenario:
     if len(text) > FILE_LIMIT:
         raise ScenarioError(source, "", f"too large for a scenario ({len(text)} characters; at most {FILE_LIMIT})")
     try:
@@ -183,13 +191,13 @@ def _parse(text: str, source: str, base: Path | None, arena: MapArena | None) ->
     except ValueError as e:  # tomllib lets Python's limit on integer digits through
         problem = "a number has too many digits" if "digits" in str(e) else str(e)
         raise ScenarioError(source, "", f"invalid TOML: {problem}") from None
-    return scenario_from_data(data, source, text, base=base, arena=arena)
+    return scenario_from_data(data, source, text, base=base, arena=arena, cost_image=cost_image)
 
 
 def scenario_from_data(data: dict, source: str, text: str = "", base: Path | None = None,
-                       arena: MapArena | None = None) -> Scenario:
+                       arena: MapArena | None = None, cost_image=None) -> Scenario:
     """The scenario in a decoded TOML table, fully validated (a sweep's points come this way, with
-    their parameters set in `data`). `base` and `arena` as for `parse_scenario`."""
+    their parameters set in `data`). `base`, `arena` and `cost_image` as for `parse_scenario`."""
     check_keys(data, TOP_KEYS, "", source)
     name = require(data, "name", str, source)
     if not name.strip():
@@ -204,8 +212,8 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     if not 0 <= seed < 2**63:
         raise ScenarioError(source, "seed", "must be a non-negative integer below 2^63")
 
-    arena = parse_arena(require(data, "arena", dict, source), source, base_of(source) if base is None else base,
-                        arena)
+    base = base_of(source) if base is None else base
+    arena = parse_arena(require(data, "arena", dict, source), source, base, arena)
     if arena.area <= 0 and isinstance(arena, MapArena):
         raise ScenarioError(source, "arena.map", "the map has no free cell")
     if arena.area <= 0:
@@ -213,6 +221,12 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
                                              "or it is too thin to resolve)")
     targets = [parse_target(t, i, source) for i, t in enumerate(require_list(data, "targets", "", source, limit=TARGET_LIMIT))]
     starts = [parse_start(s, i, source) for i, s in enumerate(require_list(data, "starts", "", source, limit=START_LIMIT))]
+    image, image_name = None, ""
+    if isinstance(arena, MapArena) and "cost" in data["arena"]:
+        image, image_name = (cost_image, str(data["arena"]["cost"])) if cost_image is not None else \
+            parse_cost_image(data["arena"], arena, source, base)
+    costs = CostMap(parse_costs(require_list(data, "costs", "", source, optional=True, limit=COST_LIMIT), source),
+                    image, image_name)
     for label, pts in (("targets", [t.position for t in targets]), ("starts", starts)):
         inside = arena.contains(np.array(pts))
         for i, ok in enumerate(inside):
@@ -246,7 +260,7 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     if "record" in data:
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
     scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record, text,
-                        cell_note)
+                        cell_note, costs)
     try:
         check_budget(params, arena, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
     except ScenarioError as e:
@@ -272,7 +286,7 @@ def parse_arena(table: dict, source: str, base: Path | None = None, given: MapAr
 
 
 def parse_map(table: dict, source: str, base: Path, given: MapArena | None) -> MapArena:
-    check_keys(table, ("map", "resolution"), "arena", source)
+    check_keys(table, ("map", "resolution", "cost", "cost_max"), "arena", source)
     name = require(table, "map", str, source, "arena")
     resolution = None
     if "resolution" in table:
@@ -309,6 +323,28 @@ def parse_start(s, i: int, source: str) -> np.ndarray:
         raise ScenarioError(source, key, "must be a table with a position")
     check_keys(s, ("position",), key, source)
     return point(require(s, "position", list, source, key), f"{key}.position", source)
+
+
+def parse_costs(entries: list, source: str) -> tuple[CostRegion, ...]:
+    """[[costs]] tables: a polygon (validated as the arena's are) and its cost factor."""
+    raw = [e.get("polygon") for e in entries if isinstance(e, dict) and isinstance(e.get("polygon"), list)]
+    check_vertex_total(raw, source, closing=len(raw))
+    accepted = ranges_of(CostParameters)["factor"]
+    out = []
+    for i, e in enumerate(entries):
+        key = f"costs[{i}]"
+        if not isinstance(e, dict):
+            raise ScenarioError(source, key, "must be a table with a polygon and a factor")
+        check_keys(e, ("polygon", "factor"), key, source)
+        poly = polygon(require(e, "polygon", list, source, key), f"{key}.polygon", source)
+        if "factor" not in e:
+            raise ScenarioError(source, f"{key}.factor", "missing")
+        factor = finite_number(e["factor"], f"{key}.factor", source)
+        problem = accepted.problem(factor)
+        if problem:
+            raise ScenarioError(source, f"{key}.factor", problem)
+        out.append(CostRegion(poly, factor))
+    return tuple(out)
 
 
 # ---- helpers -----------------------------------------------------------------------------------
