@@ -60,3 +60,22 @@ def test_no_path_to_a_disconnected_region():
     arena = Arena.from_lists([[[0, 0], [0.4, 0], [0.4, 1], [0, 1]], [[0.6, 0], [1, 0], [1, 1], [0.6, 1]]])
     field = geodesic_field(arena, np.array([[0.2, 0.5]]), cell=0.02)
     assert field.path([0.8, 0.5]) is None and field.path([0.3, 0.2]) is not None
+
+
+def test_polygon_visibility_geodesic_is_exact():
+    """Round the corner of an L and past a pillar, and through overlapping free polygons whose
+    inner corner lies where their edges cross (no vertex there)."""
+    from wavewarp.polygon_reference import PolygonGeodesic
+
+    def length(points):
+        return float(np.sum(np.linalg.norm(np.diff(np.array(points, float), axis=0), axis=1)))
+
+    arena = Arena.from_lists([[[0, 0], [1, 0], [1, 0.3], [0.3, 0.3], [0.3, 1], [0, 1]]],
+                             [[[0.5, 0.0], [0.6, 0.0], [0.6, 0.2], [0.5, 0.2]]])
+    # via the inner corner, then over the pillar's top corners
+    want = length([[0.15, 0.9], [0.3, 0.3], [0.6, 0.2], [0.9, 0.1]])
+    assert abs(PolygonGeodesic(arena).distance([0.15, 0.9], [0.9, 0.1]) - want) < 1e-4
+    cross = PolygonGeodesic(Arena.from_lists([[[0, 0], [1, 0], [1, 0.2], [0, 0.2]],
+                                              [[0.8, 0], [1, 0], [1, 1], [0.8, 1]]]))
+    assert abs(cross.distance([0.1, 0.1], [0.9, 0.9]) - length([[0.1, 0.1], [0.8, 0.2], [0.9, 0.9]])) < 1e-4
+    assert abs(cross.distance([0.1, 0.1], [0.5, 0.1]) - 0.4) < 1e-12

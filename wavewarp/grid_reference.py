@@ -90,6 +90,27 @@ def _segments_free(mask: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray
     return ok
 
 
+def surely_blocked(mask: np.ndarray, a: np.ndarray, b: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
+    """For segments a[k]-b[k] in cell units, True where a point about every cell along it lies
+    strictly inside a blocked cell (clear of its edges): a cheap test that never blocks a free
+    segment, so the exact one need only look at the rest."""
+    a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
+    n = np.ceil(np.abs(b - a).max(axis=1, initial=0.0)).astype(np.int64) + 2
+    order = np.argsort(n)
+    out = np.zeros(len(a), dtype=bool)
+    start = 0
+    while start < len(order):  # segments of similar length together, about `chunk` points a batch
+        rows = order[start:start + max(1, chunk // int(n[order[start]]))]
+        t = np.linspace(0.0, 1.0, int(n[rows].max()))
+        p = a[rows, None, :] + t[None, :, None] * (b[rows] - a[rows])[:, None, :]
+        cell = np.floor(p)
+        frac = p - cell
+        clear = np.all((frac > 1e-6) & (frac < 1 - 1e-6), axis=-1)
+        out[rows] = np.any(clear & ~_free_at(mask, cell[..., 0].astype(np.int64), cell[..., 1].astype(np.int64)), axis=1)
+        start += len(rows)
+    return out
+
+
 def reflex_corners(mask: np.ndarray) -> np.ndarray:
     """[V, 2] lattice points (x, y in cell units) with exactly three free cells around them."""
     p = np.pad(mask, 1)
@@ -107,7 +128,9 @@ class GridGeodesic:
         self.corners = reflex_corners(self.mask)
         v = len(self.corners)
         i, j = np.triu_indices(v, k=1)
-        ok = segments_free(self.mask, self.corners[i], self.corners[j]) if v > 1 else np.zeros(0, bool)
+        maybe = ~surely_blocked(self.mask, self.corners[i], self.corners[j]) if v > 1 else np.zeros(0, bool)
+        i, j = i[maybe], j[maybe]
+        ok = segments_free(self.mask, self.corners[i], self.corners[j]) if len(i) else np.zeros(0, bool)
         i, j = i[ok], j[ok]
         w = np.linalg.norm(self.corners[i] - self.corners[j], axis=1)
         self.edges = (np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([w, w]))
