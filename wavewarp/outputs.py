@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .accuracy import plan_accuracy
 from .planner import PlanResult
 from .provenance import versions
 
@@ -117,6 +118,7 @@ def summary_dict(result: PlanResult) -> dict:
         },
         "phase_seconds": result.phase_seconds,
         "trials": trials,
+        "accuracy": plan_accuracy(result),
         "parameters": dataclasses.asdict(sc.params),
         "versions": versions(result.device),
     }
