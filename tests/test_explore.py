@@ -76,3 +76,25 @@ def test_strongest_partners_ranks_symmetric_potentials():
     pre, val = strongest_partners(a, b, v, 4, 2)
     assert pre.tolist() == [[1, 2], [0, 2], [3, 1], [2, -1]]
     assert val.tolist() == [[3.0, 1.0], [3.0, 2.0], [5.0, 2.0], [5.0, 0.0]]
+
+
+def test_partner_reach_leaves_out_far_pairs():
+    from wavewarp.explore import within_reach
+
+    pos = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0], [0.0, 2.5]])
+    a, b, v = np.array([0, 0, 0, 1]), np.array([1, 2, 3, 2]), np.array([1.0, 9.0, 4.0, 2.0])
+    a, b, v = within_reach(a, b, v, pos, 2.5)
+    assert (a.tolist(), b.tolist(), v.tolist()) == ([0, 0, 1], [1, 3, 2], [1.0, 4.0, 2.0])
+
+
+def test_explored_weights_equal_or_by_potential():
+    from wavewarp.explore import explored_weights
+
+    pre = np.array([[1, 2, -1], [0, 2, 3]])
+    potential = np.array([[1.0, 3.0, 0.0], [2.0, 2.0, 8.0]])
+    assert explored_weights(pre, potential, 0.5, 0.0).tolist() == [[0.5, 0.5, 0.0], [0.5, 0.5, 0.5]]
+    w = explored_weights(pre, potential, 0.5, 1.0)
+    np.testing.assert_allclose(w, [[0.25, 0.75, 0.0], [0.25, 0.25, 1.0]])
+    np.testing.assert_allclose(w.sum(axis=1), [1.0, 1.5])  # each cell's total input as with equal weights
+    np.testing.assert_allclose(explored_weights(pre, potential, 0.5, 0.5)[0], [0.5 * 2 / (1 + 3**0.5),
+                                                                             0.5 * 2 * 3**0.5 / (1 + 3**0.5), 0.0])

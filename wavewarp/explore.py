@@ -4,6 +4,10 @@ The recurrent synapses are silent while the animal explores (the paper's network
 connected with every connection silent), so cells fire from their receptive fields, noise and
 inhibition alone. Each spike pair (i, j) adds exp(-|t_i - t_j| / tau_e) to the pair's potential;
 afterwards every cell receives equal synapses from its m partners of largest potential.
+Two options depart from that: `explore.partner_reach` leaves out partners farther than a
+reach (a cell at a wall has no neighbours on one side, so its m strongest reach farther along
+the wall than an interior cell's), and `explore.weight_exponent` sets each weight from the
+potential instead of equal.
 
 `knn_connectivity` is the named shortcut: the m nearest neighbours in line of sight.
 """
@@ -144,6 +148,8 @@ def explore(
     keys = keys[used]
     values = table.values.numpy()[used].astype(np.float64) / 2.0**32
     lo, hi = np.divmod(keys, cells.count)
+    if e.partner_reach > 0:
+        lo, hi, values = within_reach(lo, hi, values, cells.positions, e.partner_reach * cells.spacing)
     pre, potential = strongest_partners(lo, hi, values, cells.count, params.synapse.inputs_per_cell)
     return Exploration(pre, potential, np.concatenate(paths), spikes, int(used.sum()), elapsed,
                        int(np.sum(sheet.spike_total.numpy()[explored] == 0)))
@@ -165,6 +171,24 @@ def strongest_partners(a: np.ndarray, b: np.ndarray, value: np.ndarray, n: int, 
     out_pre[post[keep], rank[keep]] = pre[keep]
     out_val[post[keep], rank[keep]] = val[keep]
     return out_pre, out_val
+
+
+def within_reach(a: np.ndarray, b: np.ndarray, value: np.ndarray, positions: np.ndarray, reach: float):
+    """The pairs whose place-field centres lie within `reach` of each other."""
+    near = np.linalg.norm(positions[a].astype(np.float64) - positions[b], axis=1) <= reach
+    return a[near], b[near], value[near]
+
+
+def explored_weights(pre: np.ndarray, potential: np.ndarray, weight: float, exponent: float) -> np.ndarray:
+    """[N, m] weights of the explored synapses: `weight` each (exponent 0, the paper), or in
+    proportion to potential ** exponent with the mean of each cell's inputs `weight`, so a
+    cell's total input is the same either way."""
+    used = pre >= 0
+    if exponent == 0:
+        return np.where(used, weight, 0.0)
+    share = np.where(used, np.maximum(potential, 0.0) ** exponent, 0.0)
+    mean = share.sum(axis=1, keepdims=True) / np.maximum(used.sum(axis=1, keepdims=True), 1)
+    return np.where(used & (mean > 0), weight * share / np.where(mean > 0, mean, 1.0), np.where(used, weight, 0.0))
 
 
 def knn_connectivity(arena: Arena, cells: PlaceCells, m: int, chunk: int = 1 << 14) -> Exploration:

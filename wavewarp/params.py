@@ -200,6 +200,12 @@ class ExploreParameters:
     near-simultaneous spikes; 20 ms favours partners far along the path]"""
     pair_window: float = param(5.0, positive(1e3))
     """Pairs further apart than pair_window * pair_tau are not counted. [choice]"""
+    partner_reach: float = param(0.0, non_negative(100.0, "cell spacings"))
+    """Partners farther apart than this many spacings are not chosen; 0: no limit, the m
+    strongest wherever they are. [choice: 0, the paper; see `wavewarp experiment accuracy`]"""
+    weight_exponent: float = param(0.0, non_negative(4.0))
+    """Each explored synapse's weight in proportion to its pair potential to this power, each
+    cell's inputs averaging synapse.weight; 0: equal weights. [paper: 0, equal weights]"""
     noise: bool = True
     """Background noise i_ns during exploration. [paper]"""
     inhibition: bool = True

@@ -15,7 +15,7 @@ import numpy as np
 from .cells import PlaceCells, place_cells
 from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
-from .explore import Exploration, exploration_duration, explore, knn_connectivity
+from .explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
 from .front import FrontDiagnostics, wave_front
 from .navigate import Trial, navigate
 from . import interrupt
@@ -138,7 +138,7 @@ class Planner:
         else:
             ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick(),
                          homes=self.scenario.target_positions)
-        weights = np.where(ex.pre >= 0, self.params.synapse.weight, 0.0)
+        weights = explored_weights(ex.pre, ex.potential, self.params.synapse.weight, self.params.explore.weight_exponent)
         self.sheet.set_synapses(ex.pre, weights)
         self.sheet.drain()
         self.progress.end(f"({ex.spike_count} spikes, {ex.pair_count} pairs)")
