@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import wavewarp
-from arena_generators import room_with_pillars, scenario_text
+from wavewarp.arena_generators import room_with_pillars, scenario_text
 from wavewarp.arena import Arena
 from wavewarp.cli import main
 from wavewarp.compare import METHODS, ROW_KEYS, SUMMARY_KEYS, Comparison

@@ -4,7 +4,7 @@ against the geodesic reference: the planner must not depend on the built-in maze
 import numpy as np
 import pytest
 
-from arena_generators import corridor_maze, room_with_pillars, scenario_text
+from wavewarp.arena_generators import corridor_maze, room_with_pillars, scenario_text
 from wavewarp.evaluation import score_path
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner

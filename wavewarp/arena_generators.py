@@ -1,11 +1,14 @@
-"""Arenas made by code, for testing the planner on maps it was not tuned on."""
+"""Arenas made by code, for testing the planner on geometry it was not tuned on: a room with
+pillars, a maze of corridors, a square spiral corridor. Each returns the arena, a target and
+starts far from it; `scenario_text` writes them as a scenario, and `GENERATED` names the ones
+the tests and the `accuracy` experiment use."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from wavewarp.arena import Arena
-from wavewarp.geodesic import geodesic_field
+from .arena import Arena
+from .geodesic import geodesic_field
 
 
 def rect(x0, y0, x1, y1) -> list:
@@ -50,6 +53,28 @@ def corridor_maze(seed: int, cols=4, rows=3, cell=0.4, corridor=0.16):
     return arena, *_target_and_starts(arena, rng)
 
 
+def square_spiral(segments=6, corridor=0.16, wall=0.08, first=2):
+    """A square spiral corridor, `corridor` wide with walls `wall` thick between its turns: its
+    centreline runs `first`, `first`, `first` + 1, ... pitches (one pitch = corridor + wall)
+    east, north, west, south in turn. The target is at the inner end; the starts lie along the
+    outer third."""
+    pitch, half = corridor + wall, corridor / 2
+    points = [np.zeros(2)]
+    for k in range(segments):
+        heading = np.array([(1, 0), (0, 1), (-1, 0), (0, -1)][k % 4], float)
+        points.append(points[-1] + heading * pitch * (first + k // 2))
+    free = []
+    for a, b in zip(points[:-1], points[1:]):
+        lo, hi = np.minimum(a, b) - half, np.maximum(a, b) + half
+        free.append(rect(lo[0], lo[1], hi[0], hi[1]))
+    arena = Arena.from_lists(free)
+    inward = points[-1] - points[-2]
+    end = points[-1] - inward / np.linalg.norm(inward) * corridor
+    starts = [end, 0.5 * (points[-2] + points[-1]), points[-2]]
+    target = points[0] + (points[1] - points[0]) / np.linalg.norm(points[1] - points[0]) * corridor
+    return arena, target, np.array(starts)
+
+
 def _target_and_starts(arena: Arena, rng, starts=3):
     r = arena.fine_raster
     free = r.centers()[r.mask]
@@ -75,3 +100,18 @@ def scenario_text(name: str, arena: Arena, target, starts, seed: int) -> str:
     for s in starts:
         lines += ["[[starts]]", f"position = [{s[0]:.4f}, {s[1]:.4f}]"]
     return "\n".join(lines) + "\n"
+
+
+GENERATED = {
+    "spiral": lambda: square_spiral(),
+    "pillars": lambda: room_with_pillars(seed=5),
+    "corridors": lambda: corridor_maze(seed=3),
+}
+"""The generated arenas of the tests and the `accuracy` experiment, by name (scenario seed 9)."""
+GENERATED_SEED = 9
+
+
+def generated_scenario_text(name: str) -> str:
+    """The scenario of one of `GENERATED`."""
+    arena, target, starts = GENERATED[name]()
+    return scenario_text(name, arena, target, starts, GENERATED_SEED)
