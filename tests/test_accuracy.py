@@ -131,3 +131,34 @@ def test_wall_distance_is_exact_on_polygons_and_maps():
     ring = ring_arena()  # map cell (col, row from the bottom) is free where RING[7 - row][col] == "."
     pts = np.array([[1.5, 1.5], [2.5, 2.0], [5.0, 2.2], [2.9, 3.5]])
     np.testing.assert_allclose(wall_distance(ring, pts), [0.5, 1.0, 0.8, 0.1], atol=1e-12)
+
+
+def test_the_accuracy_experiment_writes_its_table_and_figure(tmp_path):
+    """Two scenarios, a polygon file and a map, with a parameter set on both."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from wavewarp.maps import write_movingai
+
+    write_movingai(tmp_path / "ring.map", np.array([[c == "." for c in row] for row in RING]))
+    (tmp_path / "ring.toml").write_text('name = "ring"\nseed = 3\n[arena]\nmap = "ring.map"\n[[targets]]\n'
+                                        'position = [1.5, 6.0]\n[[starts]]\nposition = [10.5, 1.5]\n[cells]\n'
+                                        'cell_count = 300\n')
+    tiny = Path(__file__).parent / "data" / "tiny.toml"
+    out = tmp_path / "exp"
+    r = subprocess.run([sys.executable, "-m", "wavewarp", "experiment", "accuracy", str(tiny), str(tmp_path / "ring.toml"),
+                        "--set", "explore.partner_reach=4.0", "--out", str(out)], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    result = json.loads((out / "accuracy.json").read_text())
+    assert [a["name"] for a in result["arenas"]] == ["tiny", "ring"]
+    assert result["overrides"] == {"explore": {"partner_reach": 4.0}}
+    for a in result["arenas"]:
+        assert a["reached"] == a["trials"] == 1
+        assert a["accuracy"]["svf_angle_median_deg"] is not None and len(a["cell_angle_deg"]) == a["cells"]
+    assert (out / "accuracy.png").stat().st_size > 0
+    assert "tiny: r " in r.stdout and "ring: r " in r.stdout
+    bad = subprocess.run([sys.executable, "-m", "wavewarp", "experiment", "accuracy", "no-such-arena", "--out",
+                          str(out)], capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "generated arenas: spiral" in bad.stderr

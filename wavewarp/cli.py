@@ -93,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, default=1, help="worker processes of the local engine (default: 1)")
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
-    ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation) into --out")
+    ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation, accuracy) "
+                                           "into --out")
     from .experiments import add_parsers
 
     add_parsers(ex.add_subparsers(dest="experiment", required=True))
@@ -270,19 +271,18 @@ def cmd_explore(args) -> int:
 def cmd_experiment(args) -> int:
     from .errors import PlanningError
     from .experiments import module
-    from .experiments.common import Study, write_json
+    from .experiments.common import Study
 
     m = module(args.experiment)
+    if getattr(m, "SEVERAL_SCENARIOS", False):
+        return _experiment_on_several(args, m)
     if args.scenario is None:
         args.scenario = m.DEFAULT_SCENARIO
     scenario, device, status = _scenario_and_device(args)
     if status is not None:
         return status
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        print(f"wavewarp: --out: cannot create {args.out}: {e.strerror}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    if (status := _experiment_folder(args)) is not None:
+        return status
     try:
         m.check_arguments(args)
         study = Study(scenario, device=device, seed=args.seed, quiet=args.quiet)
@@ -293,12 +293,59 @@ def cmd_experiment(args) -> int:
     except PlanningError as e:
         print(f"wavewarp: {e}", file=sys.stderr)
         return EXIT_CANNOT_GO_ON
+    return _experiment_written(args, m, result)
+
+
+def _experiment_folder(args) -> int | None:
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        print(f"wavewarp: --out: cannot create {args.out}: {e.strerror}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return None
+
+
+def _experiment_written(args, m, result: dict) -> int:
+    from .experiments.common import write_json
+
     path = write_json(args.out, f"{args.experiment}.json", result)
     m.figure(result, args.out / f"{args.experiment}.png")
     if not args.quiet:
         print(f"{args.experiment}: {path} and {args.out / (args.experiment + '.png')}")
         print(m.summary(result))
     return EXIT_OK
+
+
+def _experiment_on_several(args, m) -> int:
+    """An experiment over several scenarios: every one is loaded and checked first, then each is
+    explored in turn as the experiment reaches it."""
+    from .device import resolve_device
+    from .errors import PlanningError
+    from .experiments.common import Study
+
+    if args.seed is not None and not 0 <= args.seed < 2**63:
+        print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        device = resolve_device(args.device)
+        m.check_arguments(args)
+        scenarios = [m.with_overrides(m.load_scenario(name), args.overrides)
+                     for name in (args.scenario or m.DEFAULT_SCENARIO)]
+    except ValueError as e:  # a ScenarioError too
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if (status := _experiment_folder(args)) is not None:
+        return status
+    studies = (Study(sc, device=device, seed=args.seed, quiet=args.quiet) for sc in scenarios)
+    try:
+        result = m.run(studies, args)
+    except ValueError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
+    return _experiment_written(args, m, result)
 
 
 def cmd_compare(args) -> int:

@@ -6,14 +6,16 @@ compares, and writes NAME.json and NAME.png into DIR:
 - noise: front diagnostics and navigation success against the noise level, both noise models,
   linear and supralinear summation (Fig. 5);
 - stdp: planning as the STDP amplitudes shrink;
-- adaptation: the adaptation scaling and the wave's adaptation carried into navigation.
+- adaptation: the adaptation scaling and the wave's adaptation carried into navigation;
+- accuracy: SVF angle errors and path ratios against the geodesic, on several arenas at once
+  (`SEVERAL_SCENARIOS`: its `run` takes one Study per scenario, each explored in turn).
 """
 
 from __future__ import annotations
 
 import importlib
 
-NAMES = ("reliability", "noise", "stdp", "adaptation")
+NAMES = ("reliability", "noise", "stdp", "adaptation", "accuracy")
 
 
 def module(name: str):
@@ -27,8 +29,13 @@ def add_parsers(sub) -> None:
     for name in NAMES:
         m = module(name)
         p = sub.add_parser(name, help=m.__doc__.splitlines()[0].split(": ", 1)[-1])
-        p.add_argument("scenario", nargs="?", default=None,
-                       help=f"a .toml file or a built-in name (default: {m.DEFAULT_SCENARIO})")
+        if getattr(m, "SEVERAL_SCENARIOS", False):
+            p.add_argument("scenario", nargs="*", default=None,
+                           help=f"scenarios: .toml files, built-in or generated names (default: "
+                                f"{' '.join(m.DEFAULT_SCENARIO)})")
+        else:
+            p.add_argument("scenario", nargs="?", default=None,
+                           help=f"a .toml file or a built-in name (default: {m.DEFAULT_SCENARIO})")
         p.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the JSON and the figure")
         p.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default: cpu)")
         p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
