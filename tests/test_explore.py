@@ -32,12 +32,23 @@ def explored():
 
 
 def test_every_cell_took_part(explored):
+    """Every cell fired and has partners, all within explore.partner_reach: the m strongest
+    where the reach's disc lies in free space, fewer at walls (a corner keeps about a quarter)."""
+    from wavewarp.accuracy import wall_distance
+
     planner, ex = explored
     m = planner.params.synapse.inputs_per_cell
+    pos = planner.cells.positions.astype(np.float64)
+    reach = planner.params.explore.partner_reach * planner.cells.spacing
     inputs = (ex.pre >= 0).sum(axis=1)
     assert ex.silent_cells == 0
-    assert np.mean(inputs == m) >= 0.98  # a corner the animal rarely reaches may have fewer partners
-    assert inputs.min() >= m // 2
+    inner = wall_distance(planner.scenario.arena, pos) > reach
+    assert inner.sum() >= 100
+    assert np.mean(inputs[inner] == m) >= 0.98  # a corner the animal rarely reaches may have fewer partners
+    assert np.mean(inputs[~inner]) < np.mean(inputs[inner])
+    assert inputs.min() >= m // 4
+    post, k = np.nonzero(ex.pre >= 0)
+    assert np.linalg.norm(pos[post] - pos[ex.pre[post, k]], axis=1).max() <= reach * (1 + 1e-6)
 
 
 def test_exploration_lasts_as_long_as_the_scenario_check_assumed(explored):

@@ -1,10 +1,12 @@
-"""The default parameters on arenas generated here (pillared rooms, corridor mazes), scored
-against the geodesic reference: the planner must not depend on the built-in mazes."""
+"""The default parameters on arenas generated here (a pillared room, a corridor maze, a square
+spiral corridor), scored against the geodesic reference: the planner must not depend on the
+built-in mazes."""
 
 import numpy as np
 import pytest
 
-from wavewarp.arena_generators import corridor_maze, room_with_pillars, scenario_text
+from wavewarp.accuracy import plan_accuracy
+from wavewarp.arena_generators import corridor_maze, room_with_pillars, scenario_text, square_spiral
 from wavewarp.evaluation import score_path
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner
@@ -13,6 +15,7 @@ from wavewarp.scenario import parse_scenario
 CASES = {
     "pillars": lambda: room_with_pillars(seed=5),
     "corridors": lambda: corridor_maze(seed=3),
+    "spiral": lambda: square_spiral(),
 }
 
 
@@ -45,3 +48,25 @@ def test_every_start_reaches_the_target_by_a_short_path(run):
         score = score_path(scenario.arena, t.trial.trajectory, scenario.target_positions[0], field)
         assert score.length_ratio <= 1.15, (t.trial.start, score.length_ratio)
         assert score.outside <= 0.5 * planner.cells.spacing
+
+
+ACCURACY = {
+    # Issue 15's targets: paths <= 1.08 x the geodesic in corridors 8-12 spacings wide (the corridor
+    # maze and the spiral) and <= 1.05 x in open rooms; r >= 0.99. What the defaults give here:
+    # corridors 1.062 (met), spiral 1.109 and pillars 1.076 (not met); the bounds below are those
+    # measures with a small margin, so the tests hold what was reached (benchmarks/RESULTS.md).
+    "corridors": {"path": 1.08, "median": 14.0, "wall": 16.0},
+    "spiral": {"path": 1.13, "median": 17.0, "wall": 21.0},
+    "pillars": {"path": 1.10, "median": 17.0, "wall": 28.0},
+}
+
+
+def test_accuracy_as_summary_json_reports_it(run):
+    scenario, planner, result = run
+    bound = ACCURACY[scenario.name]
+    acc = plan_accuracy(result)
+    assert all(r is not None for r in acc["path_ratio"])  # every start reached
+    assert max(acc["path_ratio"]) <= bound["path"], acc["path_ratio"]
+    assert acc["first_spike_r"] >= 0.99
+    assert acc["svf_angle_median_deg"] <= bound["median"]
+    assert acc["svf_angle_wall_median_deg"] <= bound["wall"]

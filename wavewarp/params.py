@@ -200,9 +200,14 @@ class ExploreParameters:
     near-simultaneous spikes; 20 ms favours partners far along the path]"""
     pair_window: float = param(5.0, positive(1e3))
     """Pairs further apart than pair_window * pair_tau are not counted. [choice]"""
-    partner_reach: float = param(0.0, non_negative(100.0, "cell spacings"))
+    partner_reach: float = param(3.2, non_negative(100.0, "cell spacings"))
     """Partners farther apart than this many spacings are not chosen; 0: no limit, the m
-    strongest wherever they are. [choice: 0, the paper; see `wavewarp experiment accuracy`]"""
+    strongest wherever they are, as in the paper. [tuned: about the farthest of an interior
+    cell's 24 strongest partners, so only cells at walls lose partners (a wall cell's m strongest
+    reach ~25 % farther, along the wall, and the front led there). `wavewarp experiment
+    accuracy`, 5 arenas x 3 seeds: SVF median angle error 15-19 -> 11-16 deg, within 2 spacings
+    of walls 19-39 -> 13-27 deg, worst path 1.08-1.29 -> 1.05-1.13 x the geodesic; 2.9 and 3.6
+    did worse (benchmarks/RESULTS.md)]"""
     weight_exponent: float = param(0.0, non_negative(4.0))
     """Each explored synapse's weight in proportion to its pair potential to this power, each
     cell's inputs averaging synapse.weight; 0: equal weights. [paper: 0, equal weights]"""
