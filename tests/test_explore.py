@@ -32,12 +32,23 @@ def explored():
 
 
 def test_every_cell_took_part(explored):
+    """Every cell fired and has partners, all within explore.partner_reach: the m strongest
+    where the reach's disc lies in free space, fewer at walls (a corner keeps about a quarter)."""
+    from wavewarp.accuracy import wall_distance
+
     planner, ex = explored
     m = planner.params.synapse.inputs_per_cell
+    pos = planner.cells.positions.astype(np.float64)
+    reach = planner.params.explore.partner_reach * planner.cells.spacing
     inputs = (ex.pre >= 0).sum(axis=1)
     assert ex.silent_cells == 0
-    assert np.mean(inputs == m) >= 0.98  # a corner the animal rarely reaches may have fewer partners
-    assert inputs.min() >= m // 2
+    inner = wall_distance(planner.scenario.arena, pos) > reach
+    assert inner.sum() >= 100
+    assert np.mean(inputs[inner] == m) >= 0.98  # a corner the animal rarely reaches may have fewer partners
+    assert np.mean(inputs[~inner]) < np.mean(inputs[inner])
+    assert inputs.min() >= m // 4
+    post, k = np.nonzero(ex.pre >= 0)
+    assert np.linalg.norm(pos[post] - pos[ex.pre[post, k]], axis=1).max() <= reach * (1 + 1e-6)
 
 
 def test_exploration_lasts_as_long_as_the_scenario_check_assumed(explored):
@@ -76,3 +87,25 @@ def test_strongest_partners_ranks_symmetric_potentials():
     pre, val = strongest_partners(a, b, v, 4, 2)
     assert pre.tolist() == [[1, 2], [0, 2], [3, 1], [2, -1]]
     assert val.tolist() == [[3.0, 1.0], [3.0, 2.0], [5.0, 2.0], [5.0, 0.0]]
+
+
+def test_partner_reach_leaves_out_far_pairs():
+    from wavewarp.explore import within_reach
+
+    pos = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0], [0.0, 2.5]])
+    a, b, v = np.array([0, 0, 0, 1]), np.array([1, 2, 3, 2]), np.array([1.0, 9.0, 4.0, 2.0])
+    a, b, v = within_reach(a, b, v, pos, 2.5)
+    assert (a.tolist(), b.tolist(), v.tolist()) == ([0, 0, 1], [1, 3, 2], [1.0, 4.0, 2.0])
+
+
+def test_explored_weights_equal_or_by_potential():
+    from wavewarp.explore import explored_weights
+
+    pre = np.array([[1, 2, -1], [0, 2, 3]])
+    potential = np.array([[1.0, 3.0, 0.0], [2.0, 2.0, 8.0]])
+    assert explored_weights(pre, potential, 0.5, 0.0).tolist() == [[0.5, 0.5, 0.0], [0.5, 0.5, 0.5]]
+    w = explored_weights(pre, potential, 0.5, 1.0)
+    np.testing.assert_allclose(w, [[0.25, 0.75, 0.0], [0.25, 0.25, 1.0]])
+    np.testing.assert_allclose(w.sum(axis=1), [1.0, 1.5])  # each cell's total input as with equal weights
+    np.testing.assert_allclose(explored_weights(pre, potential, 0.5, 0.5)[0], [0.5 * 2 / (1 + 3**0.5),
+                                                                             0.5 * 2 * 3**0.5 / (1 + 3**0.5), 0.0])

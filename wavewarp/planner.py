@@ -17,7 +17,7 @@ from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
 from .cost import CostMap, costed_weights
 from .cost_calibration import speed_table
-from .explore import Exploration, exploration_duration, explore, knn_connectivity
+from .explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
 from .front import FrontDiagnostics, wave_front
 from .navigate import Trial, navigate
 from . import interrupt
@@ -147,7 +147,8 @@ class Planner:
         else:
             ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick(),
                          homes=self.scenario.target_positions)
-        self.install(ex, np.where(ex.pre >= 0, self.params.synapse.weight, 0.0))
+        self.install(ex, explored_weights(ex.pre, ex.potential, self.params.synapse.weight,
+                                          self.params.explore.weight_exponent))
         self.sheet.drain()
         self.progress.end(f"({ex.spike_count} spikes, {ex.pair_count} pairs)")
         self.phase_seconds["explore"] = time.perf_counter() - t
