@@ -279,7 +279,6 @@ def cmd_explore(args) -> int:
 
 
 def cmd_experiment(args) -> int:
-    from .errors import PlanningError
     from .experiments import module
     from .experiments.common import Study
 
@@ -293,26 +292,31 @@ def cmd_experiment(args) -> int:
         return status
     if (status := _experiment_folder(args)) is not None:
         return status
-    try:
+
+    def run() -> dict:
         m.check_arguments(args)
-        study = Study(scenario, device=device, seed=args.seed, quiet=args.quiet)
-        result = m.run(study, args)
-    except ValueError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except PlanningError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_CANNOT_GO_ON
-    return _experiment_written(args, m, result)
+        return m.run(Study(scenario, device=device, seed=args.seed, quiet=args.quiet), args)
+    return _experiment_written(args, m, run)
 
 
 def _experiment_folder(args) -> int | None:
     return None if _made(args.out) else EXIT_BAD_INPUT
 
 
-def _experiment_written(args, m, result: dict) -> int:
+def _experiment_written(args, m, run) -> int:
+    """Run the experiment (`run()` gives its result), then write its JSON and figure; bad input
+    and a run that cannot go on end in one line and their exit status."""
+    from .errors import PlanningError
     from .experiments.common import write_json
 
+    try:
+        result = run()
+    except ValueError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
     path = write_json(args.out, f"{args.experiment}.json", result)
     m.figure(result, args.out / f"{args.experiment}.png")
     if not args.quiet:
@@ -325,7 +329,6 @@ def _experiment_on_several(args, m) -> int:
     """An experiment over several scenarios: every one is loaded and checked first, then each is
     explored in turn as the experiment reaches it."""
     from .device import resolve_device
-    from .errors import PlanningError
     from .experiments.common import Study
 
     if args.seed is not None and not 0 <= args.seed < 2**63:
@@ -342,15 +345,7 @@ def _experiment_on_several(args, m) -> int:
     if (status := _experiment_folder(args)) is not None:
         return status
     studies = (Study(sc, device=device, seed=args.seed, quiet=args.quiet) for sc in scenarios)
-    try:
-        result = m.run(studies, args)
-    except ValueError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except PlanningError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_CANNOT_GO_ON
-    return _experiment_written(args, m, result)
+    return _experiment_written(args, m, lambda: m.run(studies, args))
 
 
 def cmd_compare(args) -> int:
