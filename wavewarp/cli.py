@@ -160,18 +160,23 @@ def _scenario_and_device(args):
     except ScenarioError as e:
         print(f"wavewarp: {e}", file=sys.stderr)
         return None, None, EXIT_BAD_INPUT
+    device, status = _seed_and_device(args)
+    return (scenario, device, None) if status is None else (None, None, status)
+
+
+def _seed_and_device(args):
+    """A command's device after checking --seed, or an exit status after a one-line message."""
     if args.seed is not None and not 0 <= args.seed < 2**63:
         print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
-        return None, None, EXIT_BAD_INPUT
+        return None, EXIT_BAD_INPUT
 
     from .device import resolve_device
 
     try:
-        device = resolve_device(args.device)
+        return resolve_device(args.device), None
     except ValueError as e:
         print(f"wavewarp: --device: {e}", file=sys.stderr)
-        return None, None, EXIT_BAD_INPUT
-    return scenario, device, None
+        return None, EXIT_BAD_INPUT
 
 
 def _made(folder: Path) -> bool:
@@ -514,7 +519,6 @@ def cmd_scen(args) -> int:
     """`wavewarp run --scen FILE.scen [--bucket K]`: a plan per line of a Moving AI scenario file."""
     import numpy as np
 
-    from .device import resolve_device
     from .errors import PlanningError
     from .scen import run_scen
     from .scenario import ScenarioError
@@ -522,14 +526,9 @@ def cmd_scen(args) -> int:
     if args.scenario is not None or args.network is not None:
         print("wavewarp: --scen takes no SCENARIO and no --network", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if args.seed is not None and not 0 <= args.seed < 2**63:
-        print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    try:
-        device = resolve_device(args.device)
-    except ValueError as e:
-        print(f"wavewarp: --device: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    device, status = _seed_and_device(args)
+    if status is not None:
+        return status
     out = args.out if args.out is not None else Path("runs") / args.scen.stem
     echo = (lambda *a: None) if args.quiet else print
     try:
