@@ -21,7 +21,7 @@ from wavewarp.scenario import parse_scenario
 L_ROOM = """name = "l-room"
 seed = 11
 [arena]
-free = [[[0.0, 0.0], [1.0, 0.0], [1.0, 0.3], [0.3, 0.3], [0.3, 0.8], [0.0, 0.8]]]
+free = [[[0.0, 0.0], [1.0, 0.0], [1.0, 0.3], [0.0, 0.3]], [[0.0, 0.0], [0.3, 0.0], [0.3, 0.8], [0.0, 0.8]]]
 obstacles = [[[0.55, 0.1], [0.65, 0.1], [0.65, 0.2], [0.55, 0.2]]]
 [[targets]]
 position = [0.15, 0.7]
@@ -60,16 +60,22 @@ def map_run(tmp_path_factory):
 
 
 def sampled_walls(arena) -> np.ndarray:
-    """Points every 1/2000 of the arena along every wall."""
+    """Points every 1/2000 of the arena along every polygon edge (or map outline), kept where
+    free space lies on one side only: edges inside the union of free polygons are no walls."""
     step = arena.size / 2000
     segments = arena.outline() if isinstance(arena, MapArena) else [np.vstack([p, p[:1]]) for p in
                                                                     (*arena.free, *arena.obstacles)]
-    points = []
+    points, normals = [], []
     for line in segments:
         for a, b in zip(line[:-1], line[1:]):
             n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
             points.append(a + np.linspace(0, 1, n)[:, None] * (b - a))
-    return np.concatenate(points)
+            normals.append(np.repeat([[a[1] - b[1], b[0] - a[0]]], n, axis=0) / np.linalg.norm(b - a))
+    points, normals = np.concatenate(points), np.concatenate(normals)
+    if isinstance(arena, MapArena):
+        return points
+    eps = 1e-6 * arena.size
+    return points[arena.contains(points + eps * normals) != arena.contains(points - eps * normals)]
 
 
 def own_accuracy(summary: dict, svf: dict) -> dict:
@@ -128,6 +134,10 @@ def test_wall_distance_is_exact_on_polygons_and_maps():
     room = Arena.from_lists([[[0, 0], [2, 0], [2, 1], [0, 1]]], [[[0.8, 0.4], [1.2, 0.4], [1.2, 0.6], [0.8, 0.6]]])
     pts = np.array([[0.1, 0.5], [1.0, 0.3], [0.5, 0.5], [1.5, 0.9], [0.7, 0.3]])
     np.testing.assert_allclose(wall_distance(room, pts), [0.1, 0.1, 0.3, 0.1, np.hypot(0.1, 0.1)], atol=1e-12)
+    # a T of two overlapping rectangles: the edges inside the union are no walls
+    tee = Arena.from_lists([[[0, 0.8], [1, 0.8], [1, 1], [0, 1]], [[0.4, 0], [0.6, 0], [0.6, 0.8], [0.4, 0.8]]])
+    pts = np.array([[0.5, 0.8], [0.5, 0.75], [0.45, 0.85], [0.2, 0.85]])
+    np.testing.assert_allclose(wall_distance(tee, pts), [0.1, 0.1, np.hypot(0.05, 0.05), 0.05], atol=1e-12)
     ring = ring_arena()  # map cell (col, row from the bottom) is free where RING[7 - row][col] == "."
     pts = np.array([[1.5, 1.5], [2.5, 2.0], [5.0, 2.2], [2.9, 3.5]])
     np.testing.assert_allclose(wall_distance(ring, pts), [0.5, 1.0, 0.8, 0.1], atol=1e-12)

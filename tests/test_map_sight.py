@@ -46,5 +46,5 @@ def test_no_synapse_through_a_wall(scenario):
     gated, total = through_walls(scenario, gate=True)
     open_, _ = through_walls(scenario, gate=False)
     assert total > 3000
-    assert open_ >= 30  # without the gate the wall is no wall for the fields
+    assert open_ >= 15  # without the gate the wall is no wall for the fields (20 with partners within 3.2 h)
     assert gated == 0

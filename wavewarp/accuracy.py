@@ -54,13 +54,15 @@ def reference(arena, targets: np.ndarray, spacing: float, head_start: np.ndarray
 
 
 def wall_segments(arena) -> tuple[np.ndarray, np.ndarray]:
-    """([S, 2], [S, 2]) ends of every wall segment: the polygons' edges, or a map's outline
-    (the edges between free and blocked cells, the map's border included)."""
+    """([S, 2], [S, 2]) ends of every wall segment: the polygons' edges where free space lies on
+    one side only (`polygon_reference.boundary_segments`), or a map's outline (the edges between
+    free and blocked cells, the map's border included)."""
     if hasattr(arena, "mask"):
         segs = arena.outline()
         return np.array([s[0] for s in segs], float).reshape(-1, 2), np.array([s[1] for s in segs], float).reshape(-1, 2)
-    polys = (*arena.free, *arena.obstacles)
-    return np.concatenate(polys), np.concatenate([np.roll(p, -1, axis=0) for p in polys])
+    from .polygon_reference import boundary_segments
+
+    return boundary_segments(arena)
 
 
 def wall_distance(arena, points: np.ndarray, chunk: int = 1 << 22) -> np.ndarray:

@@ -39,6 +39,42 @@ def _crossings(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[i[inside]] + s[inside, None] * d[i[inside]]
 
 
+def boundary_segments(arena: Arena) -> tuple[np.ndarray, np.ndarray]:
+    """([S, 2], [S, 2]) the walls: the pieces of the polygons' edges with free space on one side
+    only. Each edge is cut where other edges cross it; an edge of a free polygon that runs inside
+    another free polygon, or along a wall shared with an obstacle, is no wall."""
+    a, b = _edges(arena)
+    d = b - a
+    cuts = []
+    for i in range(len(a)):
+        den = d[i, 0] * d[:, 1] - d[i, 1] * d[:, 0]
+        w = a - a[i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / den
+            t = (w[:, 0] * d[i, 1] - w[:, 1] * d[i, 0]) / den
+        crossing = (np.abs(den) > 1e-15) & (t >= 0) & (t <= 1) & (s > 0) & (s < 1)
+        # collinear overlaps: where the other edge's ends fall on this one
+        length2 = max(float(d[i] @ d[i]), 1e-300)
+        along = []
+        for end in (a, b):
+            u = ((end - a[i]) @ d[i]) / length2
+            off = np.abs((end - a[i]) @ np.array([-d[i, 1], d[i, 0]])) / np.sqrt(length2)
+            along.append(u[(off < 1e-12) & (u > 0) & (u < 1)])
+        cuts.append(np.unique(np.concatenate([[0.0, 1.0], s[crossing], *along])))
+    lo = np.concatenate([c[:-1] for c in cuts])
+    hi = np.concatenate([c[1:] for c in cuts])
+    edge = np.concatenate([np.full(len(c) - 1, i) for i, c in enumerate(cuts)])
+    keep = hi - lo > 1e-12
+    lo, hi, edge = lo[keep], hi[keep], edge[keep]
+    start, end = a[edge] + lo[:, None] * d[edge], a[edge] + hi[:, None] * d[edge]
+    mid = 0.5 * (start + end)
+    normal = np.stack([-d[edge, 1], d[edge, 0]], axis=1)
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    eps = 1e-7 * arena.size
+    wall = arena.contains(mid + eps * normal) != arena.contains(mid - eps * normal)
+    return start[wall], end[wall]
+
+
 class PolygonGeodesic:
     """Exact shortest paths in the free space of a polygon arena."""
 
