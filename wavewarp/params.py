@@ -206,7 +206,7 @@ class ExploreParameters:
     cell's 24 strongest partners, so only cells at walls lose partners (a wall cell's m strongest
     reach ~25 % farther, along the wall, and the front led there). `wavewarp experiment
     accuracy`, 5 arenas x 3 seeds: SVF median angle error 15-19 -> 11-16 deg, within 2 spacings
-    of walls 19-39 -> 13-27 deg, worst path 1.08-1.29 -> 1.05-1.13 x the geodesic; 2.9 and 3.6
+    of walls 22-39 -> 15-27 deg, worst path 1.08-1.29 -> 1.05-1.13 x the geodesic; 2.9 and 3.6
     did worse (benchmarks/RESULTS.md)]"""
     weight_exponent: float = param(0.0, non_negative(4.0))
     """Each explored synapse's weight in proportion to its pair potential to this power, each
