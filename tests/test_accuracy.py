@@ -157,9 +157,9 @@ def test_the_accuracy_experiment_writes_its_table_and_figure(tmp_path):
                                         'cell_count = 300\n')
     tiny = Path(__file__).parent / "data" / "tiny.toml"
     out = tmp_path / "exp"
-    r = subprocess.run([sys.executable, "-m", "wavewarp", "experiment", "accuracy", str(tiny), str(tmp_path / "ring.toml"),
-                        "--set", "explore.partner_reach=4.0", "--out", str(out)], capture_output=True, text=True,
-                       timeout=600)
+    r = subprocess.run([sys.executable, "-m", "wavewarp", "experiment", "accuracy", str(tiny),
+                        str(tmp_path / "ring.toml"), "--set", "explore.partner_reach=4.0", "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     result = json.loads((out / "accuracy.json").read_text())
     assert [a["name"] for a in result["arenas"]] == ["tiny", "ring"]

@@ -59,7 +59,8 @@ def wall_segments(arena) -> tuple[np.ndarray, np.ndarray]:
     free and blocked cells, the map's border included)."""
     if hasattr(arena, "mask"):
         segs = arena.outline()
-        return np.array([s[0] for s in segs], float).reshape(-1, 2), np.array([s[1] for s in segs], float).reshape(-1, 2)
+        ends = np.array(segs, float).reshape(-1, 2, 2)
+        return ends[:, 0], ends[:, 1]
     from .polygon_reference import boundary_segments
 
     return boundary_segments(arena)

@@ -106,7 +106,8 @@ def surely_blocked(mask: np.ndarray, a: np.ndarray, b: np.ndarray, chunk: int = 
         cell = np.floor(p)
         frac = p - cell
         clear = np.all((frac > 1e-6) & (frac < 1 - 1e-6), axis=-1)
-        out[rows] = np.any(clear & ~_free_at(mask, cell[..., 0].astype(np.int64), cell[..., 1].astype(np.int64)), axis=1)
+        blocked = ~_free_at(mask, cell[..., 0].astype(np.int64), cell[..., 1].astype(np.int64))
+        out[rows] = np.any(clear & blocked, axis=1)
         start += len(rows)
     return out
 

@@ -77,14 +77,14 @@ def with_overrides(scenario, overrides: dict):
 
 def arena_row(study: Study) -> dict:
     """One plan on the study's network, measured."""
-    from ..accuracy import measure_plan, svf_angles
+    from ..accuracy import WALL_BAND, measure_plan, svf_angles
 
     result = study.planner.plan()
     acc = measure_plan(result)
     h = study.cells.spacing
     positions = study.cells.positions.astype(np.float64)
     weights = svf_angles(acc.reference, positions, result.wave.svf_weights, h)
-    at_wall = acc.wall_distance <= 2.0 * h
+    at_wall = acc.wall_distance <= WALL_BAND * h
     ok = np.isfinite(weights)
     wall_h = acc.wall_distance / h
     profile = []
@@ -129,7 +129,8 @@ def summary(result: dict) -> str:
             return "-" if v is None else format(v, spec)
         lines.append(f"{a['name']}: r {f(acc['first_spike_r'], '.4f')}, SVF {f(acc['svf_angle_median_deg'], '.1f')} / "
                      f"{f(acc['svf_angle_p90_deg'], '.1f')} / {f(acc['svf_angle_wall_median_deg'], '.1f')}, weights "
-                     f"{f(a['svf_weights_angle_median_deg'], '.1f')} / {f(a['svf_weights_angle_wall_median_deg'], '.1f')}, "
+                     f"{f(a['svf_weights_angle_median_deg'], '.1f')} / "
+                     f"{f(a['svf_weights_angle_wall_median_deg'], '.1f')}, "
                      f"reached {a['reached']}/{a['trials']}, worst path {f(a['path_ratio_worst'], '.3f')}")
     return "\n".join(lines)
 
