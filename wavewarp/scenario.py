@@ -12,12 +12,18 @@ Keys (see README for a full example):
      or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R
   [[targets]] position = [x, y], reward = R (optional)
   [[starts]]  position = [x, y]
+  or, for several environments stored in one network (paper Fig. 7-8), instead of the three:
+  [[environments]] name = "A", [environments.arena] ..., [[environments.targets]] ...,
+                   [[environments.starts]] ...  (the same keys, per environment)
   [neuron] [synapse] [stdp] [inhibition] [oscillation] [cells] [explore] [wave] [navigate]:
       overrides of the fields of the same-named groups in wavewarp.params
 
 What an accepted scenario guarantees is listed in `wavewarp.validation`. Starts whose connected
 region of free space holds no target are not an error: `Scenario.warnings()` names them, and the
 run reports them as unreachable.
+
+A plain [arena] file is one environment, named "arena"; `Scenario.arena`, `targets` and `starts`
+are always those of the active environment (the first, unless `in_environment` chose another).
 """
 
 from __future__ import annotations
@@ -42,10 +48,17 @@ from .recorder import RecordOptions
 from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency,
                          check_vertex_total, finite_number, point, polygon, type_name)
 
-__all__ = ["Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario",
+__all__ = ["Environment", "Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario",
            "scenario_from_data"]
 
-TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", *GROUPS, "record")
+TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", "environments", *GROUPS, "record")
+ENVIRONMENT_KEYS = ("name", "arena", "targets", "starts")
+SINGLE_ENVIRONMENT = "arena"
+"""The name of the one environment of a plain [arena] scenario."""
+ENVIRONMENT_LIMIT = 32
+"""Environments of one scenario: each is explored in turn, and each adds its synapses."""
+ENVIRONMENT_NAME_CHARACTERS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-")
+"""An environment's name keys arrays of svf.npz and entities of the recording: plain characters."""
 FILE_LIMIT = 1_000_000
 """Bytes (characters) of a scenario file."""
 CELL_LIMIT = RANGES[("cells", "cell_count")].hi
@@ -56,6 +69,20 @@ START_LIMIT = 1000
 class Target:
     position: np.ndarray
     reward: float | None = None
+
+
+@dataclass(frozen=True)
+class Environment:
+    """One arena with its own targets and starts; every cell has a place field in each."""
+
+    name: str
+    arena: Arena
+    targets: tuple[Target, ...]
+    starts: tuple[np.ndarray, ...]
+
+    @property
+    def target_positions(self) -> np.ndarray:
+        return np.array([t.position for t in self.targets])
 
 
 @dataclass(frozen=True)
@@ -74,6 +101,33 @@ class Scenario:
     """The TOML the scenario was read from."""
     cell_note: str = ""
     """How the place cells of a map were counted (empty for polygons); the run prints it."""
+    environments: tuple[Environment, ...] = ()
+    """Every environment the network stores, in the scenario's order (one for a plain [arena])."""
+    active: int = 0
+    """Index of the environment that `arena`, `targets` and `starts` are taken from."""
+
+    @property
+    def environment_names(self) -> list[str]:
+        return [e.name for e in self.environments]
+
+    def environment_index(self, which: int | str | None) -> int:
+        """The index of an environment given by name or index (None: the active one)."""
+        if which is None:
+            return self.active
+        if isinstance(which, str):
+            names = self.environment_names
+            if which not in names:
+                raise ValueError(f"no environment named {which!r}; the scenario has {', '.join(names)}")
+            return names.index(which)
+        if not 0 <= int(which) < len(self.environments):
+            raise ValueError(f"environment {which} out of range: the scenario has {len(self.environments)}")
+        return int(which)
+
+    def in_environment(self, which: int | str) -> "Scenario":
+        """The same scenario with environment `which` active: its arena, targets and starts."""
+        k = self.environment_index(which)
+        e = self.environments[k]
+        return dataclasses.replace(self, arena=e.arena, targets=e.targets, starts=e.starts, active=k)
 
     @property
     def target_positions(self) -> np.ndarray:
@@ -99,6 +153,12 @@ class Scenario:
 
     def warnings(self) -> list[str]:
         """One-line notes about a valid scenario that will not run as its author may expect."""
+        if len(self.environments) > 1:
+            return [f"environments[{e}].{w}" for e in range(len(self.environments))
+                    for w in self.in_environment(e)._own_warnings()]
+        return self._own_warnings()
+
+    def _own_warnings(self) -> list[str]:
         return [f"starts[{k}] is not connected to any target (it will be reported as unreachable)"
                 for k in self.unreachable_starts()]
 
@@ -160,7 +220,7 @@ def parse_scenario(text: str, source: str = "<string>", base: Path | None = None
     network keeps its map)."""
     try:
         scenario = _parse(text, source, base, arena)
-        scenario.regions  # computed now, so that warnings() cannot fail later
+        scenario.warnings()  # the regions of every environment, computed now so that it cannot fail later
         return scenario
     except ScenarioError:
         raise
@@ -204,24 +264,7 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     if not 0 <= seed < 2**63:
         raise ScenarioError(source, "seed", "must be a non-negative integer below 2^63")
 
-    arena = parse_arena(require(data, "arena", dict, source), source, base_of(source) if base is None else base,
-                        arena)
-    if arena.area <= 0 and isinstance(arena, MapArena):
-        raise ScenarioError(source, "arena.map", "the map has no free cell")
-    if arena.area <= 0:
-        raise ScenarioError(source, "arena", "free space is empty (obstacles cover every free polygon, "
-                                             "or it is too thin to resolve)")
-    targets = [parse_target(t, i, source) for i, t in enumerate(require_list(data, "targets", "", source, limit=TARGET_LIMIT))]
-    starts = [parse_start(s, i, source) for i, s in enumerate(require_list(data, "starts", "", source, limit=START_LIMIT))]
-    for label, pts in (("targets", [t.position for t in targets]), ("starts", starts)):
-        inside = arena.contains(np.array(pts))
-        for i, ok in enumerate(inside):
-            if not ok:
-                where = ""
-                if isinstance(arena, MapArena):
-                    row, col = (int(v[0]) for v in arena.cell_of(pts[i]))
-                    where = f" (map row {row}, column {col}: {'blocked' if arena.on_map(row, col) else 'off the map'})"
-                raise ScenarioError(source, f"{label}[{i}].position", f"{pts[i].tolist()} is not in free space{where}")
+    environments = parse_environments(data, source, base_of(source) if base is None else base, arena)
 
     params = ModelParameters()
     overrides = {}
@@ -230,67 +273,150 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
             overrides[group] = group_overrides(data[group], group, getattr(params, group), source)
     params = params.replace(**overrides)
     check_consistency(params, source)
-    cell_note = ""
-    if isinstance(arena, MapArena):
-        density = map_density(arena, params.cells.per_map_cell, params.cells.cell_count,
-                              "cell_count" in overrides.get("cells", {}))
-        if "cell_count" in overrides.get("cells", {}) and params.cells.per_map_cell > 0:
-            raise ScenarioError(source, "cells.per_map_cell", "give cells.cell_count or cells.per_map_cell, not both")
-        if not 2 <= density.cell_count <= CELL_LIMIT:
-            raise ScenarioError(source, "arena.map", f"{density.note}; at most {CELL_LIMIT} place cells fit the "
-                                "budget: use a coarser map or set cells.per_map_cell lower")
-        params = params.replace(cells={"cell_count": density.cell_count})
-        cell_note = density.note
-    check_cells_fit(arena, params.cells.cell_count, source)
+    wheres = environment_keys(data, len(environments))
+    params, cell_note = count_cells(environments, wheres, params, overrides, source)
+    for e, where in zip(environments, wheres):
+        check_cells_fit(e.arena, params.cells.cell_count, source, where=where)
     record = RecordOptions()
     if "record" in data:
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
-    scenario = Scenario(name, description, seed, arena, tuple(targets), tuple(starts), params, source, record, text,
-                        cell_note)
+    first = environments[0]
+    scenario = Scenario(name, description, seed, first.arena, first.targets, first.starts, params, source, record,
+                        text, cell_note, tuple(environments))
     try:
-        check_budget(params, arena, len(starts), bool(np.ptp(scenario.rewards) > 0), source)
+        check_budget(params, [e.arena for e in environments], sum(len(e.starts) for e in environments),
+                     any(np.ptp(scenario.in_environment(k).rewards) > 0 for k in range(len(environments))), source,
+                     waves=len(environments))
     except ScenarioError as e:
         if not cell_note or e.key != "cells.cell_count":
             raise
-        raise ScenarioError(source, "arena.map", f"{cell_note}; {e.problem}") from None
+        raise ScenarioError(source, at(wheres[0], "arena.map") if len(wheres) == 1 else "cells.cell_count",
+                            f"{cell_note}; {e.problem}") from None
     return scenario
 
 
-def parse_arena(table: dict, source: str, base: Path | None = None, given: MapArena | None = None):
+def at(where: str, key: str) -> str:
+    """A key inside the table at `where` ("" is the top level)."""
+    return f"{where}.{key}" if where else key
+
+
+def environment_keys(data: dict, count: int) -> list[str]:
+    """Where each environment's keys live: "" for a plain [arena], else "environments[k]"."""
+    return [f"environments[{k}]" for k in range(count)] if "environments" in data else [""]
+
+
+def parse_environments(data: dict, source: str, base: Path, given: MapArena | None) -> list[Environment]:
+    """The environments of a scenario: its [[environments]], or the one of [arena], [[targets]]
+    and [[starts]]."""
+    if "environments" not in data:
+        return [parse_environment(data, "", SINGLE_ENVIRONMENT, source, base, given)]
+    for key in ("arena", "targets", "starts"):
+        if key in data:
+            raise ScenarioError(source, key, "give [arena], [[targets]] and [[starts]], or [[environments]], not both")
+    entries = require_list(data, "environments", "", source, limit=ENVIRONMENT_LIMIT)
+    environments = []
+    for k, entry in enumerate(entries):
+        where = f"environments[{k}]"
+        if not isinstance(entry, dict):
+            raise ScenarioError(source, where, "must be a table with a name, an arena, targets and starts")
+        check_keys(entry, ENVIRONMENT_KEYS, where, source)
+        name = require(entry, "name", str, source, where)
+        if not 1 <= len(name) <= 40 or not set(name) <= ENVIRONMENT_NAME_CHARACTERS:
+            raise ScenarioError(source, f"{where}.name", "must be 1 to 40 letters, digits, '_' or '-' (it names "
+                                                         "arrays of svf.npz and views of the recording)")
+        if name in [e.name for e in environments]:
+            raise ScenarioError(source, f"{where}.name", f"'{name}' names an earlier environment too")
+        environments.append(parse_environment(entry, where, name, source, base, given if len(entries) == 1 else None))
+    return environments
+
+
+def parse_environment(table: dict, where: str, name: str, source: str, base: Path,
+                      given: MapArena | None) -> Environment:
+    """One environment: the arena, targets and starts in `table` (the scenario's top level, or an
+    [[environments]] entry at `where`), each point checked to lie in free space."""
+    arena = parse_arena(require(table, "arena", dict, source, where), source, base, given, where)
+    if arena.area <= 0 and isinstance(arena, MapArena):
+        raise ScenarioError(source, at(where, "arena.map"), "the map has no free cell")
+    if arena.area <= 0:
+        raise ScenarioError(source, at(where, "arena"), "free space is empty (obstacles cover every free polygon, "
+                                                        "or it is too thin to resolve)")
+    targets = [parse_target(t, i, source, where)
+               for i, t in enumerate(require_list(table, "targets", where, source, limit=TARGET_LIMIT))]
+    starts = [parse_start(s, i, source, where)
+              for i, s in enumerate(require_list(table, "starts", where, source, limit=START_LIMIT))]
+    for label, pts in (("targets", [t.position for t in targets]), ("starts", starts)):
+        inside = arena.contains(np.array(pts))
+        for i, ok in enumerate(inside):
+            if not ok:
+                place = ""
+                if isinstance(arena, MapArena):
+                    row, col = (int(v[0]) for v in arena.cell_of(pts[i]))
+                    place = f" (map row {row}, column {col}: {'blocked' if arena.on_map(row, col) else 'off the map'})"
+                raise ScenarioError(source, at(where, f"{label}[{i}].position"),
+                                    f"{pts[i].tolist()} is not in free space{place}")
+    return Environment(name, arena, tuple(targets), tuple(starts))
+
+
+def count_cells(environments: list[Environment], wheres: list[str], params: ModelParameters, overrides: dict,
+                source: str) -> tuple[ModelParameters, str]:
+    """The shared cell count, and how it was chosen: a map's density rule (the largest count over
+    the environments on maps) or cells.cell_count."""
+    given = "cell_count" in overrides.get("cells", {})
+    if given and params.cells.per_map_cell > 0 and any(isinstance(e.arena, MapArena) for e in environments):
+        raise ScenarioError(source, "cells.per_map_cell", "give cells.cell_count or cells.per_map_cell, not both")
+    counts, notes = [], []
+    for e, where in zip(environments, wheres):
+        if not isinstance(e.arena, MapArena):
+            continue
+        density = map_density(e.arena, params.cells.per_map_cell, params.cells.cell_count, given)
+        if not 2 <= density.cell_count <= CELL_LIMIT:
+            raise ScenarioError(source, at(where, "arena.map"),
+                                f"{density.note}; at most {CELL_LIMIT} place cells fit the budget: use a coarser "
+                                "map or set cells.per_map_cell lower")
+        counts.append(density.cell_count)
+        notes.append(density.note if len(environments) == 1 else f"{e.name}: {density.note}")
+    if not counts:
+        return params, ""
+    return params.replace(cells={"cell_count": max(counts)}), "; ".join(notes)
+
+
+def parse_arena(table: dict, source: str, base: Path | None = None, given: MapArena | None = None,
+                where: str = ""):
     """The arena of an [arena] table: polygons, or a map file (or `given`, the map it names)."""
+    key = at(where, "arena")
     if "map" in table:
-        return parse_map(table, source, base or Path("."), given)
-    check_keys(table, ("free", "obstacles"), "arena", source)
-    free = require_list(table, "free", "arena", source)
-    obstacles = require_list(table, "obstacles", "arena", source, optional=True)
+        return parse_map(table, source, base or Path("."), given, key)
+    check_keys(table, ("free", "obstacles"), key, source)
+    free = require_list(table, "free", key, source)
+    obstacles = require_list(table, "obstacles", key, source, optional=True)
     raw = [p for p in free + obstacles if isinstance(p, list)]
-    check_vertex_total(raw, source, closing=len(raw))  # before any work on a huge list
-    free = [polygon(p, f"arena.free[{i}]", source) for i, p in enumerate(free)]
-    obstacles = [polygon(p, f"arena.obstacles[{i}]", source) for i, p in enumerate(obstacles)]
-    check_vertex_total(free + obstacles, source)
+    check_vertex_total(raw, source, closing=len(raw), key=key)  # before any work on a huge list
+    free = [polygon(p, f"{key}.free[{i}]", source) for i, p in enumerate(free)]
+    obstacles = [polygon(p, f"{key}.obstacles[{i}]", source) for i, p in enumerate(obstacles)]
+    check_vertex_total(free + obstacles, source, key=key)
     return Arena.from_lists(free, obstacles)
 
 
-def parse_map(table: dict, source: str, base: Path, given: MapArena | None) -> MapArena:
-    check_keys(table, ("map", "resolution"), "arena", source)
-    name = require(table, "map", str, source, "arena")
+def parse_map(table: dict, source: str, base: Path, given: MapArena | None, key: str = "arena") -> MapArena:
+    check_keys(table, ("map", "resolution"), key, source)
+    name = require(table, "map", str, source, key)
     resolution = None
     if "resolution" in table:
-        resolution = finite_number(table["resolution"], "arena.resolution", source, limit=1e6)
+        resolution = finite_number(table["resolution"], f"{key}.resolution", source, limit=1e6)
         if resolution <= 0:
-            raise ScenarioError(source, "arena.resolution", "must be positive (world units per map cell)")
+            raise ScenarioError(source, f"{key}.resolution", "must be positive (world units per map cell)")
     if given is not None:
         return given
     if not name.strip():
-        raise ScenarioError(source, "arena.map", "must name a map file")
+        raise ScenarioError(source, f"{key}.map", "must name a map file")
     path = Path(name) if Path(name).is_absolute() else base / name
     if not path.is_file():
-        raise ScenarioError(source, "arena.map", f"no such map file: {path}")
+        raise ScenarioError(source, f"{key}.map", f"no such map file: {path}")
     return MapArena(read_map(path, resolution), name)
 
 
-def parse_target(t, i: int, source: str) -> Target:
-    key = f"targets[{i}]"
+def parse_target(t, i: int, source: str, where: str = "") -> Target:
+    key = at(where, f"targets[{i}]")
     if not isinstance(t, dict):
         raise ScenarioError(source, key, "must be a table with a position")
     check_keys(t, ("position", "reward"), key, source)
@@ -303,8 +429,8 @@ def parse_target(t, i: int, source: str) -> Target:
     return Target(pos, reward)
 
 
-def parse_start(s, i: int, source: str) -> np.ndarray:
-    key = f"starts[{i}]"
+def parse_start(s, i: int, source: str, where: str = "") -> np.ndarray:
+    key = at(where, f"starts[{i}]")
     if not isinstance(s, dict):
         raise ScenarioError(source, key, "must be a table with a position")
     check_keys(s, ("position",), key, source)

@@ -179,40 +179,44 @@ def self_intersection(pts: np.ndarray) -> tuple[int, int] | None:
 
 
 # ---- the arena as a whole ------------------------------------------------------------------------
-def check_vertex_total(polygons: list, source: str, closing: int = 0) -> None:
+def check_vertex_total(polygons: list, source: str, closing: int = 0, key: str = "arena") -> None:
     """All polygons together have at most ARENA_VERTEX_LIMIT vertices (plus `closing`: raw lists
     may repeat their first vertex at the end)."""
     total = sum(len(p) for p in polygons)
     if total > ARENA_VERTEX_LIMIT + closing:
-        raise ScenarioError(source, "arena", f"has {total} vertices in all; at most {ARENA_VERTEX_LIMIT} are allowed")
+        raise ScenarioError(source, key, f"has {total} vertices in all; at most {ARENA_VERTEX_LIMIT} are allowed")
 
 
-def check_cells_fit(arena, cell_count: int, source: str) -> float:
+def check_cells_fit(arena, cell_count: int, source: str, where: str = "") -> float:
     """Check that place cells can be laid out: a grid of bounded size, at least two grid points in
-    free space, positions resolved in float32. Returns the spacing h."""
+    free space, positions resolved in float32. Returns the spacing h. `where` names the
+    environment (an [[environments]] entry), "" for a plain [arena]."""
+    arena_key = f"{where}.arena" if where else "arena"
+    count_key = "cells.cell_count"
+    within = f"in {where}: " if where else ""
     if not arena.area > 0:
-        raise ScenarioError(source, "arena", "free space is empty (obstacles cover every free polygon, "
-                                             "or it is too thin to resolve)")
+        raise ScenarioError(source, arena_key, "free space is empty (obstacles cover every free polygon, "
+                                               "or it is too thin to resolve)")
     h = cell_spacing(arena.area, cell_count)
     nx, ny = grid_shape(arena.bounds, h)
     grid = nx * ny
     if grid > GRID_POINT_LIMIT:
         x0, y0, x1, y1 = arena.bounds
         fill = arena.area / max((x1 - x0) * (y1 - y0), 1e-300)
-        raise ScenarioError(source, "cells.cell_count", f"free space fills {fill:.2%} of the arena's bounding box, so "
+        raise ScenarioError(source, count_key, f"{within}free space fills {fill:.2%} of the arena's bounding box, so "
                             f"{cell_count} cells need a grid of {grid:.3g} points (at most {GRID_POINT_LIMIT:.0e}); "
                             "use fewer cells or a tighter arena")
     vertices = sum(len(p) for p in arena.free) + sum(len(p) for p in arena.obstacles)
     if grid * vertices > GRID_WORK_LIMIT:
-        raise ScenarioError(source, "cells.cell_count", f"{cell_count} cells on a {grid:.3g}-point grid against "
+        raise ScenarioError(source, count_key, f"{within}{cell_count} cells on a {grid:.3g}-point grid against "
                             f"{vertices} vertices is too much polygon work (at most {GRID_WORK_LIMIT:.0e} tests); "
                             "use fewer cells or fewer vertices")
     largest = max(float(np.abs(arena.bounds).max()), 1e-300)
     if h < FLOAT32_RESOLUTION * largest:
-        raise ScenarioError(source, "arena", f"cells {h:.3g} apart at coordinates up to {largest:.3g} are too close "
+        raise ScenarioError(source, arena_key, f"cells {h:.3g} apart at coordinates up to {largest:.3g} are too close "
                             "for 32-bit positions; move the arena nearer the origin or use fewer cells")
     if free_grid_points(arena, h, nx, ny, need=2) < 2:
-        raise ScenarioError(source, "cells.cell_count", f"free space holds fewer than 2 place cells at {cell_count} "
+        raise ScenarioError(source, count_key, f"{within}free space holds fewer than 2 place cells at {cell_count} "
                             "cells; use more cells or a larger arena")
     return h
 
@@ -318,8 +322,11 @@ NEIGHBOUR_SLOT_LIMIT = 200_000_000
 slot."""
 
 
-def check_budget(p: ModelParameters, arena, starts: int, probe_wave: bool, source: str) -> None:
-    """Bounds on the whole run: model steps, cell-steps, memory, trajectory samples."""
+def check_budget(p: ModelParameters, arenas: list, starts: int, probe_wave: bool, source: str,
+                 waves: int = 1) -> None:
+    """Bounds on the whole run: model steps, cell-steps, memory, trajectory samples. `arenas` are
+    the environments, each explored in turn; `waves` is how many waves the run sends (one per
+    environment), `starts` the trials of all of them."""
     dt, n, e = p.neuron.dt, p.cells.cell_count, p.explore
     m = p.synapse.inputs_per_cell
     if n * knn_candidates(m) > NEIGHBOUR_SLOT_LIMIT:
@@ -336,8 +343,8 @@ def check_budget(p: ModelParameters, arena, starts: int, probe_wave: bool, sourc
     # each trial by time_limit
     explore_ms = 0.0
     if spiking:
-        explore_ms = exploration_span(arena.area, cell_spacing(arena.area, n), e)[1] + EXPLORE_CHUNK_MS
-    wave_ms = p.wave.max_duration * (2 if probe_wave else 1)
+        explore_ms = sum(exploration_span(a.area, cell_spacing(a.area, n), e)[1] + EXPLORE_CHUNK_MS for a in arenas)
+    wave_ms = p.wave.max_duration * (2 if probe_wave else 1) * waves
     navigate_ms = p.navigate.time_limit * starts
     steps = (explore_ms + wave_ms + navigate_ms) / dt
     if steps > STEP_LIMIT:
