@@ -1,5 +1,10 @@
 """Place cells: centres on a regular grid in free space with Gaussian jitter (Experimental
-Procedures), and the sheet's length scale h, the spacing of that grid."""
+Procedures), and the sheet's length scale h, the spacing of that grid.
+
+With several environments every cell has one centre in each, "assigned randomly" (paper,
+Experimental Procedures): each environment's jittered grid holds exactly the shared cell count,
+at a spacing set by its own area, and an independent random permutation deals its points to the
+cells, so a cell's centres in two environments are unrelated."""
 
 from __future__ import annotations
 
@@ -45,21 +50,67 @@ def grid_shape(bounds, h: float) -> tuple[int, int]:
 
 def place_cells(arena: Arena, params: PlaceCellParameters, rng: np.random.Generator) -> PlaceCells:
     h = cell_spacing(arena.area, params.cell_count)
-    xs, ys = grid_axes(arena.bounds, h)
-    grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
-    grid = grid[arena.contains(grid)]
+    grid = free_grid(arena, h)
     if len(grid) < 2:
         raise ValueError("free space holds fewer than two place cells; make the arena larger")
+    return PlaceCells(jittered(arena, grid, params.jitter * h, rng), h)
+
+
+def free_grid(arena: Arena, h: float) -> np.ndarray:
+    """[P, 2] the points of the grid of spacing h that lie in free space."""
+    xs, ys = grid_axes(arena.bounds, h)
+    grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+    return grid[arena.contains(grid)]
+
+
+def jittered(arena: Arena, grid: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    """[P, 2] float32 grid points moved by Gaussian jitter of `sigma`; a jitter that leaves free
+    space is drawn again (up to ten times), then the grid point is kept."""
     points = grid.copy()
     pending = np.arange(len(grid))
-    for _ in range(10):  # redraw jitter that left free space; keep the grid point after that
-        trial = grid[pending] + rng.normal(0.0, params.jitter * h, size=(len(pending), 2))
+    for _ in range(10):
+        trial = grid[pending] + rng.normal(0.0, sigma, size=(len(pending), 2))
         ok = arena.contains(trial)
         points[pending[ok]] = trial[ok]
         pending = pending[~ok]
         if len(pending) == 0:
             break
-    return PlaceCells(points.astype(np.float32), h)
+    return points.astype(np.float32)
+
+
+def exact_grid(arena: Arena, count: int) -> tuple[np.ndarray, float]:
+    """A grid with exactly `count` points in free space, and its spacing: the largest spacing
+    (by bisection, to 1e-6 of it) whose grid holds at least `count` points, less the few extra
+    points, dropped evenly along the grid's order so no region loses a block of cells."""
+    hi = cell_spacing(arena.area, count) * 1.5
+    lo = hi / 3.0
+    while len(free_grid(arena, lo)) < count:  # an arena of thin corridors may need a finer grid
+        lo *= 0.5
+        if lo < 1e-9 * arena.size:
+            raise ValueError(f"free space holds fewer than {count} place cells on any grid")
+    while hi - lo > 1e-6 * hi:
+        mid = 0.5 * (lo + hi)
+        if len(free_grid(arena, mid)) >= count:
+            lo = mid
+        else:
+            hi = mid
+    grid = free_grid(arena, lo)
+    keep = np.round(np.linspace(0, len(grid) - 1, count)).astype(int)
+    return grid[keep], lo
+
+
+def environment_cells(arenas: list[Arena], params: PlaceCellParameters, rng: np.random.Generator) -> list[PlaceCells]:
+    """The place-field centres of the cells in each environment. One environment is placed as
+    `place_cells` places it; several get exactly `cell_count` centres each (`exact_grid`,
+    jittered), dealt to the cells by an independent permutation per environment."""
+    if len(arenas) == 1:
+        return [place_cells(arenas[0], params, rng)]
+    out = []
+    for arena in arenas:
+        grid, h = exact_grid(arena, params.cell_count)
+        points = jittered(arena, grid, params.jitter * h, rng)
+        out.append(PlaceCells(points[rng.permutation(len(points))], h))
+    return out
 
 
 @dataclass(frozen=True)
