@@ -42,6 +42,15 @@ class Exploration:
     duration_ms: float
     silent_cells: int = 0
     """Cells that never fired while exploring (they get no synapses)."""
+    environment: np.ndarray | None = None
+    """[N, slots] int8 environment each input was learnt in (-1: empty slot); None: one
+    environment (wavewarp/explore_environments.py)."""
+
+    def inputs_in(self, k: int) -> np.ndarray:
+        """[N, slots] the inputs learnt in environment k, the others -1."""
+        if self.environment is None:
+            return self.pre if k == 0 else np.full_like(self.pre, -1)
+        return np.where(self.environment == k, self.pre, -1).astype(self.pre.dtype)
 
 
 def exploration_duration(arena: Arena, cells: PlaceCells, params: ModelParameters) -> float:
@@ -69,23 +78,69 @@ def explore(
     proportion to the region's cells, starting at a random cell there. Cells of other regions
     stay silent and get no synapses, so no wave reaches them and starts there are unreachable.
     """
+    table = new_pair_table(sheet.device, cells.count)
+    w = walk(sheet, arena, cells, params, rng, table, progress, homes)
+    lo, hi, values = read_pairs(table, cells.count)
+    pre, potential = strongest_partners(lo, hi, values, cells.count, params.synapse.inputs_per_cell)
+    return Exploration(pre, potential, w.path, w.spikes, len(values), w.duration_ms, w.silent_cells)
+
+
+def new_pair_table(device, cell_count: int) -> K.PairTable:
+    """An empty co-activity table for `cell_count` cells (`sizes.pair_table_capacity` slots)."""
+    with wp.ScopedDevice(device):
+        table = K.PairTable()
+        capacity = pair_table_capacity(cell_count)
+        table.keys = wp.full(capacity, -1, dtype=wp.int64)
+        table.values = wp.zeros(capacity, dtype=wp.int64)
+        table.mask = capacity - 1
+        table.cell_count = cell_count
+        table.overflow = wp.zeros(1, dtype=wp.int32)
+    return table
+
+
+def read_pairs(table: K.PairTable, cell_count: int, clear: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The table's pairs (lo, hi) and their potentials; `clear` empties it for the next walk."""
+    if int(table.overflow.numpy()[0]):
+        raise PlanningError("the exploration's pair table overflowed: lower cells.cell_count or explore.coverage")
+    keys = table.keys.numpy()
+    used = keys >= 0
+    keys = keys[used]
+    values = table.values.numpy()[used].astype(np.float64) / 2.0**32
+    if clear:
+        table.keys.fill_(-1)
+        table.values.zero_()
+    lo, hi = np.divmod(keys, cell_count)
+    return lo, hi, values
+
+
+@dataclass
+class Walk:
+    """One exploration walk through an arena."""
+
+    path: np.ndarray
+    """[S, 2] the animal's position at every step."""
+    spikes: int
+    duration_ms: float
+    silent_cells: int
+    """Cells of the explored regions that never fired."""
+
+
+def walk(sheet: Sheet, arena: Arena, cells: PlaceCells, params: ModelParameters, rng: np.random.Generator,
+         table: K.PairTable, progress: Callable[[int, int], None] | None = None, homes: np.ndarray | None = None,
+         done_ms: float = 0.0, planned_ms: float = 0.0) -> Walk:
+    """The animal's walk through the regions of `arena` that hold `homes` (see `explore`), its
+    spike pairs added to `table`. The sheet's cells have their centres at `cells.positions`.
+    `progress(ms, total)` hears the model time explored, `done_ms` after earlier walks, of at
+    least `done_ms + planned_ms` (this walk's own plan when 0)."""
     e = params.explore
     dt = params.neuron.dt
     minimum, maximum = exploration_span(arena.area, cells.spacing, e)
+    planned_ms = planned_ms or minimum
     cell_region = arena.region_of(cells.positions)
     homes = cells.positions[:1] if homes is None else np.atleast_2d(homes)
     regions = [r for r in np.unique(arena.region_of(homes)) if np.any(cell_region == r)]
     explored = np.isin(cell_region, regions)
     coarse = 1.0  # ms between path points; the path is interpolated to every step
-
-    with wp.ScopedDevice(sheet.device):
-        table = K.PairTable()
-        capacity = pair_table_capacity(cells.count)
-        table.keys = wp.full(capacity, -1, dtype=wp.int64)
-        table.values = wp.zeros(capacity, dtype=wp.int64)
-        table.mask = capacity - 1
-        table.cell_count = cells.count
-        table.overflow = wp.zeros(1, dtype=wp.int32)
 
     chunk_ms = EXPLORE_CHUNK_MS
     steps = int(round(chunk_ms / dt))
@@ -135,18 +190,10 @@ def explore(
             spent += chunk_ms
             elapsed += chunk_ms
             if progress is not None:  # model time explored of the time planned
-                progress(elapsed, max(minimum, elapsed))
+                progress(done_ms + elapsed, done_ms + max(planned_ms, elapsed))
     sheet.check_health()
-    if int(table.overflow.numpy()[0]):
-        raise PlanningError("the exploration's pair table overflowed: lower cells.cell_count or explore.coverage")
-    keys = table.keys.numpy()
-    used = keys >= 0
-    keys = keys[used]
-    values = table.values.numpy()[used].astype(np.float64) / 2.0**32
-    lo, hi = np.divmod(keys, cells.count)
-    pre, potential = strongest_partners(lo, hi, values, cells.count, params.synapse.inputs_per_cell)
-    return Exploration(pre, potential, np.concatenate(paths), spikes, int(used.sum()), elapsed,
-                       int(np.sum(sheet.spike_total.numpy()[explored] == 0)))
+    silent = int(np.sum(sheet.spike_total.numpy()[explored] == 0))
+    return Walk(np.concatenate(paths), spikes, elapsed, silent)
 
 
 def strongest_partners(a: np.ndarray, b: np.ndarray, value: np.ndarray, n: int, m: int):

@@ -61,12 +61,13 @@ def allows_lazy(phase: PhaseSettings, params: ModelParameters) -> bool:
     )
 
 
-def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, device) -> K.NeuronParams:
+def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, device,
+                  slots: int | None = None) -> K.NeuronParams:
     n, s, dt = params.neuron, params.synapse, params.neuron.dt
     p = K.NeuronParams()
-    # Eq. 3's gain for each possible count of active inputs (at most m), in float32 as the kernel
-    # would compute it; a cell counts at most m active inputs
-    k = np.arange(s.inputs_per_cell + 1, dtype=np.float32)
+    # Eq. 3's gain for each possible count of active inputs (at most the cell's `slots`, m by
+    # default), in float32 as the kernel would compute it
+    k = np.arange((s.inputs_per_cell if slots is None else slots) + 1, dtype=np.float32)
     gain = np.float32(s.a_syn * phase.synaptic_gain) * np.tanh(np.float32(s.b_syn) * k)
     p.gain_table = wp.array(gain.astype(np.float32), dtype=float, device=device)
     p.dt = dt

@@ -1,6 +1,11 @@
 """The fixed network on a device: place-field centres, the synapse tables (in and out), the
 spacing and the seed. It changes only when exploration installs synapses or STDP rewrites
-weights; everything that changes every step lives in `state.SheetState`."""
+weights; everything that changes every step lives in `state.SheetState`.
+
+A network that stores several environments holds the cells' centres (and spacing, and walls of
+sight) in each; `use_environment` chooses which the next phase's kernels see as `cell_position`:
+the sensory bump and Eq. 10's pull are drawn in the active environment, the synapses of all
+environments stay in the one table."""
 
 from __future__ import annotations
 
@@ -15,31 +20,61 @@ from .params import ModelParameters
 class Network:
     """Place cells and synapses of one sheet on one device."""
 
-    def __init__(self, positions: np.ndarray, params: ModelParameters, device: str, seed: int, spacing: float):
+    def __init__(self, positions: np.ndarray, params: ModelParameters, device: str, seed: int, spacing: float,
+                 inputs_per_cell: int | None = None):
         self.params = params
         self.device = wp.get_device(device)
         self.seed = int(seed) & 0x7FFFFFFF
         self.spacing = float(spacing)
-        """h, the grid spacing of the place-field centres, arena units."""
+        """h, the grid spacing of the place-field centres in the active environment, arena units."""
         self.cell_count = len(positions)
-        self.inputs_per_cell = params.synapse.inputs_per_cell
-        """m, incoming synapse slots per cell."""
+        self.inputs_per_cell = params.synapse.inputs_per_cell if inputs_per_cell is None else int(inputs_per_cell)
+        """Incoming synapse slots per cell: m, or m per environment (`sizes.synapse_slots`)."""
         with wp.ScopedDevice(self.device):
             self.cell_position = wp.array(np.asarray(positions, np.float32), dtype=wp.vec2)
-            """[N] vec2 place-field centres, arena units."""
+            """[N] vec2 place-field centres in the active environment, arena units."""
         self.synapses: K.Synapses | None = None
         self.max_out_degree = 0
         self.sight: K.FreeSpace | None = None
         """Raster of walls that receptive fields do not reach through (None: they reach everywhere)."""
+        self.environment = 0
+        """Index of the active environment."""
+        self.environment_position: list[wp.array] = [self.cell_position]
+        """[E] the cells' centres in each environment ([N] vec2 each)."""
+        self.environment_spacing: list[float] = [self.spacing]
+        self.environment_sight: list[K.FreeSpace | None] = [None]
+
+    @property
+    def environment_count(self) -> int:
+        return len(self.environment_position)
+
+    def add_environment(self, positions: np.ndarray, spacing: float) -> int:
+        """The same cells' centres in one more environment; returns its index."""
+        if len(positions) != self.cell_count:
+            raise ValueError(f"{len(positions)} centres for {self.cell_count} cells")
+        with wp.ScopedDevice(self.device):
+            self.environment_position.append(wp.array(np.asarray(positions, np.float32), dtype=wp.vec2))
+        self.environment_spacing.append(float(spacing))
+        self.environment_sight.append(None)
+        return len(self.environment_position) - 1
+
+    def use_environment(self, k: int) -> None:
+        """Draw the next phases in environment k: its centres, spacing and walls of sight."""
+        self.environment = int(k)
+        self.cell_position = self.environment_position[k]
+        self.spacing = self.environment_spacing[k]
+        self.sight = self.environment_sight[k]
 
     def set_sight(self, raster) -> None:
-        """Gate the sensory drive by line of sight on `raster` (a Raster of free cells)."""
+        """Gate the sensory drive by line of sight on `raster` (a Raster of free cells), in the
+        active environment."""
         with wp.ScopedDevice(self.device):
             s = K.FreeSpace()
             s.free = wp.array(raster.mask.astype(np.uint8), dtype=wp.uint8)
             s.origin = wp.vec2(*np.asarray(raster.origin, np.float32))
             s.inv_cell = 1.0 / raster.cell
         self.sight = s
+        self.environment_sight[self.environment] = s
 
     def set_synapses(self, pre: np.ndarray, weights: np.ndarray) -> None:
         """Install incoming synapses: pre[j, k] is the k-th input of cell j (-1: none)."""

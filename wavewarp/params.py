@@ -207,6 +207,12 @@ class ExploreParameters:
     connectivity: str = "spiking"
     """"spiking" (the paper's exploration) or "knn" (each cell gets its m nearest neighbours
     in free space, a shortcut for fast experiments). [choice]"""
+    partners: str = "per_environment"
+    """With several environments: "per_environment", each cell keeps its m strongest partners
+    of every environment (m synapse slots per environment), or "overall", its m strongest
+    partners of all environments' pair potentials together (m slots in all). One environment
+    is the same either way. [choice: see `wavewarp experiment capacity` and the README's
+    measurements of the two]"""
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -2,6 +2,9 @@
 
 `Planner` holds the sheet between phases, so a caller (the CLI, a test, a notebook) can run them
 one at a time, inspect the network, or run the wave again from other targets.
+
+A scenario of several environments is explored in each in turn, into one network; a wave and its
+trials run in one environment at a time (`use_environment`), and `plan()` plans in each.
 """
 
 from __future__ import annotations
@@ -12,10 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cells import PlaceCells, place_cells
+from .cells import PlaceCells, environment_cells
+from .crosstalk import crosstalk_spikes, local_coherence
 from .device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
 from .explore import Exploration, exploration_duration, explore, knn_connectivity
+from .explore_environments import Site, explore_environments, knn_environments
 from .front import FrontDiagnostics, wave_front
 from .navigate import Trial, navigate
 from . import interrupt
@@ -25,8 +30,10 @@ from .progress import Progress
 from .recorder import NullRecorder
 from .params import GROUPS, ModelParameters
 from .provenance import versions
-from .scenario import Scenario
+from .scenario import SINGLE_ENVIRONMENT, Environment, Scenario
+from .sizes import synapse_slots
 from .spikes import SpikeCollector, SpikeFanout
+from .svf import device_svf
 from .wave import WaveResult, run_wave
 
 
@@ -35,6 +42,8 @@ class TrialOutcome:
     trial: Trial
     outcome: str
     """'reached', 'timeout', or 'unreachable' (the wave never reached the start)."""
+    environment: str = SINGLE_ENVIRONMENT
+    """The environment the trial ran in (its start and target are in its coordinates)."""
 
 
 @dataclass
@@ -58,20 +67,44 @@ class PlanResult:
     probe_spikes: int = 0
     front: FrontDiagnostics | None = None
     """Extra sources and extinct cells of the wave (wavewarp/front.py)."""
+    environment: str = SINGLE_ENVIRONMENT
+    """The environment the wave ran in; `scenario` has it active."""
+    positions_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
+    """[N, 2] the cells' centres in every environment, by name."""
+    svf_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
+    """[N, 2] this wave's Δw SVF (Eq. 9) drawn at each environment's centres, by name."""
+    svf_coherence: dict[str, float] = field(default_factory=dict)
+    """Local coherence (wavewarp/crosstalk.py) of each of those fields."""
+    crosstalk_spikes: int = 0
+    """Spikes of the wave away from every other spike (wavewarp/crosstalk.py)."""
+    environment_plans: list["PlanResult"] = field(default_factory=list)
+    """A plan in every environment (`Planner.plan()` of several); this result is the first, its
+    `trials` those of all of them in order. Empty: this plan alone."""
+
+    @property
+    def plans(self) -> list["PlanResult"]:
+        """The plan in each environment: `environment_plans`, or this one alone."""
+        return self.environment_plans or [self]
 
 
 FIXED_ONCE_BUILT = (("neuron", "dt"), ("synapse", "inputs_per_cell"), ("synapse", "tau_syn"),
-                    ("synapse", "active_fraction"), ("explore", "pair_tau"), ("explore", "pair_window"))
+                    ("synapse", "active_fraction"), ("explore", "pair_tau"), ("explore", "pair_window"),
+                    ("explore", "partners"))
 """Parameters that size the sheet's arrays (synapse slots, the spike log's step ring)."""
 
 
 class Planner:
     def __init__(self, scenario: Scenario, device: str = "cpu", seed: int | None = None, recorder=None,
-                 progress: Progress | None = None, cells: PlaceCells | None = None, spikes: bool = False):
-        """`cells` gives the place cells of a saved network instead of placing new ones;
-        `spikes` keeps every spike (`self.spikes`, a SpikeCollector)."""
+                 progress: Progress | None = None, cells: PlaceCells | list[PlaceCells] | None = None,
+                 spikes: bool = False):
+        """`cells` gives the place cells of a saved network instead of placing new ones (one
+        PlaceCells per environment); `spikes` keeps every spike (`self.spikes`, a SpikeCollector)."""
         init_warp()
-        self.scenario = scenario
+        if not scenario.environments:
+            scenario = dataclasses.replace(scenario, environments=(
+                Environment(SINGLE_ENVIRONMENT, scenario.arena, scenario.targets, scenario.starts),))
+        self.scenario = scenario.in_environment(0)
+        """The scenario with the active environment's arena, targets and starts."""
         self.params = scenario.params
         self.device = resolve_device(device)
         self.seed = scenario.seed if seed is None else int(seed)
@@ -79,11 +112,26 @@ class Planner:
         self.recorder = recorder or NullRecorder()
         self.progress = progress or Progress(enabled=False)
         self.phase_seconds: dict[str, float] = {}
-        self.cells = place_cells(scenario.arena, self.params.cells, self.rng) if cells is None else cells
-        self.sheet = Sheet(self.cells.positions, self.params, self.device, self.seed, self.cells.spacing,
-                           stop_check=interrupt.check)
-        if scenario.arena.sight_raster is not None:  # walls of a map are real for the receptive fields
-            self.sheet.network.set_sight(scenario.arena.sight_raster)
+        environments = scenario.environments
+        if cells is None:
+            cells = environment_cells([e.arena for e in environments], self.params.cells, self.rng)
+        self.layouts: list[PlaceCells] = [cells] if isinstance(cells, PlaceCells) else list(cells)
+        """The cells' place fields in each environment."""
+        if len(self.layouts) != len(environments):
+            raise ValueError(f"{len(self.layouts)} sets of place cells for {len(environments)} environments")
+        self.active = 0
+        """Index of the environment the next wave and trials run in."""
+        first = self.layouts[0]
+        slots = synapse_slots(self.params.synapse.inputs_per_cell, len(environments), self.params.explore.partners)
+        self.sheet = Sheet(first.positions, self.params, self.device, self.seed, first.spacing,
+                           stop_check=interrupt.check, inputs_per_cell=slots)
+        for layout in self.layouts[1:]:
+            self.sheet.network.add_environment(layout.positions, layout.spacing)
+        for k, e in enumerate(environments):
+            if e.arena.sight_raster is not None:  # walls of a map are real for the receptive fields
+                self.sheet.use_environment(k)
+                self.sheet.network.set_sight(e.arena.sight_raster)
+        self.sheet.use_environment(0)
         self.recorder.begin(scenario.arena, self.cells, scenario.target_positions, np.array(scenario.starts),
                             self.params.neuron.dt)
         self.recorder.describe(f"{scenario.name} (seed {self.seed}, {self.device})", {
@@ -99,6 +147,23 @@ class Planner:
         self.exploration: Exploration | None = None
         self.wave_result: WaveResult | None = None
         self.front: FrontDiagnostics | None = None
+
+    @property
+    def cells(self) -> PlaceCells:
+        """The place cells in the active environment."""
+        return self.layouts[self.active]
+
+    @property
+    def environment(self) -> Environment:
+        return self.scenario.environments[self.active]
+
+    def use_environment(self, which: int | str) -> None:
+        """Run the next wave and trials in environment `which` (a name or an index): its arena,
+        targets, starts and the cells' centres there."""
+        k = self.scenario.environment_index(which)
+        self.active = k
+        self.scenario = self.scenario.in_environment(k)
+        self.sheet.use_environment(k)
 
     def set_parameters(self, params: ModelParameters) -> None:
         """Plan with other parameters on the same sheet and synapses (an experiment's sweep). The
@@ -131,9 +196,19 @@ class Planner:
         self.progress.begin(name, total, unit)
 
     def explore(self) -> Exploration:
+        """Explore every environment (one, as the paper's single-environment runs, or each in
+        turn into the same synapses) and install the synapses."""
         t = time.perf_counter()
-        self._phase("explore", exploration_duration(self.scenario.arena, self.cells, self.params), "ms")
-        if self.params.explore.connectivity == "knn":
+        environments = self.scenario.environments
+        total = sum(exploration_duration(e.arena, c, self.params) for e, c in zip(environments, self.layouts))
+        self._phase("explore", total, "ms")
+        knn = self.params.explore.connectivity == "knn"
+        if len(environments) > 1:
+            sites = [Site(e.arena, c, e.target_positions) for e, c in zip(environments, self.layouts)]
+            ex = (knn_environments(sites, self.params) if knn else
+                  explore_environments(self.sheet, sites, self.params, self.rng, self._tick()))
+            self.sheet.use_environment(self.active)
+        elif knn:
             ex = knn_connectivity(self.scenario.arena, self.cells, self.params.synapse.inputs_per_cell)
         else:
             ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick(),
@@ -159,7 +234,8 @@ class Planner:
         noise (the same key, the same noise)."""
         t = time.perf_counter()
         self.sheet.network.restore_explored_weights()
-        reachable = int(np.count_nonzero((self.exploration.pre >= 0).any(axis=1)))
+        own = self.exploration.inputs_in(self.active)  # the synapses learnt in this environment
+        reachable = int(np.count_nonzero((own >= 0).any(axis=1)))
         self._phase("wave", reachable, "cells")
         targets = self.scenario.target_positions
         rewards = self.scenario.rewards
@@ -192,16 +268,39 @@ class Planner:
         self.progress.end(f"({res.fired_fraction:.1%} of cells fired, {res.duration_ms:.0f} ms)")
         self.phase_seconds["wave"] = time.perf_counter() - t
         self.wave_result = res
-        self.basin = label_basins(self.exploration.pre, res, self.params.synapse.active_ms)
+        self.basin = label_basins(own, res, self.params.synapse.active_ms)
         try:
             self.wave_speed = self._speed(res, best)
         except PlanningError:
             self.wave_speed = float("nan")  # only reported; nothing depends on it
-        self.front = wave_front(res, self.cells, self.scenario.arena, targets, self.wave_speed, self.exploration.pre)
+        self.front = wave_front(res, self.cells, self.scenario.arena, targets, self.wave_speed, own)
         self.svf = res.svf
+        self.svf_by_environment = self._svf_everywhere(res)
+        names = self.scenario.environment_names
+        self.svf_coherence = {name: local_coherence(self.layouts[k].positions, self.svf_by_environment[name])
+                              for k, name in enumerate(names)}
+        self.crosstalk_spikes = crosstalk_spikes(self.cells.positions, res.spike_cell, res.spike_ms,
+                                                 self.cells.spacing)
         self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf)
-        self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, self.exploration.pre)
+        self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, own)
         return res
+
+    def _svf_everywhere(self, res: WaveResult) -> dict[str, np.ndarray]:
+        """The wave's Δw SVF at every environment's centres: the same synapse changes, Eq. 9
+        with the cells placed where they are in that environment (Fig. 7B right)."""
+        names = self.scenario.environment_names
+        out = {names[self.active]: res.svf}
+        if len(names) > 1:
+            import warp as wp
+
+            before = wp.array(np.asarray(res.weights_before, np.float32).reshape(-1), dtype=float,
+                              device=self.sheet.device)
+            for k, name in enumerate(names):
+                if k != self.active:
+                    self.sheet.use_environment(k)
+                    out[name] = device_svf(self.sheet.network, before)
+            self.sheet.use_environment(self.active)
+        return out
 
     def start_reached_by_wave(self, start) -> bool:
         """The wave reached a start if one of the cells nearest to it fired."""
@@ -225,14 +324,15 @@ class Planner:
             trials = dict(zip(reachable, ran.trials))
             sample_steps = ran.sample_steps
         out = []
+        name = self.environment.name
         for k, s in enumerate(starts):
             if k not in trials:
-                out.append(TrialOutcome(Trial(s, None, 0.0, np.vstack([s, s]), 0), "unreachable"))
+                out.append(TrialOutcome(Trial(s, None, 0.0, np.vstack([s, s]), 0), "unreachable", name))
                 continue
             trial = trials[k]
             self.recorder.trial(k, first_step, sample_steps,
                                 trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory)
-            out.append(TrialOutcome(trial, "reached" if trial.reached_target is not None else "timeout"))
+            out.append(TrialOutcome(trial, "reached" if trial.reached_target is not None else "timeout", name))
         self.sheet.drain()
         summary = ", ".join(f"start {k}: {o.outcome}" for k, o in enumerate(out))
         self.progress.end(f"({summary})")
@@ -243,10 +343,31 @@ class Planner:
         self.explore()
         return self.plan()
 
-    def plan(self) -> PlanResult:
-        """Wave and navigation on the explored network (explore() or an installed exploration)."""
+    def plan(self, environment: int | str | None = None) -> PlanResult:
+        """Wave and navigation on the explored network (explore() or an installed exploration),
+        in `environment` (a name or an index), or in every environment in turn (None): the
+        result is the first environment's plan, with all trials and every plan in
+        `environment_plans`."""
+        if environment is not None or len(self.scenario.environments) == 1:
+            if environment is not None:
+                self.use_environment(environment)
+            return self._plan_here()
+        plans = []
+        for k in range(len(self.scenario.environments)):
+            self.use_environment(k)
+            plans.append(self._plan_here())
+        self.use_environment(0)
+        seconds = dict(plans[0].phase_seconds)  # exploration once, every wave and navigation
+        for phase in ("wave", "navigate"):
+            seconds[phase] = sum(p.phase_seconds.get(phase, 0.0) for p in plans)
+        return dataclasses.replace(plans[0], trials=[t for p in plans for t in p.trials], phase_seconds=seconds,
+                                   environment_plans=plans)
+
+    def _plan_here(self) -> PlanResult:
+        """Wave and navigation in the active environment."""
         self.wave()
         trials = self.navigate()
+        names = self.scenario.environment_names
         return PlanResult(
             scenario=self.scenario,
             device=self.device,
@@ -263,4 +384,9 @@ class Planner:
             probe_speed=self.probe_speed,
             probe_spikes=self.probe_spikes,
             front=self.front,
+            environment=self.environment.name,
+            positions_by_environment={name: self.layouts[k].positions for k, name in enumerate(names)},
+            svf_by_environment=self.svf_by_environment,
+            svf_coherence=self.svf_coherence,
+            crosstalk_spikes=self.crosstalk_spikes,
         )

@@ -22,9 +22,9 @@ class Sheet:
     """Network + state (one trial) + stepper."""
 
     def __init__(self, positions: np.ndarray, params: ModelParameters, device: str, seed: int, spacing: float,
-                 stop_check=None, active_lists: int | None = None):
+                 stop_check=None, active_lists: int | None = None, inputs_per_cell: int | None = None):
         self.params = params
-        self.network = Network(positions, params, device, seed, spacing)
+        self.network = Network(positions, params, device, seed, spacing, inputs_per_cell)
         self.state = SheetState(self.network, active_lists=active_lists)
         self.stepper = Stepper(self.network, self.state, stop_check)
         self.active_steps = active_steps(params)
@@ -40,6 +40,9 @@ class Sheet:
 
     def set_synapses(self, pre: np.ndarray, weights: np.ndarray) -> None:
         self.network.set_synapses(pre, weights)
+
+    def use_environment(self, k: int) -> None:
+        self.network.use_environment(k)
 
     def weights(self) -> np.ndarray:
         return self.network.weights()

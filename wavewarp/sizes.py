@@ -21,6 +21,12 @@ def pair_table_capacity(cell_count: int) -> int:
     return next_power_of_two(max(1 << 16, cell_count * PAIR_SLOTS_PER_CELL))
 
 
+def synapse_slots(inputs_per_cell: int, environments: int, partners: str) -> int:
+    """Incoming synapse slots per cell: m, or m for each environment when every environment
+    keeps its own m partners (explore.partners = "per_environment")."""
+    return inputs_per_cell * (environments if partners == "per_environment" else 1)
+
+
 def knn_candidates(inputs_per_cell: int) -> int:
     """Nearest neighbours kNN connectivity asks the k-d tree for, the cell itself included: three
     for each input kept, since walls hide some of them."""

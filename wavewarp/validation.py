@@ -256,6 +256,7 @@ def free_grid_points(arena, h: float, nx: int, ny: int, need: int) -> int:
 CHOICES = {
     ("synapse", "summation"): ("supralinear", "linear"),
     ("explore", "connectivity"): ("spiking", "knn"),
+    ("explore", "partners"): ("per_environment", "overall"),
     ("neuron", "noise_generator"): ("uniform4", "box-muller"),
 }
 
