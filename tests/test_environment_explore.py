@@ -73,3 +73,21 @@ def test_overall_keeps_m_slots_in_all():
     assert ex.pre.shape == (400, m)
     share = [(ex.environment == k).sum() / (ex.pre >= 0).sum() for k in range(2)]
     assert 0.3 < share[0] < 0.7  # the nearest of both environments, about half each
+
+
+def test_a_wave_and_its_trials_run_in_the_environment_chosen(explored):
+    planner, ex = explored
+    planner.use_environment("B")
+    b = planner.layouts[1]
+    np.testing.assert_array_equal(planner.sheet.network.cell_position.numpy(), b.positions)
+    assert planner.sheet.network.spacing == b.spacing
+    result = planner.plan("B")
+    target = TWO.environments[1].target_positions[0]
+    sources = result.wave.source_cells[0]
+    # the exciters drive the cells whose centres in B lie near B's target
+    assert np.linalg.norm(b.positions[sources] - target, axis=1).max() <= 2.5 * b.spacing + 1e-6
+    assert result.environment == "B" and [t.environment for t in result.trials] == ["B", "B"]
+    assert [t.trial.start.tolist() for t in result.trials] == [s.tolist() for s in TWO.environments[1].starts]
+    assert set(result.svf_by_environment) == {"A", "B"} and set(result.svf_coherence) == {"A", "B"}
+    planner.use_environment(0)
+    np.testing.assert_array_equal(planner.sheet.network.cell_position.numpy(), planner.layouts[0].positions)
