@@ -2,6 +2,14 @@
 
 Files are written under a temporary name and renamed when complete. Other tools read these
 names and shapes (see shared/tools/check_run.py): keep them.
+
+Several environments add to both without changing a key: the top-level keys are those of the
+first environment's wave (its `arena`, `targets`, `wave`, and in svf.npz `positions`, `vectors`,
+...), `trials` lists the trials of every environment in turn (each names its `environment`), and
+`environments` in summary.json has one entry per environment (`name`, `svf_coherence`,
+`crosstalk_spikes`, ...). svf.npz holds `positions_env_<name>` and `vectors_env_<name>`: the
+first wave's Δw SVF at every environment's centres; the waves in the other environments are under
+`wave_<name>_vectors_env_<name>` and `wave_<name>_first_spike_ms`.
 """
 
 from __future__ import annotations
@@ -61,6 +69,30 @@ def same_arena(a, b) -> bool:
         for p, q in zip(a.free + a.obstacles, b.free + b.obstacles))
 
 
+def environment_dict(plan: PlanResult) -> dict:
+    """One entry of summary.json's `environments`: the wave in that environment and how much of
+    it leaked into the others (wavewarp/crosstalk.py)."""
+    sc = plan.scenario
+    return {
+        "name": plan.environment,
+        "arena": arena_dict(sc.arena),
+        "cell_spacing": plan.cells.spacing,
+        "targets": [[float(v) for v in t.position] for t in sc.targets],
+        "starts": [[float(v) for v in s] for s in sc.starts],
+        "svf_coherence": {name: _number(v) for name, v in plan.svf_coherence.items()},
+        "crosstalk_spikes": int(plan.crosstalk_spikes),
+        "wave_spike_count": int(plan.wave.spike_total.sum()),
+        "wave_fired_fraction": plan.wave.fired_fraction,
+        "reached": sum(t.outcome == "reached" for t in plan.trials),
+        "trials": len(plan.trials),
+    }
+
+
+def _number(v: float) -> float | None:
+    """A float for JSON: None for NaN (no field to measure)."""
+    return None if v is None or not np.isfinite(v) else float(v)
+
+
 def summary_dict(result: PlanResult) -> dict:
     w = result.wave
     sc = result.scenario
@@ -77,6 +109,7 @@ def summary_dict(result: PlanResult) -> dict:
             "time_s": tr.time_ms / 1000.0,
             "spike_count": tr.spike_count,
             "trajectory": traj.tolist(),
+            "environment": t.environment,
         })
     return {
         "schema_version": SCHEMA_VERSION,
@@ -91,7 +124,7 @@ def summary_dict(result: PlanResult) -> dict:
         "synapse_count": result.synapse_count,
         "arena": arena_dict(sc.arena),
         "targets": [[float(v) for v in t.position] for t in sc.targets],
-        "starts": [[float(v) for v in s] for s in sc.starts],
+        "starts": [[float(v) for v in s] for p in result.plans for s in p.scenario.starts],
         "rewards": sc.rewards.tolist(),
         "exploration": {
             "connectivity": sc.params.explore.connectivity,
@@ -117,6 +150,7 @@ def summary_dict(result: PlanResult) -> dict:
         },
         "phase_seconds": result.phase_seconds,
         "trials": trials,
+        "environments": [environment_dict(p) for p in result.plans],
         "parameters": dataclasses.asdict(sc.params),
         "versions": versions(result.device),
     }
@@ -152,5 +186,20 @@ def write_outputs(out_dir: Path, result: PlanResult) -> None:
                                           result.front.source_spikes]).astype(np.float64).reshape(-1, 4),
         "schema_version": np.int64(SCHEMA_VERSION),
     }
+    arrays.update(environment_arrays(result))
     np.savez(buf, **arrays)
     atomic_write_bytes(out_dir / "svf.npz", buf.getvalue())
+
+
+def environment_arrays(result: PlanResult) -> dict[str, np.ndarray]:
+    """svf.npz's arrays per environment: every environment's centres, the first wave's SVF at
+    them, and the later waves' SVF and first-spike times."""
+    arrays = {}
+    for name, positions in result.positions_by_environment.items():
+        arrays[f"positions_env_{name}"] = np.asarray(positions, np.float64)
+        arrays[f"vectors_env_{name}"] = np.asarray(result.svf_by_environment[name], np.float64)
+    for plan in result.plans[1:]:
+        arrays[f"wave_{plan.environment}_first_spike_ms"] = plan.wave.first_spike_ms.astype(np.float64)
+        for name, vectors in plan.svf_by_environment.items():
+            arrays[f"wave_{plan.environment}_vectors_env_{name}"] = np.asarray(vectors, np.float64)
+    return arrays
