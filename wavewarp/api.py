@@ -4,6 +4,7 @@
     plan = net.plan(targets=[[0.1, 0.9]], starts=[[0.5, 0.1]])
     plan.trajectories, plan.svf, plan.first_spike_ms, plan.outcomes
     net.save("net.npz"); net = wavewarp.load("net.npz")
+    wavewarp.build("two-environments").plan(environment="infinity")   # one of several environments
 
 Every plan starts from the explored weights, restored exactly, and a plan's noise is keyed to
 its own trials and their step counts, so plans do not depend on their order. `save` keeps the
@@ -30,7 +31,8 @@ from .scenario import Scenario, Target, load_scenario, parse_scenario
 from .spikes import SpikeCollector, SpikeMonitor
 
 FORMAT = 1
-"""Version of the .npz layout that `save` writes."""
+"""Version of the .npz layout that `save` writes (a network of several environments adds
+`layout_positions`, `layout_spacing` and `environment`; one environment is written as before)."""
 
 
 @dataclass
@@ -91,8 +93,13 @@ class PlanningNetwork:
 
     @property
     def positions(self) -> np.ndarray:
-        """[N, 2] place-field centres, arena units."""
-        return self._planner.cells.positions
+        """[N, 2] place-field centres in the first environment, arena units."""
+        return self._planner.layouts[0].positions
+
+    @property
+    def environments(self) -> dict[str, np.ndarray]:
+        """[N, 2] the cells' place-field centres in each environment, by name."""
+        return {e.name: c.positions for e, c in zip(self.scenario.environments, self._planner.layouts)}
 
     @property
     def spacing(self) -> float:
@@ -112,11 +119,18 @@ class PlanningNetwork:
     def seed(self) -> int:
         return self._planner.seed
 
-    def plan(self, targets=None, starts=None, rewards=None, spikes: bool = False) -> Plan:
+    def plan(self, targets=None, starts=None, rewards=None, spikes: bool = False,
+             environment: int | str | None = None) -> Plan:
         """A wave from `targets` (default: the scenario's) and navigation from `starts` (default:
         the scenario's); `rewards` gives each target's reward (default: all equal); `spikes`
-        keeps every spike of the plan."""
-        sc = self.scenario
+        keeps every spike of the plan. `environment` (a name or an index) chooses where the
+        wave and the trials run in a network of several environments; by default a plan with
+        the scenario's targets and starts runs in each environment in turn (as `wavewarp run`),
+        and one given targets or starts runs in the first."""
+        full = self.scenario
+        if environment is None and targets is None and starts is None and rewards is None:
+            return self._plan(None, full, spikes)
+        sc = full.in_environment(0 if environment is None else full.environment_index(environment))
         if targets is None:
             chosen = sc.targets
         else:
@@ -130,15 +144,25 @@ class PlanningNetwork:
             outside = [k for k, p in enumerate(points) if not sc.arena.contains(np.asarray(p)[None])[0]]
             if outside:
                 raise ValueError(f"{what} {outside[0]} at {list(points[outside[0]])} is not in free space")
+        return self._plan(dataclasses.replace(sc, targets=chosen, starts=chosen_starts), full, spikes)
+
+    def _plan(self, chosen: Scenario | None, full: Scenario, spikes: bool) -> Plan:
+        """Plan in `chosen`'s active environment with its targets and starts, or in every
+        environment (None)."""
         planner = self._planner
-        planner.scenario = dataclasses.replace(sc, targets=chosen, starts=chosen_starts)
         collector = SpikeCollector(planner.params.neuron.dt) if spikes else None
         planner.spikes, planner.sheet.spike_sink = collector, collector
         try:
-            result = planner.plan()
+            if chosen is None:
+                result = planner.plan()
+            else:
+                planner.use_environment(chosen.active)
+                planner.scenario = chosen
+                result = planner.plan_active()
             return Plan(result, collector.arrays() if collector is not None else None)
         finally:
-            planner.scenario = sc
+            planner.scenario = full
+            planner.use_environment(0)
             planner.spikes = planner.sheet.spike_sink = None
 
     def save(self, path: str | Path) -> None:
@@ -152,8 +176,14 @@ class PlanningNetwork:
         if isinstance(arena, MapArena):  # the map travels with the network
             grid = dict(map_free=arena.grid.free, map_resolution=np.float64(arena.resolution),
                         map_origin=np.array(arena.grid.origin, float), map_source=np.array(arena.source))
+        layouts = self._planner.layouts
+        if len(layouts) > 1:  # every environment's centres, and where each synapse was learnt
+            if any(isinstance(e.arena, MapArena) for e in self.scenario.environments):
+                raise ValueError("a network of several environments on maps cannot be saved yet")
+            grid = dict(layout_positions=np.stack([c.positions for c in layouts]),
+                        layout_spacing=np.array([c.spacing for c in layouts], float), environment=ex.environment)
         np.savez(buf, format=np.int64(FORMAT), scenario=np.array(self.scenario.text), seed=np.int64(self.seed), **grid,
-                 positions=self.positions, spacing=np.float64(self._planner.cells.spacing), pre=ex.pre,
+                 positions=self.positions, spacing=np.float64(layouts[0].spacing), pre=ex.pre,
                  potential=ex.potential, weights=self.explored_weights,
                  exploration=np.array([ex.spike_count, ex.pair_count, ex.duration_ms, ex.silent_cells], float))
         atomic_write_bytes(Path(path), buf.getvalue())
@@ -190,7 +220,8 @@ def check_network(path: str | Path, scenario: Scenario, seed: int) -> None:
     with np.load(path) as z:
         saved = _saved_scenario(z, path)
         saved_seed = int(z["seed"])
-    if not same_arena(saved.arena, scenario.arena):
+    if len(saved.environments) != len(scenario.environments) or not all(
+            same_arena(a.arena, b.arena) for a, b in zip(saved.environments, scenario.environments)):
         raise NetworkMismatch(f"{path}: explored in another arena than {scenario.source}'s")
     for group in EXPLORATION_GROUPS:
         if getattr(saved.params, group) != getattr(scenario.params, group):
@@ -207,12 +238,15 @@ def install_network(planner: Planner, path: str | Path) -> None:
     with np.load(path) as z:
         spikes, pairs, duration, silent = z["exploration"]
         planner.exploration = Exploration(z["pre"], z["potential"], None, int(spikes), int(pairs), float(duration),
-                                          int(silent))
+                                          int(silent), z["environment"] if "environment" in z else None)
         planner.sheet.set_synapses(z["pre"], z["weights"])
 
 
-def saved_cells(path: str | Path) -> PlaceCells:
+def saved_cells(path: str | Path) -> PlaceCells | list[PlaceCells]:
+    """The place cells of a saved network: one PlaceCells, or one per environment."""
     with np.load(path) as z:
+        if "layout_positions" in z:
+            return [PlaceCells(p.astype(np.float32), float(h)) for p, h in zip(z["layout_positions"], z["layout_spacing"])]
         return PlaceCells(z["positions"].astype(np.float32), float(z["spacing"]))
 
 

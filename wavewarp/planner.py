@@ -132,8 +132,12 @@ class Planner:
                 self.sheet.use_environment(k)
                 self.sheet.network.set_sight(e.arena.sight_raster)
         self.sheet.use_environment(0)
-        self.recorder.begin(scenario.arena, self.cells, scenario.target_positions, np.array(scenario.starts),
-                            self.params.neuron.dt)
+        several = len(environments) > 1
+        for e, layout in list(zip(environments, self.layouts))[1:]:  # Fig. 7-8: each environment's view
+            self.recorder.add_layout(e.name, e.arena, layout.positions, e.target_positions, np.array(e.starts))
+        first_env = environments[0]
+        self.recorder.begin(first_env.arena, self.layouts[0], first_env.target_positions, np.array(first_env.starts),
+                            self.params.neuron.dt, layout=first_env.name if several else "arena")
         self.recorder.describe(f"{scenario.name} (seed {self.seed}, {self.device})", {
             "scenario": {"name": scenario.name, "description": scenario.description, "source": scenario.source,
                          "seed": self.seed, "device": self.device, "cells": self.cells.count},
@@ -164,6 +168,8 @@ class Planner:
         self.active = k
         self.scenario = self.scenario.in_environment(k)
         self.sheet.use_environment(k)
+        if len(self.scenario.environments) > 1:
+            self.recorder.use_layout(self.scenario.environments[k].name)
 
     def set_parameters(self, params: ModelParameters) -> None:
         """Plan with other parameters on the same sheet and synapses (an experiment's sweep). The
@@ -281,7 +287,8 @@ class Planner:
                               for k, name in enumerate(names)}
         self.crosstalk_spikes = crosstalk_spikes(self.cells.positions, res.spike_cell, res.spike_ms,
                                                  self.cells.spacing)
-        self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf)
+        self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf,
+                          self.svf_by_environment if len(names) > 1 else None)
         self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, own)
         return res
 
@@ -351,11 +358,11 @@ class Planner:
         if environment is not None or len(self.scenario.environments) == 1:
             if environment is not None:
                 self.use_environment(environment)
-            return self._plan_here()
+            return self.plan_active()
         plans = []
         for k in range(len(self.scenario.environments)):
             self.use_environment(k)
-            plans.append(self._plan_here())
+            plans.append(self.plan_active())
         self.use_environment(0)
         seconds = dict(plans[0].phase_seconds)  # exploration once, every wave and navigation
         for phase in ("wave", "navigate"):
@@ -363,8 +370,9 @@ class Planner:
         return dataclasses.replace(plans[0], trials=[t for p in plans for t in p.trials], phase_seconds=seconds,
                                    environment_plans=plans)
 
-    def _plan_here(self) -> PlanResult:
-        """Wave and navigation in the active environment."""
+    def plan_active(self) -> PlanResult:
+        """Wave and navigation in the active environment, from `self.scenario`'s targets to its
+        starts (a caller may have set others there)."""
         self.wave()
         trials = self.navigate()
         names = self.scenario.environment_names

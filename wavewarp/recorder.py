@@ -3,16 +3,20 @@ owns one explicit `rr.RecordingStream` and writes an .rrd file, sending spikes i
 
 Timelines: `step` (sequence, global across phases) and `time` (model time). Entities, for each
 layout (a set of place-field centres; "arena" is the scenario's own, and further layouts, e.g.
-the same cells in a second environment, are added with `add_layout` and get the same views):
+the same cells in a second environment, are added with `add_layout` and get the same views; a
+scenario of several environments has one layout per environment, named after it, so every
+environment's activity and SVF are drawn in every environment's coordinates, Fig. 7, and each
+trial's path in its own environment, Fig. 8):
   <layout>/outline, <layout>/cells, <layout>/targets, <layout>/starts   static
   <layout>/spikes        every spike: position, phase (a class id of the annotation context at
                          "/", which names and colours the phases) and `cell`, its cell index
   <layout>/first_spike   first-spike time of each cell in the wave (viridis, with the value in
                          `first_spike_ms`, shown on hover)
   <layout>/adaptation    i_Ca of each cell, sampled during the wave (Fig. 2C-D; `i_ca_nA`)
-  <layout>/svf           SVF arrows after the wave (Fig. 3A-D)
+  <layout>/svf           SVF arrows after the wave (Fig. 3A-D), Eq. 9 at the layout's centres
   <layout>/basins, <layout>/basin_boundaries   with several targets (Fig. 4)
-  <layout>/agent, <layout>/trajectories/<k>    the agent over time and each trial's path
+  <layout>/agent, <layout>/trajectories/<k>    the agent over time and each trial's path (in the
+                         layout of the environment the trial ran in: `use_layout`)
   rate                   population firing rate, Hz per cell (Fig. 6)
   phase                  text log of phase changes
 The recording is named after the scenario and carries properties: the scenario (name, seed,
@@ -82,11 +86,13 @@ class NullRecorder:
     wants_spikes = False
     options = RecordOptions(spikes=False, adaptation_every_ms=0.0)
 
-    def begin(self, arena, cells, targets, starts, dt_ms: float) -> None: ...
+    def begin(self, arena, cells, targets, starts, dt_ms: float, layout: str = "arena") -> None: ...
 
     def describe(self, name: str, properties: dict[str, dict]) -> None: ...
 
-    def add_layout(self, name: str, arena, positions: np.ndarray) -> None: ...
+    def add_layout(self, name: str, arena, positions: np.ndarray, targets=None, starts=None) -> None: ...
+
+    def use_layout(self, name: str) -> None: ...
 
     def phase(self, name: str, step: int) -> None: ...
 
@@ -96,7 +102,7 @@ class NullRecorder:
 
     def wave_done(self, step: int, first_spike_ms: np.ndarray) -> None: ...
 
-    def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray) -> None: ...
+    def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray, by_layout: dict | None = None) -> None: ...
 
     def basins(self, step: int, positions: np.ndarray, basin: np.ndarray, pre: np.ndarray) -> None: ...
 
@@ -123,7 +129,10 @@ class RerunRecorder(NullRecorder):
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
         self.rec.set_log_time_enabled(False)  # model time only: the same run gives the same file
         self._phase = "explore"
-        self._layouts: dict[str, np.ndarray] = {}
+        self._layouts: dict[str, tuple] = {}
+        """name -> (arena, [N, 2] centres, targets or None, starts or None)."""
+        self._active = "arena"
+        """The layout that trials, the agent and basins are drawn in."""
         self._dt = 0.2
         self._cells = 0
         self._pending_cells: list[np.ndarray] = []
@@ -163,14 +172,17 @@ class RerunRecorder(NullRecorder):
             collapse_panels=True,
         )
 
-    def begin(self, arena, cells, targets, starts, dt_ms: float) -> None:
+    def begin(self, arena, cells, targets, starts, dt_ms: float, layout: str = "arena") -> None:
+        """Open the file with `layout` (the first environment) and the layouts added before."""
         self._dt = dt_ms
         self._cells = cells.count
         self._spacing = cells.spacing
         self._spike_radius = 0.5 * cells.spacing
-        self._targets = np.asarray(targets)
-        self._starts = np.asarray(starts)
-        self.add_layout("arena", arena, cells.positions)
+        others = self._layouts
+        self._layouts = {layout: (arena, np.asarray(cells.positions, np.float32), np.asarray(targets),
+                                  np.asarray(starts))}
+        self._layouts.update(others)
+        self._active = layout
         if self._spawn:  # a live viewer as well as the file
             self.rec.spawn(connect=False)
             self.rec.set_sinks(self._rr.FileSink(str(self._partial)), self._rr.GrpcSink(),
@@ -190,22 +202,30 @@ class RerunRecorder(NullRecorder):
         for key, values in properties.items():
             self.rec.send_property(key, self._rr.AnyValues(**values))
 
-    def add_layout(self, name: str, arena, positions: np.ndarray) -> None:
-        """Another view of the same cells: their place-field centres in another environment."""
-        self._layouts[name] = (arena, np.asarray(positions, np.float32))
+    def add_layout(self, name: str, arena, positions: np.ndarray, targets=None, starts=None) -> None:
+        """Another view of the same cells: their place-field centres in another environment
+        (with that environment's targets and starts, if given). Add layouts before `begin`."""
+        self._layouts[name] = (arena, np.asarray(positions, np.float32),
+                               None if targets is None else np.asarray(targets),
+                               None if starts is None else np.asarray(starts))
+
+    def use_layout(self, name: str) -> None:
+        """Draw the next trials, the agent and basins in layout `name`."""
+        self._active = name
 
     def _log_static(self, name: str) -> None:
         rr = self._rr
-        arena, pos = self._layouts[name]
+        arena, pos, targets, starts = self._layouts[name]
         strips = arena.outline()
         self.rec.log(f"{name}/outline", rr.LineStrips2D(strips, colors=[(200, 200, 200)], radii=0.1 * self._spacing),
                      static=True)
         self.rec.log(f"{name}/cells", rr.Points2D(pos, colors=[(90, 90, 90)], radii=0.15 * self._spacing), static=True)
-        if name == "arena":
-            self.rec.log(f"{name}/targets", rr.Points2D(self._targets, colors=[(0, 220, 255)], radii=2.5 * self._spacing,
-                                                        labels=[f"T{k}" for k in range(len(self._targets))]), static=True)
-            self.rec.log(f"{name}/starts", rr.Points2D(self._starts, colors=[(255, 220, 0)], radii=1.5 * self._spacing,
-                                                       labels=[f"S{k}" for k in range(len(self._starts))]), static=True)
+        if targets is not None:
+            self.rec.log(f"{name}/targets", rr.Points2D(targets, colors=[(0, 220, 255)], radii=2.5 * self._spacing,
+                                                        labels=[f"T{k}" for k in range(len(targets))]), static=True)
+        if starts is not None:
+            self.rec.log(f"{name}/starts", rr.Points2D(starts, colors=[(255, 220, 0)], radii=1.5 * self._spacing,
+                                                       labels=[f"S{k}" for k in range(len(starts))]), static=True)
 
     def _at(self, step: int) -> None:
         self.rec.set_time("step", sequence=int(step))
@@ -244,7 +264,7 @@ class RerunRecorder(NullRecorder):
         unique, counts = np.unique(steps, return_counts=True)
         phase = np.full(len(cells), PHASES.index(self._phase) if self._phase in PHASES else 0, np.uint16)
         radii = np.full(len(cells), self._spike_radius, np.float32)
-        for name, (_, pos) in self._layouts.items():
+        for name, (_, pos, _, _) in self._layouts.items():
             self.rec.send_columns(
                 f"{name}/spikes", indexes=self._times(unique),
                 columns=[*rr.Points2D.columns(positions=pos[cells], class_ids=phase, radii=radii).partition(counts),
@@ -259,7 +279,7 @@ class RerunRecorder(NullRecorder):
     # ---- fields -----------------------------------------------------------------------------
     def adaptation(self, step: int, ca: np.ndarray) -> None:
         self._at(step)
-        for name, (_, pos) in self._layouts.items():
+        for name, (_, pos, _, _) in self._layouts.items():
             self.rec.log(f"{name}/adaptation", self._rr.Points2D(pos, colors=colormap(ca, 0.0),
                                                                  radii=0.45 * self._spacing),
                          self._rr.AnyValues(i_ca_nA=np.asarray(ca, np.float64)))
@@ -267,19 +287,22 @@ class RerunRecorder(NullRecorder):
     def wave_done(self, step: int, first_spike_ms: np.ndarray) -> None:
         self._flush()
         self._at(step)
-        for name, (_, pos) in self._layouts.items():
+        for name, (_, pos, _, _) in self._layouts.items():
             self.rec.log(f"{name}/first_spike", self._rr.Points2D(pos, colors=colormap(first_spike_ms),
                                                                   radii=0.45 * self._spacing),
                          self._rr.AnyValues(first_spike_ms=np.asarray(first_spike_ms, np.float64)))
 
-    def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray) -> None:
+    def svf(self, step: int, positions: np.ndarray, vectors: np.ndarray, by_layout: dict | None = None) -> None:
+        """The SVF at `positions` in the active layout; `by_layout` gives Eq. 9 of the same
+        weights at other layouts' centres (Fig. 7B), else the vectors are drawn there as they are."""
         self._flush()
         self._at(step)
         rr = self._rr
-        for name, (_, pos) in self._layouts.items():
-            # in a layout other than the arena the same weights give Eq. 9 at other centres
-            self.rec.log(f"{name}/svf", rr.Arrows2D(origins=positions if name == "arena" else pos, vectors=vectors,
-                                                    colors=[(255, 140, 0)], radii=0.08 * self._spacing))
+        by_layout = by_layout or {}
+        for name, (_, pos, _, _) in self._layouts.items():
+            origins, arrows = (positions, vectors) if name == self._active else (pos, by_layout.get(name, vectors))
+            self.rec.log(f"{name}/svf", rr.Arrows2D(origins=origins, vectors=arrows, colors=[(255, 140, 0)],
+                                                    radii=0.08 * self._spacing))
 
     def basins(self, step: int, positions: np.ndarray, basin: np.ndarray, pre: np.ndarray) -> None:
         """Cells coloured by basin, and the boundary: cells with an input from another basin."""
@@ -291,9 +314,9 @@ class RerunRecorder(NullRecorder):
         colors = np.where(basin[:, None] >= 0, palette[np.maximum(basin, 0) % len(palette)], 0).astype(np.uint8)
         src = np.where(pre >= 0, basin[np.maximum(pre, 0)], basin[:, None])
         boundary = np.any((src != basin[:, None]) & (pre >= 0), axis=1) & (basin >= 0)
-        self.rec.log("arena/basins", self._rr.Points2D(positions, colors=colors, radii=0.4 * self._spacing))
-        self.rec.log("arena/basin_boundaries", self._rr.Points2D(positions[boundary], colors=[(20, 20, 20)],
-                                                                radii=0.3 * self._spacing))
+        self.rec.log(f"{self._active}/basins", self._rr.Points2D(positions, colors=colors, radii=0.4 * self._spacing))
+        self.rec.log(f"{self._active}/basin_boundaries", self._rr.Points2D(positions[boundary], colors=[(20, 20, 20)],
+                                                                          radii=0.3 * self._spacing))
 
     def trial(self, index: int, first_step: int, sample_steps: int, trajectory: np.ndarray) -> None:
         rr = self._rr
@@ -303,14 +326,14 @@ class RerunRecorder(NullRecorder):
         idx = np.arange(0, len(traj), every)
         steps = first_step + idx * sample_steps
         self.rec.send_columns(
-            "arena/agent", indexes=self._times(steps),
+            f"{self._active}/agent", indexes=self._times(steps),
             columns=rr.Points2D.columns(positions=traj[idx], colors=np.tile(np.array([255, 255, 255], np.uint8),
                                                                              (len(idx), 1)),
                                         radii=np.full(len(idx), 1.2 * self._spacing, np.float32)),
         )
         self._at(int(steps[-1]))
-        self.rec.log(f"arena/trajectories/{index}", rr.LineStrips2D([traj], colors=[(30, 80, 160)],
-                                                                     radii=0.25 * self._spacing))
+        self.rec.log(f"{self._active}/trajectories/{index}", rr.LineStrips2D([traj], colors=[(30, 80, 160)],
+                                                                             radii=0.25 * self._spacing))
 
     def close(self) -> None:
         self._flush()
