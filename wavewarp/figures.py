@@ -8,6 +8,9 @@ default, pdf or svg on request. Axes are in arena units, with a scale bar in cel
   trajectories  the agent's paths from every start, coloured by outcome (Fig. 3E-F)
   basins        which target's front reached each cell, when there are several (Fig. 4)
   overview      SVF and trajectories side by side
+  fig7, fig8    with several environments: each wave and its SVF in every environment's
+                coordinates, and each environment's trajectories (wavewarp/figures_environments.py);
+                the figures above then show the first environment and its trials
 """
 
 from __future__ import annotations
@@ -275,6 +278,9 @@ def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> li
     pos, vec, first = z["positions"], z["vectors"], z["first_spike_ms"]
     targets = np.array(summary["targets"])
     spacing = summary.get("cell_spacing")
+    environments = summary.get("environments", [])
+    if len(environments) > 1:  # the first environment's figures show its own trials only
+        summary = dict(summary, trials=[t for t in summary["trials"] if t.get("environment") == environments[0]["name"]])
     if sources is None:
         sources = [np.flatnonzero(np.linalg.norm(pos - t, axis=1) <= 2.5 * (spacing or 0.01)) for t in targets]
     written = []
@@ -296,4 +302,7 @@ def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> li
     if "basin" in z.files and len(targets) > 1:
         basins(arena, pos, z["basin"], targets, out / f"basins.{fmt}", summary["trials"], spacing=spacing)
         written.append(out / f"basins.{fmt}")
+    from .figures_environments import render_environments
+
+    written += render_environments(run_dir, out, fmt)
     return written
