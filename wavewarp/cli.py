@@ -93,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, default=1, help="worker processes of the local engine (default: 1)")
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
-    ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation) into --out")
+    ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation, capacity) "
+                                           "into --out")
     from .experiments import add_parsers
 
     add_parsers(ex.add_subparsers(dest="experiment", required=True))
@@ -285,7 +286,8 @@ def cmd_experiment(args) -> int:
         return EXIT_BAD_INPUT
     try:
         m.check_arguments(args)
-        study = Study(scenario, device=device, seed=args.seed, quiet=args.quiet)
+        study = Study(scenario, device=device, seed=args.seed, quiet=args.quiet,
+                      explore=getattr(m, "EXPLORES_SCENARIO", True))
         result = m.run(study, args)
     except ValueError as e:
         print(f"wavewarp: {e}", file=sys.stderr)

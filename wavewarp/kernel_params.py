@@ -33,6 +33,10 @@ class PhaseSettings:
     """The bump follows a path (one point per step of the trial) instead of one point per trial."""
     lazy: bool = True
     """Let quiet cells be updated lazily where the phase allows it (see `allows_lazy`)."""
+    inhibition_gain: float | None = None
+    """Eq. 5's gain in this phase (None: inhibition.gain)."""
+    inhibition_tau: float | None = None
+    """Eq. 4's tau_e in this phase (None: inhibition.tau)."""
 
 
 def active_steps(params: ModelParameters) -> int:
@@ -118,10 +122,12 @@ def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude
 def inhibition_params(params: ModelParameters, phase: PhaseSettings) -> K.Inhibition:
     inh = params.inhibition
     p = K.Inhibition()
-    p.decay = math.exp(-params.neuron.dt / inh.tau)
+    tau = inh.tau if phase.inhibition_tau is None else phase.inhibition_tau
+    gain = inh.gain if phase.inhibition_gain is None else phase.inhibition_gain
+    p.decay = math.exp(-params.neuron.dt / tau)
     p.increment = inh.increment
     p.threshold = inh.threshold
-    p.gain = inh.gain if phase.inhibition else 0.0
+    p.gain = gain if phase.inhibition else 0.0
     return p
 
 

@@ -8,8 +8,9 @@ first environment's wave (its `arena`, `targets`, `wave`, and in svf.npz `positi
 ...), `trials` lists the trials of every environment in turn (each names its `environment`), and
 `environments` in summary.json has one entry per environment (`name`, `svf_coherence`,
 `crosstalk_spikes`, ...). svf.npz holds `positions_env_<name>` and `vectors_env_<name>`: the
-first wave's Δw SVF at every environment's centres; the waves in the other environments are under
-`wave_<name>_vectors_env_<name>` and `wave_<name>_first_spike_ms`.
+first wave's Δw SVF at every environment's centres (and, with several environments,
+`vectors_own_env_<name>`: over only the synapses learnt there); the waves in the other
+environments are under `wave_<name>_vectors_env_<name>` and `wave_<name>_first_spike_ms`.
 """
 
 from __future__ import annotations
@@ -80,6 +81,7 @@ def environment_dict(plan: PlanResult) -> dict:
         "targets": [[float(v) for v in t.position] for t in sc.targets],
         "starts": [[float(v) for v in s] for s in sc.starts],
         "svf_coherence": {name: _number(v) for name, v in plan.svf_coherence.items()},
+        "svf_coherence_own_synapses": {name: _number(v) for name, v in plan.svf_coherence_own_synapses.items()},
         "crosstalk_spikes": int(plan.crosstalk_spikes),
         "wave_spike_count": int(plan.wave.spike_total.sum()),
         "wave_fired_fraction": plan.wave.fired_fraction,
@@ -198,6 +200,8 @@ def environment_arrays(result: PlanResult) -> dict[str, np.ndarray]:
     for name, positions in result.positions_by_environment.items():
         arrays[f"positions_env_{name}"] = np.asarray(positions, np.float64)
         arrays[f"vectors_env_{name}"] = np.asarray(result.svf_by_environment[name], np.float64)
+        if len(result.positions_by_environment) > 1:
+            arrays[f"vectors_own_env_{name}"] = np.asarray(result.svf_own_synapses[name], np.float64)
     for plan in result.plans[1:]:
         arrays[f"wave_{plan.environment}_first_spike_ms"] = plan.wave.first_spike_ms.astype(np.float64)
         for name, vectors in plan.svf_by_environment.items():

@@ -240,6 +240,15 @@ class WaveParameters:
     them). [paper; benchmarks and exact comparisons (CPU = CUDA, lazy = dense) switch it off]"""
     inhibition: bool = False
     """Global inhibition gate a_inh. [paper: off during the wave]"""
+    inhibition_gain: float = param(0.0, non_negative(1e3, "nA per unit of i_e; 0 uses inhibition.gain"))
+    """Eq. 5's gain while the wave runs, when `inhibition` is on (0: inhibition.gain). [choice:
+    with several environments the other environments' synapses drive every cell in proportion
+    to the network's activity; a global inhibition of the same size (about weight x m x
+    tau_syn / (N x tau_e) per unit of i_e) cancels that mean drive, which otherwise speeds the
+    front up into a near-synchronous sweep; see the two-environments scenario]"""
+    inhibition_tau: float = param(0.0, non_negative(TIME_CONSTANT_LIMIT, "ms; 0 uses inhibition.tau"))
+    """Eq. 4's tau_e while the wave runs (0: inhibition.tau). [choice: near tau_syn, so that the
+    inhibition follows the crosstalk it cancels]"""
     reward_cost: float = param(1.0, positive(1e6))
     """C, reward per unit path length, for delaying the fronts of lesser targets. [choice]"""
 

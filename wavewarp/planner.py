@@ -33,7 +33,7 @@ from .provenance import versions
 from .scenario import SINGLE_ENVIRONMENT, Environment, Scenario
 from .sizes import synapse_slots
 from .spikes import SpikeCollector, SpikeFanout
-from .svf import device_svf
+from .svf import device_svf, synaptic_vector_field
 from .wave import WaveResult, run_wave
 
 
@@ -75,6 +75,12 @@ class PlanResult:
     """[N, 2] this wave's Δw SVF (Eq. 9) drawn at each environment's centres, by name."""
     svf_coherence: dict[str, float] = field(default_factory=dict)
     """Local coherence (wavewarp/crosstalk.py) of each of those fields."""
+    svf_own_synapses: dict[str, np.ndarray] = field(default_factory=dict)
+    """[N, 2] the same Δw SVF over only the synapses learnt in each environment, at its centres:
+    without the long-range synapses of the others, whose net Δw adds a pull towards the arena's
+    centroid (README, Several environments)."""
+    svf_coherence_own_synapses: dict[str, float] = field(default_factory=dict)
+    """Local coherence of each of those fields."""
     crosstalk_spikes: int = 0
     """Spikes of the wave away from every other spike (wavewarp/crosstalk.py)."""
     environment_plans: list["PlanResult"] = field(default_factory=list)
@@ -285,6 +291,11 @@ class Planner:
         names = self.scenario.environment_names
         self.svf_coherence = {name: local_coherence(self.layouts[k].positions, self.svf_by_environment[name])
                               for k, name in enumerate(names)}
+        self.svf_own_synapses = {name: self.svf if len(names) == 1 else synaptic_vector_field(
+            self.layouts[k].positions, self.exploration.inputs_in(k), res.weights_after, res.weights_before)
+            for k, name in enumerate(names)}
+        self.svf_coherence_own_synapses = {name: local_coherence(self.layouts[k].positions, self.svf_own_synapses[name])
+                                           for k, name in enumerate(names)}
         self.crosstalk_spikes = crosstalk_spikes(self.cells.positions, res.spike_cell, res.spike_ms,
                                                  self.cells.spacing)
         self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf,
@@ -396,5 +407,7 @@ class Planner:
             positions_by_environment={name: self.layouts[k].positions for k, name in enumerate(names)},
             svf_by_environment=self.svf_by_environment,
             svf_coherence=self.svf_coherence,
+            svf_own_synapses=self.svf_own_synapses,
+            svf_coherence_own_synapses=self.svf_coherence_own_synapses,
             crosstalk_spikes=self.crosstalk_spikes,
         )

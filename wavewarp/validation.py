@@ -293,6 +293,8 @@ def check_consistency(p: ModelParameters, source: str) -> None:
             "inhibition.tau": p.inhibition.tau}
     if p.explore.connectivity == "spiking":
         taus["explore.pair_tau"] = p.explore.pair_tau
+    if p.wave.inhibition_tau > 0:
+        taus["wave.inhibition_tau"] = p.wave.inhibition_tau
     fastest = min(taus.values())
     if dt > 0.1 * fastest:
         which = min(taus, key=taus.get)

@@ -6,14 +6,15 @@ compares, and writes NAME.json and NAME.png into DIR:
 - noise: front diagnostics and navigation success against the noise level, both noise models,
   linear and supralinear summation (Fig. 5);
 - stdp: planning as the STDP amplitudes shrink;
-- adaptation: the adaptation scaling and the wave's adaptation carried into navigation.
+- adaptation: the adaptation scaling and the wave's adaptation carried into navigation;
+- capacity: how many environments a network of N cells holds (it builds its own networks).
 """
 
 from __future__ import annotations
 
 import importlib
 
-NAMES = ("reliability", "noise", "stdp", "adaptation")
+NAMES = ("reliability", "noise", "stdp", "adaptation", "capacity")
 
 
 def module(name: str):

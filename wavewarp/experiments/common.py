@@ -20,13 +20,21 @@ from ..scenario import Scenario
 class Study:
     """A scenario explored once; every trial of an experiment plans on it with some parameters."""
 
-    def __init__(self, scenario: Scenario, device: str = "cpu", seed: int | None = None, quiet: bool = False):
+    def __init__(self, scenario: Scenario, device: str = "cpu", seed: int | None = None, quiet: bool = False,
+                 explore: bool = True):
+        """`explore=False`: an experiment that builds its own networks from the scenario's
+        parameters (no planner)."""
         self.scenario = scenario
         self.base = scenario.params
+        self.device = device
+        self.seed = scenario.seed if seed is None else int(seed)
+        self.quiet = quiet
+        self._fields: dict[int, GeodesicField] = {}
+        if not explore:
+            return
         self.planner = Planner(scenario, device=device, seed=seed, progress=Progress(enabled=not quiet))
         self.planner.explore()
         self.cells = self.planner.cells
-        self._fields: dict[int, GeodesicField] = {}
 
     def use(self, **groups: dict) -> None:
         """Plan with the base parameters changed as ModelParameters.replace(**groups) would."""

@@ -1,0 +1,88 @@
+"""The paper's two environments in one network (Fig. 7-8): a wave in each, navigation in each,
+and what the other environment's synapses change. One network, explored once for the module."""
+
+import numpy as np
+import pytest
+
+from wavewarp.evaluation import score_path, score_wave
+from wavewarp.geodesic import geodesic_field
+from wavewarp.planner import Planner
+from wavewarp.scenario import load_scenario
+
+SCENARIO = load_scenario("two-environments")
+
+
+@pytest.fixture(scope="module")
+def planner():
+    p = Planner(SCENARIO)
+    p.explore()
+    return p
+
+
+@pytest.fixture(scope="module")
+def result(planner):
+    return planner.plan()
+
+
+def test_the_scenario_is_the_papers_two_environments():
+    assert SCENARIO.environment_names == ["A", "infinity"]
+    assert 2000 <= SCENARIO.params.cells.cell_count <= 4000
+    assert all(len(e.targets) == 1 and len(e.starts) == 3 for e in SCENARIO.environments)
+
+
+def test_every_start_of_each_environment_reaches_its_target_within_1_2_geodesics(result):
+    assert [p.environment for p in result.plans] == ["A", "infinity"]
+    assert [t.environment for t in result.trials] == ["A"] * 3 + ["infinity"] * 3
+    for plan in result.plans:
+        sc = plan.scenario
+        for o in plan.trials:
+            assert o.outcome == "reached", (plan.environment, o.trial.start)
+            score = score_path(sc.arena, o.trial.trajectory, sc.target_positions[o.trial.reached_target])
+            assert score.length_ratio <= 1.2, (plan.environment, o.trial.start, score.length_ratio)
+
+
+def angle_median(plan, vectors) -> float:
+    field = geodesic_field(plan.scenario.arena, plan.scenario.target_positions)
+    return score_wave(plan.cells.positions, plan.wave.first_spike_ms, plan.wave.spike_total, vectors, field,
+                      6 * plan.cells.spacing).angle_median
+
+
+def test_the_svf_points_to_the_target_in_the_active_environment(result):
+    for plan in result.plans:
+        # the field of the synapses learnt in this environment, and Eq. 9 over every synapse
+        assert angle_median(plan, plan.svf_own_synapses[plan.environment]) <= 25.0, plan.environment
+        assert angle_median(plan, plan.svf) <= 27.0, plan.environment
+        assert plan.svf_coherence[plan.environment] >= 0.8
+        assert plan.svf_coherence_own_synapses[plan.environment] >= 0.8
+
+
+def test_the_svf_looks_random_in_the_inactive_environment(result):
+    """Fig. 7B right: the same synapse changes drawn at the centres of the other environment.
+    Over that environment's own synapses they have no order (random directions give ~0.3)."""
+    for plan in result.plans:
+        for name, coherence in plan.svf_coherence_own_synapses.items():
+            if name != plan.environment:
+                assert coherence <= 0.4, (plan.environment, name, coherence)
+
+
+@pytest.mark.xfail(strict=True, reason="Eq. 9 over every synapse adds the active environment's long-range synapses, "
+                   "whose net Δw (A_ji > A_ij) points each arrow away from the arena's centroid: 0.55-0.6 coherent "
+                   "(README, Several environments)")
+def test_eq9_over_every_synapse_looks_random_in_the_inactive_environment(result):
+    for plan in result.plans:
+        assert all(v <= 0.4 for name, v in plan.svf_coherence.items() if name != plan.environment)
+
+
+def test_without_noise_the_wave_fires_every_reachable_cell_of_its_environment_once(planner):
+    base = planner.params
+    planner.set_parameters(base.replace(wave={"noise": False}))
+    try:
+        planner.use_environment("A")
+        wave = planner.wave()
+    finally:
+        planner.set_parameters(base)
+    reachable = (planner.exploration.inputs_in(0) >= 0).any(axis=1)
+    assert reachable.mean() > 0.99
+    assert wave.spike_total.max() == 1  # the other environment's synapses make no cell fire twice
+    # every reachable cell fires, but for a few in corners with few partners (2 of 3000 measured)
+    assert np.count_nonzero(wave.spike_total[reachable] == 0) <= 5
