@@ -4,10 +4,13 @@ mazes, `capacity_arenas`), a wave runs in each in turn, and its trials follow. R
 (N, k): navigation success, the median SVF angle error in the active environment, the SVF's
 local coherence there and in the other environments, and the crosstalk spikes of a wave.
 
-The model's parameters are the scenario's (default: two-environments, tuned for two); with more
-environments per cell, more synapse slots, so the adaptation jump grows with the slots (it must
-stay above the largest synaptic drive a cell can see after its spike) while exploration and
-navigation keep the same jump per spike (their adaptation scales shrink by the same factor).
+The model's parameters are the scenario's (default: two-environments, tuned for two at its cell
+count). With k environments a cell has more synapse slots, so the adaptation jump grows with the
+slots (it must stay above the largest synaptic drive a cell can see after its spike) while
+exploration and navigation keep the same jump per spike (their adaptation scales shrink by the
+same factor); and the wave's inhibition, which cancels the mean drive of the other environments'
+synapses, grows with their number and shrinks with the cell count (the drive per cell is
+~ weight x m x (k - 1) x tau_syn x activity / N).
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ if TYPE_CHECKING:  # the CLI lists experiments without starting Warp
 DEFAULT_SCENARIO = "two-environments"
 EXPLORES_SCENARIO = False
 """This experiment builds its own networks; the scenario gives their parameters only."""
+TUNED_FOR = 2
+"""Environments the scenario's parameters were set for (two-environments)."""
 SUCCESS_LINE = 0.9
 """The capacity of N cells: the most environments at which navigation success stays at least this."""
 
@@ -61,12 +66,15 @@ def network_parameters(base, cells: int, k: int, knn: bool):
     from ..sizes import synapse_slots
 
     m, partners = base.synapse.inputs_per_cell, base.explore.partners
-    factor = synapse_slots(m, k, partners) / synapse_slots(m, 2, partners)  # the default scenario stores two
+    factor = synapse_slots(m, k, partners) / synapse_slots(m, TUNED_FOR, partners)
+    crosstalk = (k - 1) / (TUNED_FOR - 1) * base.cells.cell_count / cells
     groups = {
         "cells": {"cell_count": cells},
         "neuron": {"ca_increment": base.neuron.ca_increment * factor},
         "explore": {"adaptation_scale": base.explore.adaptation_scale / factor},
         "navigate": {"adaptation_scale": base.navigate.adaptation_scale / factor},
+        "wave": {"inhibition_gain": base.wave.inhibition_gain * crosstalk,
+                 "inhibition": base.wave.inhibition and k > 1},  # one environment: no crosstalk to cancel
     }
     if knn:
         groups["explore"]["connectivity"] = "knn"
