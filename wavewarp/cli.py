@@ -596,8 +596,10 @@ def cmd_run(args) -> int:
     reached = sum(t.outcome == "reached" for t in result.trials)
     if not args.quiet:
         print(f"{scenario.name}: {reached}/{len(result.trials)} trials reached a target; outputs in {out}")
+        several = len(result.plans) > 1
         for k, t in enumerate(result.trials):
-            print(f"  start {k}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
+            where = f" ({t.environment})" if several else ""
+            print(f"  start {k}{where}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
     return EXIT_OK if reached else EXIT_NOT_REACHED
 
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import tomllib
-import typing
 from dataclasses import dataclass
 from functools import cached_property
 from importlib import resources
@@ -45,8 +44,9 @@ from .map_arena import MapArena
 from .maps import read_map
 from .params import GROUPS, ModelParameters
 from .recorder import RecordOptions
-from .validation import (CHOICES, RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency,
-                         check_vertex_total, finite_number, point, polygon, type_name)
+from .scenario_tables import check_keys, group_overrides, require, require_list
+from .validation import (RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency, check_vertex_total,
+                         finite_number, point, polygon, type_name)
 
 __all__ = ["Environment", "Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario",
            "scenario_from_data"]
@@ -435,74 +435,3 @@ def parse_start(s, i: int, source: str, where: str = "") -> np.ndarray:
         raise ScenarioError(source, key, "must be a table with a position")
     check_keys(s, ("position",), key, source)
     return point(require(s, "position", list, source, key), f"{key}.position", source)
-
-
-# ---- helpers -----------------------------------------------------------------------------------
-def check_keys(table: dict, allowed, where: str, source: str) -> None:
-    for key in table:
-        if key not in allowed:
-            near = difflib.get_close_matches(str(key)[:100], list(allowed), n=1)
-            hint = f"; did you mean '{near[0]}'?" if near else ""
-            raise ScenarioError(source, f"{where}.{key}" if where else str(key), "unknown key" + hint)
-
-
-def require(table: dict, key: str, kind: type, source: str, where: str = ""):
-    full = f"{where}.{key}" if where else key
-    if key not in table:
-        raise ScenarioError(source, full, "missing")
-    v = table[key]
-    if kind is int and (isinstance(v, bool) or not isinstance(v, int)):
-        raise ScenarioError(source, full, f"must be an integer, not {type_name(v)}")
-    if kind is not int and not isinstance(v, kind):
-        raise ScenarioError(source, full, f"must be {type_name(kind())}, not {type_name(v)}")
-    return v
-
-
-def require_list(table: dict, key: str, where: str, source: str, optional: bool = False,
-                 limit: int | None = None) -> list:
-    full = f"{where}.{key}" if where else key
-    if key not in table:
-        if optional:
-            return []
-        raise ScenarioError(source, full, "missing")
-    v = table[key]
-    if not isinstance(v, list):
-        raise ScenarioError(source, full, f"must be a list, not {type_name(v)}")
-    if not v and not optional:
-        raise ScenarioError(source, full, "must not be empty")
-    if limit is not None and len(v) > limit:
-        raise ScenarioError(source, full, f"has {len(v)} entries; at most {limit} are allowed")
-    return v
-
-
-def group_overrides(table, group: str, defaults, source: str) -> dict:
-    if not isinstance(table, dict):
-        raise ScenarioError(source, group, f"must be a table of parameters, not {type_name(table)}")
-    fields = {f.name: f for f in dataclasses.fields(defaults)}
-    check_keys(table, tuple(fields), group, source)
-    hints = typing.get_type_hints(type(defaults))
-    out = {}
-    for key, value in table.items():
-        full = f"{group}.{key}"
-        kind = hints[key]
-        if kind is bool:
-            if not isinstance(value, bool):
-                raise ScenarioError(source, full, f"must be true or false, not {type_name(value)}")
-        elif kind is int:
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ScenarioError(source, full, f"must be an integer, not {type_name(value)}")
-        elif kind is float:
-            value = finite_number(value, full, source)
-        elif kind is str:
-            if not isinstance(value, str):
-                raise ScenarioError(source, full, f"must be a string, not {type_name(value)}")
-            allowed = CHOICES.get((group, key))
-            if allowed and value not in allowed:
-                raise ScenarioError(source, full, f"must be one of {', '.join(allowed)}, not '{value}'")
-        accepted = RANGES.get((group, key))
-        if accepted is not None:
-            problem = accepted.problem(value)
-            if problem:
-                raise ScenarioError(source, full, problem)
-        out[key] = value
-    return out
