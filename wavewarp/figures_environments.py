@@ -1,9 +1,11 @@
 """The paper's figures of several environments in one network, from a run's outputs:
 
-  fig7   for each environment's wave, its first spikes in a 2 ms window early in the wave and its
-         Δw SVF, each drawn at the cells' centres in every environment (Fig. 7A-D): a front and a
-         field towards the target in the wave's own environment, scattered spikes and random
-         arrows in the others. Arrows share one scale across a row, as in the paper.
+  fig7   for each environment's wave, its first spikes in a 2 ms window early in the wave and the
+         directions of its Δw SVF, each drawn at the cells' centres in every environment (Fig.
+         7A-D): a front and a field towards the target in the wave's own environment, scattered
+         spikes and disordered arrows in the others. Arrows are unit length (a sample of the
+         cells): drawn elsewhere, Eq. 9 reaches to far cells and its arrows are ~10 times longer,
+         so one scale, as in the paper, would hide the own environment's field.
   fig8   the trajectories of each environment's trials in that environment (Fig. 8).
 """
 
@@ -20,6 +22,8 @@ ACTIVITY_AT = 0.3
 """Fig. 7A's moment: this fraction of the way from the wave's start to its last first spike."""
 ACTIVITY_WINDOW_MS = 2.0
 """Spikes within this window around that moment (the paper's 0.002 s)."""
+ARROWS = 400
+"""Cells whose SVF direction a panel draws, at most (an even sample)."""
 
 
 def environments_of(summary: dict) -> list[dict]:
@@ -57,7 +61,6 @@ def fig7(summary: dict, z, path: Path) -> None:
         end = float(np.nanmax(first)) if fired.any() else 1.0
         now = ACTIVITY_AT * end
         active = fired & (np.abs(first - now) <= 0.5 * ACTIVITY_WINDOW_MS)
-        scale = max(np.percentile(np.linalg.norm(v, axis=1), 90) for v in data["vectors"].values()) or 1.0
         for c, env in enumerate(envs):
             ax = axes[r, c]
             pos = z[f"positions_env_{env['name']}"]
@@ -72,7 +75,10 @@ def fig7(summary: dict, z, path: Path) -> None:
                 what = f"first spikes at {now:.0f} ± {0.5 * ACTIVITY_WINDOW_MS:g} ms"
             else:
                 vec = data["vectors"][env["name"]]
-                ax.quiver(*pos.T, *vec.T, angles="xy", scale_units="xy", scale=scale / (1.2 * h), width=0.003,
+                length = np.linalg.norm(vec, axis=1)
+                some = np.flatnonzero(length > 0)[::max(1, int(np.count_nonzero(length > 0) / ARROWS))]
+                unit = vec[some] / length[some, None]
+                ax.quiver(*pos[some].T, *unit.T, angles="xy", scale_units="xy", scale=1.0 / (3.0 * h), width=0.0035,
                           color="k")
                 coherence = next(e for e in envs if e["name"] == wave)["svf_coherence"].get(env["name"])
                 what = f"SVF, local coherence {coherence:.2f}" if coherence is not None else "SVF"
