@@ -93,8 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, default=1, help="worker processes of the local engine (default: 1)")
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
-    ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation, accuracy) "
-                                           "into --out")
+    ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation, accuracy, "
+                                           "capacity) into --out")
     from .experiments import add_parsers
 
     add_parsers(ex.add_subparsers(dest="experiment", required=True))
@@ -300,7 +300,8 @@ def cmd_experiment(args) -> int:
 
     def run() -> dict:
         m.check_arguments(args)
-        return m.run(Study(scenario, device=device, seed=args.seed, quiet=args.quiet), args)
+        return m.run(Study(scenario, device=device, seed=args.seed, quiet=args.quiet,
+                           explore=getattr(m, "EXPLORES_SCENARIO", True)), args)
     return _experiment_written(args, m, run)
 
 
@@ -634,8 +635,10 @@ def cmd_run(args) -> int:
     reached = sum(t.outcome == "reached" for t in result.trials)
     if not args.quiet:
         print(f"{scenario.name}: {reached}/{len(result.trials)} trials reached a target; outputs in {out}")
+        several = len(result.plans) > 1
         for k, t in enumerate(result.trials):
-            print(f"  start {k}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
+            where = f" ({t.environment})" if several else ""
+            print(f"  start {k}{where}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
     return EXIT_OK if reached else EXIT_NOT_REACHED
 
 

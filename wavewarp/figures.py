@@ -10,6 +10,9 @@ default, pdf or svg on request. Axes are in arena units, with a scale bar in cel
   overview      SVF and trajectories side by side
 Costly regions (summary.json's arena.costs) are drawn hatched in first_spike, trajectories and
 overview.
+  fig7, fig8    with several environments: each wave and its SVF in every environment's
+                coordinates, and each environment's trajectories (wavewarp/figures_environments.py);
+                the figures above then show the first environment and its trials
 """
 
 from __future__ import annotations
@@ -295,6 +298,9 @@ def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> li
     targets = np.array(summary["targets"])
     spacing = summary.get("cell_spacing")
     costs = summary.get("arena", {}).get("costs", [])
+    environments = summary.get("environments", [])
+    if len(environments) > 1:  # the first environment's figures show its own trials only
+        summary = dict(summary, trials=[t for t in summary["trials"] if t.get("environment") == environments[0]["name"]])
     if sources is None:
         sources = [np.flatnonzero(np.linalg.norm(pos - t, axis=1) <= 2.5 * (spacing or 0.01)) for t in targets]
     written = []
@@ -316,4 +322,7 @@ def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> li
     if "basin" in z.files and len(targets) > 1:
         basins(arena, pos, z["basin"], targets, out / f"basins.{fmt}", summary["trials"], spacing=spacing)
         written.append(out / f"basins.{fmt}")
+    from .figures_environments import render_environments
+
+    written += render_environments(run_dir, out, fmt)
     return written

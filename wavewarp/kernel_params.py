@@ -33,6 +33,10 @@ class PhaseSettings:
     """The bump follows a path (one point per step of the trial) instead of one point per trial."""
     lazy: bool = True
     """Let quiet cells be updated lazily where the phase allows it (see `allows_lazy`)."""
+    inhibition_gain: float | None = None
+    """Eq. 5's gain in this phase (None: inhibition.gain)."""
+    inhibition_tau: float | None = None
+    """Eq. 4's tau_e in this phase (None: inhibition.tau)."""
 
 
 def active_steps(params: ModelParameters) -> int:
@@ -61,12 +65,13 @@ def allows_lazy(phase: PhaseSettings, params: ModelParameters) -> bool:
     )
 
 
-def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, device) -> K.NeuronParams:
+def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, device,
+                  slots: int | None = None) -> K.NeuronParams:
     n, s, dt = params.neuron, params.synapse, params.neuron.dt
     p = K.NeuronParams()
-    # Eq. 3's gain for each possible count of active inputs (at most m), in float32 as the kernel
-    # would compute it; a cell counts at most m active inputs
-    k = np.arange(s.inputs_per_cell + 1, dtype=np.float32)
+    # Eq. 3's gain for each possible count of active inputs (at most the cell's `slots`, m by
+    # default), in float32 as the kernel would compute it
+    k = np.arange((s.inputs_per_cell if slots is None else slots) + 1, dtype=np.float32)
     gain = np.float32(s.a_syn * phase.synaptic_gain) * np.tanh(np.float32(s.b_syn) * k)
     p.gain_table = wp.array(gain.astype(np.float32), dtype=float, device=device)
     p.dt = dt
@@ -117,10 +122,12 @@ def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude
 def inhibition_params(params: ModelParameters, phase: PhaseSettings) -> K.Inhibition:
     inh = params.inhibition
     p = K.Inhibition()
-    p.decay = math.exp(-params.neuron.dt / inh.tau)
+    tau = inh.tau if phase.inhibition_tau is None else phase.inhibition_tau
+    gain = inh.gain if phase.inhibition_gain is None else phase.inhibition_gain
+    p.decay = math.exp(-params.neuron.dt / tau)
     p.increment = inh.increment
     p.threshold = inh.threshold
-    p.gain = inh.gain if phase.inhibition else 0.0
+    p.gain = gain if phase.inhibition else 0.0
     return p
 
 

@@ -2,6 +2,15 @@
 
 Files are written under a temporary name and renamed when complete. Other tools read these
 names and shapes (see shared/tools/check_run.py): keep them.
+
+Several environments add to both without changing a key: the top-level keys are those of the
+first environment's wave (its `arena`, `targets`, `wave`, and in svf.npz `positions`, `vectors`,
+...), `trials` lists the trials of every environment in turn (each names its `environment`), and
+`environments` in summary.json has one entry per environment (`name`, `svf_coherence`,
+`crosstalk_spikes`, ...). svf.npz holds `positions_env_<name>` and `vectors_env_<name>`: the
+first wave's Δw SVF at every environment's centres (and, with several environments,
+`vectors_own_env_<name>`: over only the synapses learnt there); the waves in the other
+environments are under `wave_<name>_vectors_env_<name>` and `wave_<name>_first_spike_ms`.
 """
 
 from __future__ import annotations
@@ -62,6 +71,11 @@ def same_arena(a, b) -> bool:
         for p, q in zip(a.free + a.obstacles, b.free + b.obstacles))
 
 
+def arena_summary(sc) -> dict:
+    """summary.json's `arena`: its polygons or map, and the costly regions the run used."""
+    return {**arena_dict(sc.arena), "costs": cost_dicts(sc)}
+
+
 def cost_dicts(sc) -> list[dict]:
     """The costly regions a run used, each with the weight scale its factor mapped to."""
     if not sc.costs:
@@ -71,9 +85,34 @@ def cost_dicts(sc) -> list[dict]:
     table = speed_table(sc.params)
     return [{**d, "weight_scale": float(table.weight_scale(d["factor"] if "factor" in d else d["max_factor"]))}
             for d in sc.costs.as_dict()]
+def environment_dict(plan: PlanResult, accuracy: dict) -> dict:
+    """One entry of summary.json's `environments`: the wave in that environment, how much of it
+    leaked into the others (wavewarp/crosstalk.py), and its `accuracy` (as the top level's)."""
+    sc = plan.scenario
+    return {
+        "name": plan.environment,
+        "arena": arena_summary(sc),
+        "cell_spacing": plan.cells.spacing,
+        "targets": [[float(v) for v in t.position] for t in sc.targets],
+        "starts": [[float(v) for v in s] for s in sc.starts],
+        "svf_coherence": {name: _number(v) for name, v in plan.svf_coherence.items()},
+        "svf_coherence_own_synapses": {name: _number(v) for name, v in plan.svf_coherence_own_synapses.items()},
+        "crosstalk_spikes": int(plan.crosstalk_spikes),
+        "wave_spike_count": int(plan.wave.spike_total.sum()),
+        "wave_fired_fraction": plan.wave.fired_fraction,
+        "reached": sum(t.outcome == "reached" for t in plan.trials),
+        "trials": len(plan.trials),
+        "accuracy": accuracy,
+    }
+
+
+def _number(v: float) -> float | None:
+    """A float for JSON: None for NaN (no field to measure)."""
+    return None if v is None or not np.isfinite(v) else float(v)
 
 
 def summary_dict(result: PlanResult) -> dict:
+    accuracies = [plan_accuracy(p) for p in result.plans]  # each environment's wave, trials and geometry
     w = result.wave
     sc = result.scenario
     fired = np.isfinite(w.first_spike_ms)
@@ -89,6 +128,7 @@ def summary_dict(result: PlanResult) -> dict:
             "time_s": tr.time_ms / 1000.0,
             "spike_count": tr.spike_count,
             "trajectory": traj.tolist(),
+            "environment": t.environment,
         })
     return {
         "schema_version": SCHEMA_VERSION,
@@ -101,9 +141,9 @@ def summary_dict(result: PlanResult) -> dict:
         "cell_count": result.cells.count,
         "cell_spacing": result.cells.spacing,
         "synapse_count": result.synapse_count,
-        "arena": {**arena_dict(sc.arena), "costs": cost_dicts(sc)},
+        "arena": arena_summary(sc),
         "targets": [[float(v) for v in t.position] for t in sc.targets],
-        "starts": [[float(v) for v in s] for s in sc.starts],
+        "starts": [[float(v) for v in s] for p in result.plans for s in p.scenario.starts],
         "rewards": sc.rewards.tolist(),
         "exploration": {
             "connectivity": sc.params.explore.connectivity,
@@ -129,7 +169,8 @@ def summary_dict(result: PlanResult) -> dict:
         },
         "phase_seconds": result.phase_seconds,
         "trials": trials,
-        "accuracy": plan_accuracy(result),
+        "accuracy": accuracies[0],
+        "environments": [environment_dict(p, a) for p, a in zip(result.plans, accuracies)],
         "parameters": dataclasses.asdict(sc.params),
         "versions": versions(result.device),
     }
@@ -165,5 +206,22 @@ def write_outputs(out_dir: Path, result: PlanResult) -> None:
                                           result.front.source_spikes]).astype(np.float64).reshape(-1, 4),
         "schema_version": np.int64(SCHEMA_VERSION),
     }
+    arrays.update(environment_arrays(result))
     np.savez(buf, **arrays)
     atomic_write_bytes(out_dir / "svf.npz", buf.getvalue())
+
+
+def environment_arrays(result: PlanResult) -> dict[str, np.ndarray]:
+    """svf.npz's arrays per environment: every environment's centres, the first wave's SVF at
+    them, and the later waves' SVF and first-spike times."""
+    arrays = {}
+    for name, positions in result.positions_by_environment.items():
+        arrays[f"positions_env_{name}"] = np.asarray(positions, np.float64)
+        arrays[f"vectors_env_{name}"] = np.asarray(result.svf_by_environment[name], np.float64)
+        if len(result.positions_by_environment) > 1:
+            arrays[f"vectors_own_env_{name}"] = np.asarray(result.svf_own_synapses[name], np.float64)
+    for plan in result.plans[1:]:
+        arrays[f"wave_{plan.environment}_first_spike_ms"] = plan.wave.first_spike_ms.astype(np.float64)
+        for name, vectors in plan.svf_by_environment.items():
+            arrays[f"wave_{plan.environment}_vectors_env_{name}"] = np.asarray(vectors, np.float64)
+    return arrays
