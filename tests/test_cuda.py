@@ -50,3 +50,25 @@ def test_cuda_is_deterministic(runs):
     np.testing.assert_array_equal(first.wave.first_spike_ms, again.wave.first_spike_ms)
     for x, y in zip(first.trials, again.trials):
         np.testing.assert_array_equal(x.trial.trajectory, y.trial.trajectory)
+
+
+TWO_ROOMS = Path(__file__).parent / "data" / "two-rooms-envs.toml"
+
+
+def test_several_environments_give_the_same_network_and_waves_on_cpu_and_cuda():
+    """Exploration of each environment in turn, and a wave in each, read the active
+    environment's centres on either device alike."""
+    from wavewarp.scenario import parse_scenario
+
+    sc = quiet(parse_scenario(TWO_ROOMS.read_text() + "[cells]\ncell_count = 400\n", str(TWO_ROOMS)))
+    runs = {}
+    for dev in ("cpu", "cuda:0"):
+        p = Planner(sc, device=dev)
+        p.explore()
+        runs[dev] = p.exploration, [p.plan(name).wave.first_spike_ms for name in sc.environment_names]
+    (ex_cpu, waves_cpu), (ex_cuda, waves_cuda) = runs["cpu"], runs["cuda:0"]
+    np.testing.assert_array_equal(ex_cpu.pre, ex_cuda.pre)
+    np.testing.assert_array_equal(ex_cpu.environment, ex_cuda.environment)
+    for a, b in zip(waves_cpu, waves_cuda):
+        assert np.isfinite(a).mean() > 0.9
+        np.testing.assert_array_equal(a, b)
