@@ -51,26 +51,20 @@ def test_the_svf_points_to_the_target_in_the_active_environment(result):
     for plan in result.plans:
         # the field of the synapses learnt in this environment, and Eq. 9 over every synapse
         assert angle_median(plan, plan.svf_own_synapses[plan.environment]) <= 25.0, plan.environment
-        assert angle_median(plan, plan.svf) <= 27.0, plan.environment
+        assert angle_median(plan, plan.svf) <= 25.0, plan.environment
         assert plan.svf_coherence[plan.environment] >= 0.8
         assert plan.svf_coherence_own_synapses[plan.environment] >= 0.8
 
 
 def test_the_svf_looks_random_in_the_inactive_environment(result):
-    """Fig. 7B right: the same synapse changes drawn at the centres of the other environment.
-    Over that environment's own synapses they have no order (random directions give ~0.3)."""
+    """Fig. 7B right: the same synapse changes drawn at the centres of the other environment have
+    no order there (random directions give ~0.3), over every synapse (Eq. 9 as summary.json's
+    svf_coherence has it) and over that environment's own synapses."""
     for plan in result.plans:
-        for name, coherence in plan.svf_coherence_own_synapses.items():
-            if name != plan.environment:
-                assert coherence <= 0.4, (plan.environment, name, coherence)
-
-
-@pytest.mark.xfail(strict=True, reason="Eq. 9 over every synapse adds the active environment's long-range synapses, "
-                   "whose net Δw (A_ji > A_ij) points each arrow away from the arena's centroid: 0.55-0.6 coherent "
-                   "(README, Several environments)")
-def test_eq9_over_every_synapse_looks_random_in_the_inactive_environment(result):
-    for plan in result.plans:
-        assert all(v <= 0.4 for name, v in plan.svf_coherence.items() if name != plan.environment)
+        for fields in (plan.svf_coherence, plan.svf_coherence_own_synapses):
+            for name, coherence in fields.items():
+                if name != plan.environment:
+                    assert coherence <= 0.4, (plan.environment, name, coherence)
 
 
 def test_without_noise_the_wave_fires_every_reachable_cell_of_its_environment_once(planner):

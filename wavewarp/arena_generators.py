@@ -15,23 +15,32 @@ def rect(x0, y0, x1, y1) -> list:
     return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
 
 
+def place_pillars(rng: np.random.Generator, count: int, width: float, height: float, size=(0.08, 0.3),
+            margin: float = 0.15, gap: float = 0.08, tries: int | None = None) -> list:
+    """Up to `count` rectangular pillars of sides in `size`, at least `margin` from the room's
+    walls and `gap` from each other, placed at random (all of them, or those found in `tries`)."""
+    obstacles: list = []
+    attempt = 0
+    while len(obstacles) < count and (tries is None or attempt < tries):
+        attempt += 1
+        w, h = rng.uniform(size[0], size[1], size=2)
+        x, y = rng.uniform(margin, width - margin - w), rng.uniform(margin, height - margin - h)
+        box = (x - gap, y - gap, x + w + gap, y + h + gap)
+        if all(box[2] < o[0][0] or box[0] > o[1][0] or box[3] < o[0][1] or box[1] > o[2][1] for o in obstacles):
+            obstacles.append(rect(x, y, x + w, y + h))
+    return obstacles
+
+
 def room_with_pillars(seed: int, width=1.6, height=1.0, pillars=4):
     """A room with non-overlapping rectangular pillars, a target and starts far from it."""
     rng = np.random.default_rng(seed)
-    obstacles = []
-    while len(obstacles) < pillars:
-        w, h = rng.uniform(0.08, 0.3, size=2)
-        x, y = rng.uniform(0.15, width - 0.15 - w), rng.uniform(0.15, height - 0.15 - h)
-        box = (x - 0.08, y - 0.08, x + w + 0.08, y + h + 0.08)  # keep a gap between pillars
-        if all(box[2] < o[0][0] or box[0] > o[1][0] or box[3] < o[0][1] or box[1] > o[2][1] for o in obstacles):
-            obstacles.append(rect(x, y, x + w, y + h))
+    obstacles = place_pillars(rng, pillars, width, height)
     arena = Arena.from_lists([rect(0, 0, width, height)], obstacles)
-    return arena, *_target_and_starts(arena, rng)
+    return arena, *target_and_starts(arena, rng)
 
 
-def corridor_maze(seed: int, cols=4, rows=3, cell=0.4, corridor=0.16):
-    """Corridors along a random spanning tree of a cols x rows grid of junctions."""
-    rng = np.random.default_rng(seed)
+def spanning_tree(rng: np.random.Generator, cols: int, rows: int) -> list:
+    """The edges of a random spanning tree of a cols x rows grid (depth first from (0, 0))."""
     seen, edges, stack = {(0, 0)}, [], [(0, 0)]
     while stack:
         c = stack[-1]
@@ -44,13 +53,24 @@ def corridor_maze(seed: int, cols=4, rows=3, cell=0.4, corridor=0.16):
         seen.add(n)
         edges.append((c, n))
         stack.append(n)
-    half = corridor / 2
+    return edges
+
+
+def corridors(edges: list, pitch: float, lo: float, hi: float) -> list:
+    """One rectangle per edge of junctions `pitch` apart, from lo to hi beyond its junctions."""
     free = []
     for (a, b) in edges:
         (x0, y0), (x1, y1) = sorted([a, b])
-        free.append(rect(x0 * cell - half, y0 * cell - half, x1 * cell + half, y1 * cell + half))
-    arena = Arena.from_lists(free)
-    return arena, *_target_and_starts(arena, rng)
+        free.append(rect(x0 * pitch + lo, y0 * pitch + lo, x1 * pitch + hi, y1 * pitch + hi))
+    return free
+
+
+def corridor_maze(seed: int, cols=4, rows=3, cell=0.4, corridor=0.16):
+    """Corridors along a random spanning tree of a cols x rows grid of junctions."""
+    rng = np.random.default_rng(seed)
+    half = corridor / 2
+    arena = Arena.from_lists(corridors(spanning_tree(rng, cols, rows), cell, -half, half))
+    return arena, *target_and_starts(arena, rng)
 
 
 def square_spiral(segments=6, corridor=0.16, wall=0.08, first=2):
@@ -75,16 +95,17 @@ def square_spiral(segments=6, corridor=0.16, wall=0.08, first=2):
     return arena, target, np.array(starts)
 
 
-def _target_and_starts(arena: Arena, rng, starts=3):
+def target_and_starts(arena: Arena, rng: np.random.Generator, starts: int = 3):
+    """A target away from walls (its 8 neighbours at 0.05 free too), and starts at least 60 % of
+    the farthest geodesic from it, reachable."""
     r = arena.fine_raster
     free = r.centers()[r.mask]
-    # keep away from walls: points whose 8 neighbours at 0.05 are free too
     ring = 0.05 * np.array([[np.cos(a), np.sin(a)] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)])
-    ok = np.all([arena.contains(free + d) for d in ring], axis=0)
-    free = free[ok]
+    free = free[np.all([arena.contains(free + d) for d in ring], axis=0)]
     target = free[rng.integers(len(free))]
     d = geodesic_field(arena, target[None]).at(free)
-    far = free[d > 0.6 * np.nanmax(d[np.isfinite(d)])]
+    reachable = np.isfinite(d)
+    far = free[reachable & (d > 0.6 * np.max(d[reachable]))]
     return target, far[rng.choice(len(far), size=min(starts, len(far)), replace=False)]
 
 
