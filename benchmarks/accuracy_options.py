@@ -60,10 +60,20 @@ def main(argv=None) -> int:
                 for label, groups in options:
                     t = time.perf_counter()
                     study.use(**groups)
+                    kept = {}
+                    plan = study.planner.plan
+
+                    def plan_kept():
+                        kept["result"] = plan()
+                        return kept["result"]
+                    study.planner.plan = plan_kept
                     try:
                         row = arena_row(study)
                     except Exception as e:  # a variant that cannot run is a result too
                         row = {"error": f"{type(e).__name__}: {e}"}
+                    finally:
+                        study.planner.plan = plan
+                    trials = kept["result"].trials if "result" in kept else []
                     acc = row.get("accuracy", {})
                     rec = {"arena": name, "seed": seed, "option": label, "set": groups,
                            "r": acc.get("first_spike_r"), "svf_median": acc.get("svf_angle_median_deg"),
@@ -72,7 +82,8 @@ def main(argv=None) -> int:
                            "weights_wall": row.get("svf_weights_angle_wall_median_deg"),
                            "reached": row.get("reached"), "trials": row.get("trials"),
                            "path_ratio": acc.get("path_ratio"), "worst": row.get("path_ratio_worst"),
-                           "error": row.get("error"), "explore_s": round(explored, 2),
+                           "trial_ms": [round(o.trial.time_ms, 1) for o in trials],
+                           "outcomes": [o.outcome for o in trials], "error": row.get("error"), "explore_s": round(explored, 2),
                            "plan_s": round(time.perf_counter() - t, 2)}
                     out.write(json.dumps(rec) + "\n")
                     out.flush()

@@ -110,13 +110,25 @@ class SynapseParameters:
 class StdpParameters:
     """Exponential STDP windows (Eq. 7-8); the polarity d is set by each phase."""
 
-    amplitude_causal: float = param(0.3, non_negative(1e3, "nA"))
-    """A_ji, pre before post, nA. [tuned: A_ji > A_ij as the paper requires; close to the
-    explored weight so a front almost silences the synapses it runs along]"""
-    amplitude_anticausal: float = param(0.2, non_negative(1e3, "nA"))
-    """A_ij, post before pre, nA. [tuned]"""
-    tau: float = param(25.0, positive(TIME_CONSTANT_LIMIT, "ms"))
-    """tau_ji = tau_ij, ms. [tuned; the paper only requires them equal]"""
+    amplitude_causal: float = param(0.6, non_negative(1e3, "nA"))
+    """A_ji, pre before post, nA. [tuned: above the explored weight (0.45 nA), so a front
+    silences the synapses it runs along (w_min clips them) for partners up to ~7 ms behind it;
+    A_ji > A_ij as the paper requires. With 0.3 (and A_ij 0.2, tau 25 ms) the agent followed
+    weights whose explored baseline still pulled it off the walls. `benchmarks/accuracy_options.py`,
+    5 arenas x 6 seeds, with navigate.force_gain 0.0015 and damping 0.03: the SVF median 0.3-1.3
+    deg closer to the geodesic, at walls 1.5-4 deg, the mean path per arena 1.047-1.116 ->
+    1.026-1.069 x the geodesic (benchmarks/RESULTS.md)]"""
+    amplitude_anticausal: float = param(0.45, non_negative(1e3, "nA"))
+    """A_ij, post before pre, nA. [tuned with amplitude_causal: about the explored weight, so
+    the synapses towards the target about double; with A_ji 0.6, A_ij 0.3 left the SVF of the
+    change 0.4-0.9 deg further off and 0.2 1.5-2 deg (the earlier and later halves of a cell's
+    partners weighted unequally)]"""
+    tau: float = param(100.0, positive(TIME_CONSTANT_LIMIT, "ms"))
+    """tau_ji = tau_ij, ms. [tuned; the paper only requires them equal. A window long against
+    the ~10 ms a front takes across a cell's partners weights them about equally; with the other
+    defaults 25 ms left the SVF median 0.1-0.5 deg further off (and one pillared-room path at
+    1.13 x the geodesic), 50 ms did as well as 100 on paths; with A_ji 0.3 and A_ij 0.2, 10 ms
+    was 0.6-0.9 deg worse than 25]"""
     decay: float = param(0.0, Range(-1e3, 0.0, text="must be <= 0 and >= -1000 (Eq. 7: activity-independent decay, "
                                                     "nA per ms)"))
     """a in Eq. 7, nA per ms, <= 0. [choice: 0, since phases here last seconds; set it
@@ -264,10 +276,14 @@ class NavigateParameters:
     """Multiplies the adaptation jump i_Ca during navigation: 0.8 nA per spike. [tuned: with the full jump a
     tonically driven cell fires ~1 Hz and the bump is too sparse to carry the SVF's bias;
     biologically, cholinergic modulation suppresses this calcium-activated current]"""
-    force_gain: float = param(0.002, non_negative(1e3, "per ms per spike"))
-    """a_F / M: velocity gained per ms per unit displacement of one spike, per ms. [tuned]"""
-    damping: float = param(0.02, non_negative(1e3, "per ms"))
-    """c / M, per ms. [tuned: the agent averages the pull of the spikes of ~50 ms]"""
+    force_gain: float = param(0.0015, non_negative(1e3, "per ms per spike"))
+    """a_F / M: velocity gained per ms per unit displacement of one spike, per ms. [tuned with
+    damping and the STDP amplitudes: 0.002 with damping 0.02 (and A_ji 0.3, A_ij 0.2) rounded
+    inner corners about two spacings out (spiral 1.10-1.14 x the geodesic); 0.0015 with damping 0.03, a
+    slower agent with a shorter memory, keeps closer to the field (spiral 1.067-1.087, corridor
+    maze 1.045-1.068); 0.001 with 0.03 timed out in the spiral (benchmarks/RESULTS.md)]"""
+    damping: float = param(0.03, non_negative(1e3, "per ms"))
+    """c / M, per ms. [tuned with force_gain: the agent averages the pull of the spikes of ~33 ms]"""
     goal_radius: float = param(3.0, positive(1e3, "cell spacings"))
     """A trial has reached a target within this many spacings of it. [choice]"""
     time_limit: float = param(8000.0, positive(600_000.0, "ms: ten minutes of model time"))
