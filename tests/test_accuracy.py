@@ -113,7 +113,10 @@ def test_summary_accuracy_agrees_with_an_own_computation(which, request):
     got, want = summary["accuracy"], own_accuracy(summary, svf)
     assert want["wall_cells"] >= 20  # the wall score is over a real set of cells
     assert got["first_spike_r"] == pytest.approx(want["first_spike_r"], abs=0.003)
-    assert got["svf_angle_median_deg"] == pytest.approx(want["svf_angle_median_deg"], abs=1.0)
+    # the two references' directions differ by themselves: on the ring map, a median of 0.8 deg per
+    # cell (90th percentile 3.8 deg) between the summary's raster (h / 3) and this one (size / 500),
+    # which moved the median error by 1.1 deg with the defaults of 2026-12-14
+    assert got["svf_angle_median_deg"] == pytest.approx(want["svf_angle_median_deg"], abs=1.5)
     assert got["svf_angle_p90_deg"] == pytest.approx(want["svf_angle_p90_deg"], abs=2.5)
     assert got["svf_angle_wall_median_deg"] == pytest.approx(want["svf_angle_wall_median_deg"], abs=1.5)
     assert got["svf_wall_cells"] == pytest.approx(want["wall_cells"], rel=0.05)

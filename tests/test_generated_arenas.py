@@ -53,13 +53,13 @@ def test_every_start_reaches_the_target_by_a_short_path(run):
 ACCURACY = {
     # Issue 15's targets: paths <= 1.08 x the geodesic in corridors 8-12 spacings wide (the corridor
     # maze and the spiral) and <= 1.05 x in open rooms; r >= 0.99. What the defaults give here:
-    # corridors 1.062 (met), spiral 1.109 and pillars 1.076 (not met); the bounds below are those
-    # measures with a small margin, so the tests hold what was reached (benchmarks/RESULTS.md).
-    "corridors": {"path": 1.08, "median": 14.0, "wall": 18.0},
-    "spiral": {"path": 1.13, "median": 17.0, "wall": 22.0},
-    "pillars": {"path": 1.10, "median": 17.0, "wall": 28.0},
+    # corridors 1.048 and spiral 1.069 (met), pillars 1.052 (not met); the bounds below are the
+    # targets where met, else those measures with a small margin, so the tests hold what was
+    # reached (benchmarks/RESULTS.md).
+    "corridors": {"path": 1.08, "median": 13.0, "wall": 16.0},
+    "spiral": {"path": 1.08, "median": 16.0, "wall": 20.0},
+    "pillars": {"path": 1.07, "median": 16.5, "wall": 25.0},
 }
-
 
 def test_accuracy_as_summary_json_reports_it(run):
     scenario, planner, result = run

@@ -71,14 +71,15 @@ def test_navigation_reaches_the_target_by_a_short_path(run):
 
 def test_accuracy_against_issue_15s_targets(run):
     """The SVF within 20 deg of the geodesic direction at walls (median; the target, met), r >=
-    0.99 (met). Over the sheet the median is 11.8 deg (T-maze) and 12.7 deg (two-bifurcation),
-    above the 10 deg target: the bound holds what was reached."""
+    0.99 (met). Over the sheet the median is 10.5 deg (T-maze) and 12.2 deg (two-bifurcation),
+    above the 10 deg target, and the worst path 1.042 and 1.032 x the geodesic: the bounds hold
+    what was reached."""
     _, _, result, _ = run
     acc = plan_accuracy(result)
     assert acc["svf_angle_wall_median_deg"] <= 20.0
-    assert acc["svf_angle_median_deg"] <= 14.0
+    assert acc["svf_angle_median_deg"] <= 13.0
     assert acc["first_spike_r"] >= 0.99
-    assert max(acc["path_ratio"]) <= 1.10
+    assert max(acc["path_ratio"]) <= 1.06
 
 
 def test_two_bifurcation_agent_takes_the_upper_branch(run):
