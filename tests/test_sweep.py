@@ -21,7 +21,7 @@ seeds = [1, 2]
 metrics = ["wave.fired_fraction", "trials.path_length:mean", "trials.reached:fraction"]
 [axes]
 "navigate.drive" = [20.0, 24.0, 28.0]
-"stdp.amplitude_causal" = {{ low = 0.2, high = 0.35, samples = 3 }}
+"stdp.amplitude_causal" = {{ low = 0.5, high = 0.7, samples = 3 }}
 """
 
 

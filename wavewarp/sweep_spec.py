@@ -7,7 +7,7 @@ fully validated scenario, checked before any task starts.
     metrics = ["wave.fired_fraction", "trials.path_length:mean", "trials.reached:fraction"]
     [axes]                          # any field of params.py, as "group.field"
     "navigate.drive" = [20.0, 24.0, 28.0]                            # a grid of values
-    "stdp.amplitude_causal" = { low = 0.1, high = 0.3, samples = 4 } # random samples in a range
+    "stdp.amplitude_causal" = { low = 0.5, high = 0.8, samples = 4 } # random samples in a range
 
 Nothing here imports Warp, so a finished sweep can be checked without starting it.
 """
