@@ -53,7 +53,7 @@ def test_every_start_reaches_the_target_by_a_short_path(run):
 ACCURACY = {
     # Issue 15's targets: paths <= 1.08 x the geodesic in corridors 8-12 spacings wide (the corridor
     # maze and the spiral) and <= 1.05 x in open rooms; r >= 0.99. What the defaults give here:
-    # corridors 1.048 and spiral 1.069 (met), pillars 1.052 (not met); the bounds below are the
+    # corridors 1.051 and spiral 1.069 (met), pillars 1.052 (not met); the bounds below are the
     # targets where met, else those measures with a small margin, so the tests hold what was
     # reached (benchmarks/RESULTS.md).
     "corridors": {"path": 1.08, "median": 13.0, "wall": 16.0},

@@ -118,6 +118,12 @@ def _run(device, pre, w0, trains, n_steps, polarity, params, observe=None):
     return sheet
 
 
+CASE_STDP = {"amplitude_causal": 0.3, "amplitude_anticausal": 0.2, "tau": 25.0}
+"""Amplitudes and a window the cases below were built for: with these, the weights of the first
+keep w_min out of play, and the decay of the second relaxes some synapses all the way back (the
+defaults' larger amplitudes and longer window change weights too much for either)."""
+
+
 @pytest.mark.parametrize("polarity", [-1.0, 1.0])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_stdp_matches_pair_sum_reference(device, polarity, seed):
@@ -125,7 +131,7 @@ def test_stdp_matches_pair_sum_reference(device, polarity, seed):
     n_steps = 500
     pre = _network(rng)
     trains = _trains(rng, n_steps, rate=0.015)
-    params = make_params(inputs_per_cell=M)
+    params = make_params(inputs_per_cell=M, stdp=CASE_STDP)
     w0 = rng.uniform(4.0, 6.0, size=pre.shape).astype(np.float32)
     w0[pre < 0] = 0.0
     ref = _pair_reference(pre, w0, trains, polarity, params.stdp, params.neuron.dt)
@@ -165,7 +171,7 @@ def test_activity_independent_decay_a(device, polarity):
     n_steps = 500
     pre = _network(rng)
     trains = _trains(rng, n_steps, rate=0.015)
-    params = make_params(inputs_per_cell=M, stdp={"decay": -0.004, "w_min": 0.02})
+    params = make_params(inputs_per_cell=M, stdp={**CASE_STDP, "decay": -0.004, "w_min": 0.02})
     w0 = rng.uniform(0.3, 1.5, size=pre.shape).astype(np.float32)
     w0[pre < 0] = 0.0
     ref, clipped = _event_reference(pre, w0, trains, polarity, params.stdp, params.neuron.dt, n_steps)

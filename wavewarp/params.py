@@ -44,10 +44,13 @@ class NeuronParameters:
     """Absolute refractory period (membrane held at reset), ms. [paper]"""
     tau_ca: float = param(1000.0, positive(TIME_CONSTANT_LIMIT, "ms"))
     """Adaptation time constant tau_Ca, ms. [range: paper says 1-5 s]"""
-    ca_increment: float = param(12.0, non_negative(1e4, "nA"))
+    ca_increment: float = param(16.0, non_negative(1e4, "nA"))
     """Jump of the adaptation current i_Ca per spike, nA. [tuned: above the largest synaptic
-    drive a cell sees after its spike (all m inputs active, ~10 nA), so a passing front cannot
-    fire a cell twice; 8 nA let a few cells next to the exciters fire twice]"""
+    drive a cell sees after its spike, so a passing front cannot fire a cell twice; 8 nA let a
+    few cells next to the exciters fire twice. 12 nA held with STDP amplitudes of 0.3 and 0.2
+    nA; with 0.6 and 0.45 the synapses from the cells that fire after a cell about double, and
+    3-17 cells of a wave fired twice at 12 nA (none at 16 or 20 nA, first spikes unchanged).
+    Exploration and navigation scale it to the same 0.8004 nA as before (adaptation_scale)]"""
     noise_std: float = param(1.75, non_negative(1e3, "nA"))
     """Standard deviation of the background current i_ns, nA, drawn independently each step
     (membrane noise ~2.5 mV against a 10 mV threshold). Phases switch it on or off; the level is
@@ -204,9 +207,10 @@ class ExploreParameters:
     drive: float = param(40.0, non_negative(1e4, "nA"))
     """Peak sensory current at the animal's position, nA. [tuned: strong enough that a cell
     fires within ~1 ms of the animal's arrival despite the global inhibition]"""
-    adaptation_scale: float = param(0.0667, non_negative(100.0))
+    adaptation_scale: float = param(0.050025, non_negative(100.0))
     """Multiplies the adaptation jump i_Ca while exploring (see NavigateParameters): 0.8 nA
-    per spike. [tuned]"""
+    per spike. [tuned: 0.8 nA; 0.050025 x 16 nA is the 0.8004 nA that 0.0667 x 12 nA gave
+    before neuron.ca_increment rose, so explored networks are the same]"""
     pair_tau: float = param(2.5, positive(1e3, "ms"))
     """tau_e of the exploration pair window exp(-|t_i - t_j| / tau_e), ms. [tuned: pairs of
     near-simultaneous spikes; 20 ms favours partners far along the path]"""
@@ -272,8 +276,9 @@ class NavigateParameters:
     """Width of the tonic drive, cell spacings. [tuned]"""
     synaptic_gain: float = param(1.0, non_negative(100.0))
     """Multiplies a_syn during navigation. [tuned]"""
-    adaptation_scale: float = param(0.0667, non_negative(100.0))
-    """Multiplies the adaptation jump i_Ca during navigation: 0.8 nA per spike. [tuned: with the full jump a
+    adaptation_scale: float = param(0.050025, non_negative(100.0))
+    """Multiplies the adaptation jump i_Ca during navigation: 0.8 nA per spike (0.050025 x 16
+    nA, the 0.8004 nA of 0.0667 x 12 nA before neuron.ca_increment rose). [tuned: with the full jump a
     tonically driven cell fires ~1 Hz and the bump is too sparse to carry the SVF's bias;
     biologically, cholinergic modulation suppresses this calcium-activated current]"""
     force_gain: float = param(0.0015, non_negative(1e3, "per ms per spike"))
