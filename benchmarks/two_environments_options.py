@@ -1,0 +1,62 @@
+"""Parameters of `two-environments` against what the issue of several environments asks: every
+start reached within 1.2 geodesics, the SVF's angle in the active environment, its local
+coherence in the inactive one, and the cells a wave without noise leaves silent.
+
+    python benchmarks/two_environments_options.py '{"stdp": {"amplitude_anticausal": 0.25}}'
+
+The argument is a JSON object of parameter groups laid over the scenario's own (`{}`: as it
+is). One network is explored with them; a wave without noise runs in each environment, then a
+plan (wave and trials, noise as the scenario has it) in each. Prints one line per measurement.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+
+import numpy as np
+
+
+def main(argv: list[str]) -> int:
+    from wavewarp.evaluation import score_path, score_wave
+    from wavewarp.geodesic import geodesic_field
+    from wavewarp.planner import Planner
+    from wavewarp.scenario import load_scenario
+
+    overrides = json.loads(argv[0]) if argv else {}
+    sc = load_scenario("two-environments")
+    sc = dataclasses.replace(sc, params=sc.params.replace(**overrides))
+    planner = Planner(sc)
+    planner.explore()
+    base, ex = planner.params, planner.exploration
+    planner.set_parameters(base.replace(wave={"noise": False}))
+    for k, name in enumerate(sc.environment_names):
+        planner.use_environment(name)
+        wave = planner.wave()
+        reachable = (ex.inputs_in(k) >= 0).any(axis=1)
+        silent = np.count_nonzero((wave.spike_total == 0) & reachable)
+        print(f"{name} noise off: most spikes of a cell {wave.spike_total.max()}, "
+              f"silent {silent} of {reachable.sum()} cells with inputs")
+    planner.set_parameters(base)
+    result = planner.plan()
+    for plan in result.plans:
+        s = plan.scenario
+        field = geodesic_field(s.arena, s.target_positions)
+
+        def angle(vectors):
+            return score_wave(plan.cells.positions, plan.wave.first_spike_ms, plan.wave.spike_total, vectors,
+                              field, 6 * plan.cells.spacing).angle_median
+
+        paths = [round(score_path(s.arena, o.trial.trajectory, s.target_positions[o.trial.reached_target])
+                       .length_ratio, 3) if o.outcome == "reached" else o.outcome for o in plan.trials]
+        coherence = {n: round(v, 2) for n, v in plan.svf_coherence.items()}
+        own = {n: round(v, 2) for n, v in plan.svf_coherence_own_synapses.items()}
+        print(f"{plan.environment}: paths {paths}, SVF angle {angle(plan.svf):.1f} "
+              f"(own synapses {angle(plan.svf_own_synapses[plan.environment]):.1f}), coherence {coherence} "
+              f"(own synapses {own}), crosstalk spikes {plan.crosstalk_spikes}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
