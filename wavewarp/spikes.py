@@ -46,14 +46,19 @@ class SpikeCollector:
                 "phase": cat(phases, np.int8), "trial": cat(trials, np.int32), "phase_names": np.array(PHASE_NAMES)}
 
 
+def binned_spikes(time_ms: np.ndarray, bin_ms: float, end_ms: float) -> tuple[np.ndarray, np.ndarray]:
+    """(bin edges in ms, spikes per bin): bins of `bin_ms` from 0 through `end_ms`, at least one."""
+    edges = np.arange(0.0, end_ms + bin_ms, bin_ms)
+    if len(edges) < 2:
+        edges = np.array([0.0, bin_ms])
+    return edges, np.histogram(time_ms, bins=edges)[0]
+
+
 def population_rate(time_ms: np.ndarray, cell_count: int, bin_ms: float, end_ms: float | None = None):
     """(bin start times in ms, mean rate per cell in Hz): every spike of every trial counted in
     its bin of `bin_ms` from 0, divided by the cells and the bin's length."""
     end = float(time_ms.max()) if end_ms is None and len(time_ms) else float(end_ms or 0.0)
-    edges = np.arange(0.0, end + bin_ms, bin_ms)
-    if len(edges) < 2:
-        edges = np.array([0.0, bin_ms])
-    counts = np.histogram(time_ms, bins=edges)[0]
+    edges, counts = binned_spikes(time_ms, bin_ms, end)
     return edges[:-1], counts / (max(1, cell_count) * bin_ms / 1000.0)
 
 

@@ -90,8 +90,9 @@ def score_navigation(study: Study, trials) -> NavigationScore:
 
 def rate_profile(times_ms: np.ndarray, bin_ms: float, duration_ms: float) -> np.ndarray:
     """Spikes per bin from 0 to `duration_ms` (the population rate profile of Fig. 6)."""
-    edges = np.arange(0.0, duration_ms + bin_ms, bin_ms)
-    return np.histogram(times_ms, bins=edges)[0].astype(float)
+    from ..spikes import binned_spikes
+
+    return binned_spikes(times_ms, bin_ms, duration_ms)[1].astype(float)
 
 
 def variability(profiles: np.ndarray) -> float:
