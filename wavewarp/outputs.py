@@ -93,8 +93,8 @@ def environment_dict(plan: PlanResult, accuracy: dict) -> dict:
         "name": plan.environment,
         "arena": arena_summary(sc),
         "cell_spacing": plan.cells.spacing,
-        "targets": [[float(v) for v in t.position] for t in sc.targets],
-        "starts": [[float(v) for v in s] for s in sc.starts],
+        "targets": point_lists(t.position for t in sc.targets),
+        "starts": point_lists(sc.starts),
         "svf_coherence": {name: _number(v) for name, v in plan.svf_coherence.items()},
         "svf_coherence_own_synapses": {name: _number(v) for name, v in plan.svf_coherence_own_synapses.items()},
         "crosstalk_spikes": int(plan.crosstalk_spikes),
@@ -104,6 +104,11 @@ def environment_dict(plan: PlanResult, accuracy: dict) -> dict:
         "trials": len(plan.trials),
         "accuracy": accuracy,
     }
+
+
+def point_lists(points) -> list[list[float]]:
+    """Points as JSON lists of floats."""
+    return [[float(v) for v in p] for p in points]
 
 
 def _number(v: float) -> float | None:
@@ -142,8 +147,8 @@ def summary_dict(result: PlanResult) -> dict:
         "cell_spacing": result.cells.spacing,
         "synapse_count": result.synapse_count,
         "arena": arena_summary(sc),
-        "targets": [[float(v) for v in t.position] for t in sc.targets],
-        "starts": [[float(v) for v in s] for p in result.plans for s in p.scenario.starts],
+        "targets": point_lists(t.position for t in sc.targets),
+        "starts": point_lists(s for p in result.plans for s in p.scenario.starts),
         "rewards": sc.rewards.tolist(),
         "exploration": {
             "connectivity": sc.params.explore.connectivity,
