@@ -2,15 +2,17 @@
 start reached within 1.2 geodesics, the SVF's angle in the active environment, its local
 coherence in the inactive one, and the cells a wave without noise leaves silent.
 
-    python benchmarks/two_environments_options.py '{"stdp": {"amplitude_anticausal": 0.25}}'
+    python benchmarks/two_environments_options.py '{"stdp": {"amplitude_anticausal": 0.25}}' \
+        [--seed S] [--device cuda]
 
 The argument is a JSON object of parameter groups laid over the scenario's own (`{}`: as it
-is). One network is explored with them; a wave without noise runs in each environment, then a
+is); `--seed` replaces the scenario's seed (1). One network is explored with them; a wave without noise runs in each environment, then a
 plan (wave and trials, noise as the scenario has it) in each. Prints one line per measurement.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import sys
@@ -24,10 +26,15 @@ def main(argv: list[str]) -> int:
     from wavewarp.planner import Planner
     from wavewarp.scenario import load_scenario
 
-    overrides = json.loads(argv[0]) if argv else {}
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("overrides", nargs="?", default="{}", help="JSON object of parameter groups")
+    parser.add_argument("--seed", type=int, help="replaces the scenario's seed")
+    parser.add_argument("--device", default="cpu")
+    args = parser.parse_args(argv)
     sc = load_scenario("two-environments")
-    sc = dataclasses.replace(sc, params=sc.params.replace(**overrides))
-    planner = Planner(sc)
+    sc = dataclasses.replace(sc, params=sc.params.replace(**json.loads(args.overrides)),
+                             seed=sc.seed if args.seed is None else args.seed)
+    planner = Planner(sc, device=args.device)
     planner.explore()
     base, ex = planner.params, planner.exploration
     planner.set_parameters(base.replace(wave={"noise": False}))

@@ -70,13 +70,17 @@ def test_the_svf_looks_random_in_the_inactive_environment(result):
 def test_without_noise_the_wave_fires_every_reachable_cell_of_its_environment_once(planner):
     base = planner.params
     planner.set_parameters(base.replace(wave={"noise": False}))
+    waves = {}
     try:
-        planner.use_environment("A")
-        wave = planner.wave()
+        for name in SCENARIO.environment_names:
+            planner.use_environment(name)
+            waves[name] = planner.wave()
     finally:
         planner.set_parameters(base)
-    reachable = (planner.exploration.inputs_in(0) >= 0).any(axis=1)
-    assert reachable.mean() > 0.99
-    assert wave.spike_total.max() == 1  # the other environment's synapses make no cell fire twice
-    # every reachable cell fires, but for a few in corners with few partners (2 of 3000 measured)
-    assert np.count_nonzero(wave.spike_total[reachable] == 0) <= 5
+        planner.use_environment(0)
+    for k, (name, wave) in enumerate(waves.items()):
+        reachable = (planner.exploration.inputs_in(k) >= 0).any(axis=1)
+        assert reachable.mean() > 0.99
+        # the other environment's synapses make no cell fire twice, and leave none silent, not
+        # even the corner cells with a third of the partners of the others
+        assert np.all(wave.spike_total[reachable] == 1), (name, np.bincount(wave.spike_total[reachable]))
