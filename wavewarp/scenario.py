@@ -315,6 +315,9 @@ def environment_keys(data: dict, count: int) -> list[str]:
     return [f"environments[{k}]" for k in range(count)] if "environments" in data else [""]
 
 
+ONE_ENVIRONMENT_COSTS = "costly regions need one environment ([arena]), not [[environments]]"
+
+
 def parse_environments(data: dict, source: str, base: Path, given: MapArena | None) -> list[Environment]:
     """The environments of a scenario: its [[environments]], or the one of [arena], [[targets]]
     and [[starts]]."""
@@ -329,6 +332,8 @@ def parse_environments(data: dict, source: str, base: Path, given: MapArena | No
         where = f"environments[{k}]"
         if not isinstance(entry, dict):
             raise ScenarioError(source, where, "must be a table with a name, an arena, targets and starts")
+        if "costs" in entry:
+            raise ScenarioError(source, f"{where}.costs", ONE_ENVIRONMENT_COSTS)
         check_keys(entry, ENVIRONMENT_KEYS, where, source)
         name = require(entry, "name", str, source, where)
         if not 1 <= len(name) <= 40 or not set(name) <= ENVIRONMENT_NAME_CHARACTERS:
@@ -408,6 +413,9 @@ def parse_arena(table: dict, source: str, base: Path | None = None, given: MapAr
 
 
 def parse_map(table: dict, source: str, base: Path, given: MapArena | None, key: str = "arena") -> MapArena:
+    for cost_key in ("cost", "cost_max"):
+        if cost_key in table and key != "arena":
+            raise ScenarioError(source, f"{key}.{cost_key}", ONE_ENVIRONMENT_COSTS)
     check_keys(table, ("map", "resolution") + (("cost", "cost_max") if key == "arena" else ()), key, source)
     name = require(table, "map", str, source, key)
     resolution = None
@@ -452,7 +460,7 @@ def parse_cost_map(data: dict, arena, source: str, base: Path, cost_image) -> Co
     shape one environment's explored weights, so a scenario of several environments has none."""
     if "environments" in data:
         if "costs" in data:
-            raise ScenarioError(source, "costs", "costly regions need one environment ([arena]), not [[environments]]")
+            raise ScenarioError(source, "costs", ONE_ENVIRONMENT_COSTS)
         return CostMap()
     image, image_name = None, ""
     if isinstance(arena, MapArena) and "cost" in data["arena"]:
