@@ -21,8 +21,7 @@ import numpy as np
 
 
 def main(argv: list[str]) -> int:
-    from wavewarp.evaluation import score_path, score_wave
-    from wavewarp.geodesic import geodesic_field
+    from wavewarp.evaluation import plan_svf_angle, score_path
     from wavewarp.planner import Planner
     from wavewarp.scenario import load_scenario
 
@@ -49,18 +48,12 @@ def main(argv: list[str]) -> int:
     result = planner.plan()
     for plan in result.plans:
         s = plan.scenario
-        field = geodesic_field(s.arena, s.target_positions)
-
-        def angle(vectors):
-            return score_wave(plan.cells.positions, plan.wave.first_spike_ms, plan.wave.spike_total, vectors,
-                              field, 6 * plan.cells.spacing).angle_median
-
         paths = [round(score_path(s.arena, o.trial.trajectory, s.target_positions[o.trial.reached_target])
                        .length_ratio, 3) if o.outcome == "reached" else o.outcome for o in plan.trials]
         coherence = {n: round(v, 2) for n, v in plan.svf_coherence.items()}
         own = {n: round(v, 2) for n, v in plan.svf_coherence_own_synapses.items()}
-        print(f"{plan.environment}: paths {paths}, SVF angle {angle(plan.svf):.1f} "
-              f"(own synapses {angle(plan.svf_own_synapses[plan.environment]):.1f}), coherence {coherence} "
+        print(f"{plan.environment}: paths {paths}, SVF angle {plan_svf_angle(plan, plan.svf):.1f} "
+              f"(own synapses {plan_svf_angle(plan, plan.svf_own_synapses[plan.environment]):.1f}), coherence {coherence} "
               f"(own synapses {own}), crosstalk spikes {plan.crosstalk_spikes}")
     return 0
 

@@ -4,8 +4,7 @@ and what the other environment's synapses change. One network, explored once for
 import numpy as np
 import pytest
 
-from wavewarp.evaluation import score_path, score_wave
-from wavewarp.geodesic import geodesic_field
+from wavewarp.evaluation import plan_svf_angle, score_path
 from wavewarp.planner import Planner
 from wavewarp.scenario import load_scenario
 
@@ -41,17 +40,11 @@ def test_every_start_of_each_environment_reaches_its_target_within_1_2_geodesics
             assert score.length_ratio <= 1.2, (plan.environment, o.trial.start, score.length_ratio)
 
 
-def angle_median(plan, vectors) -> float:
-    field = geodesic_field(plan.scenario.arena, plan.scenario.target_positions)
-    return score_wave(plan.cells.positions, plan.wave.first_spike_ms, plan.wave.spike_total, vectors, field,
-                      6 * plan.cells.spacing).angle_median
-
-
 def test_the_svf_points_to_the_target_in_the_active_environment(result):
     for plan in result.plans:
         # the field of the synapses learnt in this environment, and Eq. 9 over every synapse
-        assert angle_median(plan, plan.svf_own_synapses[plan.environment]) <= 25.0, plan.environment
-        assert angle_median(plan, plan.svf) <= 25.0, plan.environment
+        assert plan_svf_angle(plan, plan.svf_own_synapses[plan.environment]) <= 25.0, plan.environment
+        assert plan_svf_angle(plan, plan.svf) <= 25.0, plan.environment
         assert plan.svf_coherence[plan.environment] >= 0.8
         assert plan.svf_coherence_own_synapses[plan.environment] >= 0.8
 
