@@ -98,6 +98,13 @@ def test_missing_scenario_and_bad_device(tmp_path):
     assert proc.returncode == 2 and "--device" in proc.stderr and "Traceback" not in proc.stderr
 
 
+@pytest.mark.parametrize("command", [("bench", "--sizes", "64"), ("experiment", "accuracy", "t-maze")])
+def test_every_command_names_a_bad_device_alike(command, tmp_path):
+    proc = wavewarp(*command, "--device", "tpu", *(("--out", str(tmp_path / "x")) if "experiment" in command else ()))
+    assert proc.returncode == 2 and proc.stderr.startswith("wavewarp: --device: unknown device 'tpu'"), proc.stderr
+    assert not (tmp_path / "x").exists()  # nothing written
+
+
 def test_progress_is_silent_when_not_a_terminal(tmp_path):
     proc = wavewarp("run", str(DATA / "tiny.toml"), "--out", str(tmp_path), "--no-record")
     assert proc.returncode == 0

@@ -164,12 +164,8 @@ def _scenario_and_device(args):
     return (scenario, device, None) if status is None else (None, None, status)
 
 
-def _seed_and_device(args):
-    """A command's device after checking --seed, or an exit status after a one-line message."""
-    if args.seed is not None and not 0 <= args.seed < 2**63:
-        print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
-        return None, EXIT_BAD_INPUT
-
+def _device(args):
+    """A command's --device resolved, or an exit status after a one-line message."""
     from .device import resolve_device
 
     try:
@@ -177,6 +173,14 @@ def _seed_and_device(args):
     except ValueError as e:
         print(f"wavewarp: --device: {e}", file=sys.stderr)
         return None, EXIT_BAD_INPUT
+
+
+def _seed_and_device(args):
+    """A command's device after checking --seed, or an exit status after a one-line message."""
+    if args.seed is not None and not 0 <= args.seed < 2**63:
+        print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
+        return None, EXIT_BAD_INPUT
+    return _device(args)
 
 
 def _made(folder: Path) -> bool:
@@ -334,14 +338,12 @@ def _experiment_written(args, m, run) -> int:
 def _experiment_on_several(args, m) -> int:
     """An experiment over several scenarios: every one is loaded and checked first, then each is
     explored in turn as the experiment reaches it."""
-    from .device import resolve_device
     from .experiments.common import Study
 
-    if args.seed is not None and not 0 <= args.seed < 2**63:
-        print("wavewarp: --seed must be a non-negative integer below 2^63", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    device, status = _seed_and_device(args)
+    if status is not None:
+        return status
     try:
-        device = resolve_device(args.device)
         m.check_arguments(args)
         scenarios = [m.with_overrides(m.load_scenario(name), args.overrides)
                      for name in (args.scenario or m.DEFAULT_SCENARIO)]
@@ -430,13 +432,10 @@ def cmd_bench(args) -> int:
         print("wavewarp: --sizes: expected comma-separated cell counts of at least 16", file=sys.stderr)
         return EXIT_BAD_INPUT
     from .bench import run_bench
-    from .device import resolve_device
 
-    try:
-        device = resolve_device(args.device)
-    except ValueError as e:
-        print(f"wavewarp: --device: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    device, status = _device(args)
+    if status is not None:
+        return status
     try:
         run_bench(device, sizes, navigate=not args.no_nav, baselines=args.baselines,
                   json_path=str(args.json) if args.json else None)
