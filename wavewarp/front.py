@@ -39,7 +39,7 @@ from scipy.spatial import cKDTree
 
 from .arena import Arena
 from .cells import PlaceCells
-from .geodesic import geodesic_field
+from .geodesic import RasterGraph, geodesic_field, raster_graph
 from .wave import WaveResult
 
 RADIUS = 2.0
@@ -108,25 +108,32 @@ def graph_reach(pre: np.ndarray, sources: list[np.ndarray]) -> np.ndarray:
     return reached(pre[post, slot], post, seeds, len(pre))
 
 
+def front_raster(arena: Arena, spacing: float) -> RasterGraph:
+    """The raster graph the diagnostics search: a raster cell of half a spacing (at most 200
+    along the arena) is enough, as the prediction is a fallback and extinction needs only
+    whether the distance is finite. It depends on the arena alone, so waves in one arena can
+    share it (building it is most of the diagnostics' time)."""
+    return raster_graph(arena, max(0.5 * spacing, arena.size / 200.0))
+
+
 def front_diagnostics(*, spike_cell: np.ndarray, spike_ms: np.ndarray, positions: np.ndarray, spacing: float,
                       arena: Arena, targets: np.ndarray, start_ms: np.ndarray, exciter_ms: float,
-                      sources: list[np.ndarray], speed: float, pre: np.ndarray | None = None) -> FrontDiagnostics:
+                      sources: list[np.ndarray], speed: float, pre: np.ndarray | None = None,
+                      graph: RasterGraph | None = None) -> FrontDiagnostics:
     """Extra sources and extinct cells of one wave (definitions in the module docstring).
 
     `spike_cell`, `spike_ms`: every spike of the wave, ms after it began (as `first_spike_ms`);
     `sources`: each target's exciter cells; `speed`: the measured front speed, arena units per
     ms (not finite: extra sources are not counted, None); `pre`: [N, m] synaptic inputs, -1
-    none (None: reach by geodesic only)."""
+    none (None: reach by geodesic only); `graph`: `front_raster(arena, spacing)`, if made already."""
     positions = np.asarray(positions, np.float64)
     targets = np.atleast_2d(np.asarray(targets, np.float64))
     start_ms = np.asarray(start_ms, np.float64)
     cell = np.asarray(spike_cell, np.int64)
     ms = np.asarray(spike_ms, np.float64)
     known = bool(np.isfinite(speed) and speed > 0)
-    # a raster cell of half a spacing (at most 200 along the arena) is enough: the prediction is a
-    # fallback, and extinction needs only whether the distance is finite
-    field = geodesic_field(arena, targets, cell=max(0.5 * spacing, arena.size / 200.0),
-                           offsets=start_ms * speed if known else None)
+    field = geodesic_field(arena, targets, offsets=start_ms * speed if known else None,
+                           graph=graph if graph is not None else front_raster(arena, spacing))
     distance = field.at(positions)
     reachable = np.isfinite(distance)
     if pre is not None:
@@ -186,10 +193,11 @@ def early_groups(xy: np.ndarray, ms: np.ndarray, arrival_ms: np.ndarray, targets
 
 
 def wave_front(wave: WaveResult, cells: PlaceCells, arena: Arena, targets: np.ndarray, speed: float,
-               pre: np.ndarray | None) -> FrontDiagnostics:
+               pre: np.ndarray | None, graph: RasterGraph | None = None) -> FrontDiagnostics:
     """front_diagnostics of a wave run with `keep_spikes`."""
     if wave.spike_cell is None:
         raise ValueError("the wave kept no spikes: run it with keep_spikes=True")
     return front_diagnostics(spike_cell=wave.spike_cell, spike_ms=wave.spike_ms, positions=cells.positions,
                              spacing=cells.spacing, arena=arena, targets=targets, start_ms=wave.start_ms,
-                             exciter_ms=wave.exciter_ms, sources=wave.source_cells, speed=speed, pre=pre)
+                             exciter_ms=wave.exciter_ms, sources=wave.source_cells, speed=speed, pre=pre,
+                             graph=graph)

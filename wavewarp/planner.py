@@ -23,7 +23,7 @@ from .cost import CostMap, costed_weights
 from .cost_calibration import speed_table
 from .explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
 from .explore_environments import Site, explore_environments, knn_environments
-from .front import FrontDiagnostics, wave_front
+from .front import FrontDiagnostics, front_raster, wave_front
 from .navigate import Trial, navigate
 from . import interrupt
 from .errors import PlanningError
@@ -164,6 +164,8 @@ class Planner:
         """The costs the explored weights carry now (`set_costs`)."""
         self.wave_result: WaveResult | None = None
         self.front: FrontDiagnostics | None = None
+        self._front_rasters: dict[int, tuple] = {}
+        """id(arena) -> (arena, front_raster): the diagnostics' graph, made once per arena."""
 
     @property
     def cells(self) -> PlaceCells:
@@ -310,7 +312,8 @@ class Planner:
             self.wave_speed = self._speed(res, best)
         except PlanningError:
             self.wave_speed = float("nan")  # only reported; nothing depends on it
-        self.front = wave_front(res, self.cells, self.scenario.arena, targets, self.wave_speed, own)
+        self.front = wave_front(res, self.cells, self.scenario.arena, targets, self.wave_speed, own,
+                                self._front_raster(self.scenario.arena))
         self.svf = res.svf
         self.svf_by_environment = self._svf_everywhere(res)
         names = self.scenario.environment_names
@@ -327,6 +330,13 @@ class Planner:
                           self.svf_by_environment if len(names) > 1 else None)
         self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, own)
         return res
+
+    def _front_raster(self, arena):
+        arena_then, graph = self._front_rasters.get(id(arena), (None, None))
+        if arena_then is not arena:  # a new arena, or another that took a freed one's id
+            graph = front_raster(arena, self.cells.spacing)
+            self._front_rasters[id(arena)] = (arena, graph)
+        return graph
 
     def _svf_everywhere(self, res: WaveResult) -> dict[str, np.ndarray]:
         """The wave's Δw SVF at every environment's centres: the same synapse changes, Eq. 9
