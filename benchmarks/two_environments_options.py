@@ -22,18 +22,31 @@ import numpy as np
 
 def main(argv: list[str]) -> int:
     from wavewarp.evaluation import plan_svf_angle, score_path
+    from wavewarp.experiments.accuracy import with_overrides
+    from wavewarp.geodesic import geodesic_field
     from wavewarp.planner import Planner
     from wavewarp.scenario import load_scenario
 
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description="two-environments' parameters against what the issue of "
+                                                 "several environments asks")
     parser.add_argument("overrides", nargs="?", default="{}", help="JSON object of parameter groups")
     parser.add_argument("--seed", type=int, help="replaces the scenario's seed")
-    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N")
     args = parser.parse_args(argv)
-    sc = load_scenario("two-environments")
-    sc = dataclasses.replace(sc, params=sc.params.replace(**json.loads(args.overrides)),
-                             seed=sc.seed if args.seed is None else args.seed)
-    planner = Planner(sc, device=args.device)
+    try:
+        overrides = json.loads(args.overrides)
+    except json.JSONDecodeError as e:
+        parser.error(f"overrides: not JSON ({e})")
+    if not isinstance(overrides, dict):
+        parser.error("overrides: expected a JSON object of parameter groups")
+    if args.seed is not None and not 0 <= args.seed < 2**63:
+        parser.error("--seed must be a non-negative integer below 2^63")
+    try:  # checked as the scenario file's own values are
+        sc = with_overrides(load_scenario("two-environments"), overrides)
+        sc = dataclasses.replace(sc, seed=sc.seed if args.seed is None else args.seed)
+        planner = Planner(sc, device=args.device)
+    except ValueError as e:  # an unknown group or field, a value out of range, a bad device
+        parser.error(str(e))
     planner.explore()
     base, ex = planner.params, planner.exploration
     planner.set_parameters(base.replace(wave={"noise": False}))
@@ -48,12 +61,13 @@ def main(argv: list[str]) -> int:
     result = planner.plan()
     for plan in result.plans:
         s = plan.scenario
+        field = geodesic_field(s.arena, s.target_positions)
         paths = [round(score_path(s.arena, o.trial.trajectory, s.target_positions[o.trial.reached_target])
                        .length_ratio, 3) if o.outcome == "reached" else o.outcome for o in plan.trials]
         coherence = {n: round(v, 2) for n, v in plan.svf_coherence.items()}
         own = {n: round(v, 2) for n, v in plan.svf_coherence_own_synapses.items()}
-        print(f"{plan.environment}: paths {paths}, SVF angle {plan_svf_angle(plan, plan.svf):.1f} "
-              f"(own synapses {plan_svf_angle(plan, plan.svf_own_synapses[plan.environment]):.1f}), coherence {coherence} "
+        print(f"{plan.environment}: paths {paths}, SVF angle {plan_svf_angle(plan, plan.svf, field=field):.1f} "
+              f"(own synapses {plan_svf_angle(plan, plan.svf_own_synapses[plan.environment], field=field):.1f}), coherence {coherence} "
               f"(own synapses {own}), crosstalk spikes {plan.crosstalk_spikes}")
     return 0
 

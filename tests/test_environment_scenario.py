@@ -61,9 +61,11 @@ def test_a_plain_arena_is_one_environment():
     (('name = "B"\n', ""), "environments[1].name", "missing"),
     (('name = "B"\n', 'name = "B"\ncolour = 1\n'), "environments[1].colour", "unknown key"),
     (('name = "B"\n', 'name = "B"\n[[environments.costs]]\npolygon = [[0, 0], [1, 0], [1, 0.4]]\nfactor = 2.0\n'),
-     "environments[1].costs", "need one environment"),
+     "environments[1].costs", "need a plain [arena]"),
     (("free = [[[0, 0], [2, 0], [2, 0.5], [0, 0.5]]]", 'map = "rooms.map"\ncost = "rooms-cost.pgm"'),
-     "environments[1].arena.cost", "need one environment"),
+     "environments[1].arena.cost", "need a plain [arena]"),
+    (("free = [[[0, 0], [2, 0], [2, 0.5], [0, 0.5]]]", "free = [[[0, 0], [2, 0], [2, 0.5], [0, 0.5]]]\ncost_max = 2.0"),
+     "environments[1].arena.cost_max", "need a plain [arena]"),
 ])
 def test_errors_name_the_environment(edit, key, words):
     text = TWO.replace(*edit)

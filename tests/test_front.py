@@ -240,24 +240,23 @@ def test_strong_noise_makes_extra_sources():
     assert (diag.source_ms > 0).all() and len(diag.source_xy) == diag.extra_sources
 
 
-def test_a_planners_later_waves_share_the_diagnostics_raster_and_agree_with_a_fresh_search():
-    """The raster graph the diagnostics search is made once per arena; each wave's diagnostics
-    are still those of a search built from scratch for it."""
+def test_a_planners_diagnostics_agree_with_a_fresh_search_in_every_environment():
+    """The planner makes the diagnostics' raster graph once per arena and reuses it; each wave's
+    diagnostics are still those of a search built from scratch for that wave's arena, also after
+    switching environments and back."""
     import dataclasses
     from pathlib import Path
 
     from wavewarp.planner import Planner
 
-    sc = load_scenario(Path(__file__).parent / "data" / "tiny.toml")
+    sc = load_scenario(Path(__file__).parent / "data" / "two-rooms-envs.toml")
     planner = Planner(dataclasses.replace(sc, params=sc.params.replace(explore={"connectivity": "knn"})))
     planner.explore()
-    fronts = []
-    for _ in range(2):
+    for name in [*sc.environment_names, sc.environment_names[0]]:
+        planner.use_environment(name)
         res = planner.wave()
-        fresh = wave_front(res, planner.cells, sc.arena, sc.target_positions, planner.wave_speed,
-                           planner.exploration.inputs_in(0))
-        for name in ("extra_sources", "extinct", "reachable", "source_ms"):
-            np.testing.assert_array_equal(getattr(planner.front, name), getattr(fresh, name))
-        fronts.append(planner.front)
-    assert len(planner._front_rasters) == 1  # one arena, one raster
-    np.testing.assert_array_equal(fronts[0].reachable, fronts[1].reachable)
+        active = planner.scenario
+        fresh = wave_front(res, planner.cells, active.arena, active.target_positions, planner.wave_speed,
+                           planner.exploration.inputs_in(planner.active))
+        for field in ("extra_sources", "extinct", "reachable", "source_ms"):
+            np.testing.assert_array_equal(getattr(planner.front, field), getattr(fresh, field), err_msg=name)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from wavewarp.evaluation import plan_svf_angle, score_path
+from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.scenario import load_scenario
 
@@ -42,9 +43,10 @@ def test_every_start_of_each_environment_reaches_its_target_within_1_2_geodesics
 
 def test_the_svf_points_to_the_target_in_the_active_environment(result):
     for plan in result.plans:
+        field = geodesic_field(plan.scenario.arena, plan.scenario.target_positions)
         # the field of the synapses learnt in this environment, and Eq. 9 over every synapse
-        assert plan_svf_angle(plan, plan.svf_own_synapses[plan.environment]) <= 25.0, plan.environment
-        assert plan_svf_angle(plan, plan.svf) <= 25.0, plan.environment
+        for vectors in (plan.svf_own_synapses[plan.environment], plan.svf):
+            assert plan_svf_angle(plan, vectors, field=field) <= 25.0, plan.environment
         assert plan.svf_coherence[plan.environment] >= 0.8
         assert plan.svf_coherence_own_synapses[plan.environment] >= 0.8
 
@@ -75,5 +77,5 @@ def test_without_noise_the_wave_fires_every_reachable_cell_of_its_environment_on
         reachable = (planner.exploration.inputs_in(k) >= 0).any(axis=1)
         assert reachable.mean() > 0.99
         # the other environment's synapses make no cell fire twice, and leave none silent, not
-        # even the corner cells with a third of the partners of the others
+        # even the corner cells with 16-31 partners (the median cell has 51-56)
         assert np.all(wave.spike_total[reachable] == 1), (name, np.bincount(wave.spike_total[reachable]))

@@ -58,12 +58,14 @@ def score_wave(positions: np.ndarray, first_spike_ms: np.ndarray, spike_total: n
     )
 
 
-def plan_svf_angle(plan, vectors: np.ndarray, beyond_spacings: float = 6.0) -> float:
+def plan_svf_angle(plan, vectors: np.ndarray, beyond_spacings: float = 6.0,
+                   field: GeodesicField | None = None) -> float:
     """Median angle error of `vectors` (an SVF at the plan's cells) against the geodesic
     direction to the plan's targets, beyond `beyond_spacings` spacings from them: how the tests
-    of several environments score each environment's wave."""
+    of several environments score each environment's wave. `field`: the plan's geodesic field,
+    if made already (else it is made here)."""
     sc = plan.scenario
-    field = geodesic_field(sc.arena, sc.target_positions)
+    field = field if field is not None else geodesic_field(sc.arena, sc.target_positions)
     return score_wave(plan.cells.positions, plan.wave.first_spike_ms, plan.wave.spike_total, vectors, field,
                       beyond_spacings * plan.cells.spacing).angle_median
 

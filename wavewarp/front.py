@@ -111,8 +111,9 @@ def graph_reach(pre: np.ndarray, sources: list[np.ndarray]) -> np.ndarray:
 def front_raster(arena: Arena, spacing: float) -> RasterGraph:
     """The raster graph the diagnostics search: a raster cell of half a spacing (at most 200
     along the arena) is enough, as the prediction is a fallback and extinction needs only
-    whether the distance is finite. It depends on the arena alone, so waves in one arena can
-    share it (building it is most of the diagnostics' time)."""
+    whether the distance is finite. It depends on the arena and the cell spacing, not on the
+    targets or the wave, so waves in one arena can share it (making it is most of the
+    diagnostics' time)."""
     return raster_graph(arena, max(0.5 * spacing, arena.size / 200.0))
 
 

@@ -270,12 +270,14 @@ class WaveParameters:
     inhibition_gain: float = param(0.0, non_negative(1e3, "nA per unit of i_e; 0 uses inhibition.gain"))
     """Eq. 5's gain while the wave runs, when `inhibition` is on (0: inhibition.gain). [choice:
     with several environments the other environments' synapses drive every cell in proportion
-    to the network's activity; a global inhibition of the same size (about weight x m x
-    tau_syn / (N x tau_e) per unit of i_e) cancels that mean drive, which otherwise speeds the
-    front up into a near-synchronous sweep; see the two-environments scenario]"""
+    to the network's activity; a global inhibition, also in proportion to it, offsets much of
+    that drive, which otherwise speeds the front up into a near-synchronous sweep. Tuned per
+    scenario: two-environments sets 0.0055 (benchmarks/RESULTS.md, "Several environments")]"""
     inhibition_tau: float = param(0.0, non_negative(TIME_CONSTANT_LIMIT, "ms; 0 uses inhibition.tau"))
-    """Eq. 4's tau_e while the wave runs (0: inhibition.tau). [choice: near tau_syn, so that the
-    inhibition follows the crosstalk it cancels]"""
+    """Eq. 4's tau_e while the wave runs (0: inhibition.tau). [tuned on two-environments: 8 ms,
+    near the 7.2 ms an input counts in Eq. 3 there (active_fraction 0.75), so the inhibition
+    follows the crosstalk's share of Eq. 3's gain; at tau_syn (25 ms) it outlasted the front's
+    largest burst and silenced the cells the front reached late]"""
     reward_cost: float = param(1.0, positive(1e6))
     """C, reward per unit path length, for delaying the fronts of lesser targets. [choice]"""
 

@@ -164,8 +164,8 @@ class Planner:
         """The costs the explored weights carry now (`set_costs`)."""
         self.wave_result: WaveResult | None = None
         self.front: FrontDiagnostics | None = None
-        self._front_rasters: dict[int, tuple] = {}
-        """id(arena) -> (arena, front_raster): the diagnostics' graph, made once per arena."""
+        self._front_rasters: dict[tuple[int, float], tuple] = {}
+        """(id(arena), spacing) -> (arena, front_raster): the diagnostics' graph, made once."""
 
     @property
     def cells(self) -> PlaceCells:
@@ -332,11 +332,13 @@ class Planner:
         return res
 
     def _front_raster(self, arena):
-        arena_then, graph = self._front_rasters.get(id(arena), (None, None))
-        if arena_then is not arena:  # a new arena, or another that took a freed one's id
-            graph = front_raster(arena, self.cells.spacing)
-            self._front_rasters[id(arena)] = (arena, graph)
-        return graph
+        """The front diagnostics' raster graph of `arena` at the active cells' spacing, made on
+        the first wave there: it does not depend on the targets or the wave, and making it is
+        most of the diagnostics' time. The entry holds the arena, so its id stays its own."""
+        key = (id(arena), float(self.cells.spacing))
+        if key not in self._front_rasters:
+            self._front_rasters[key] = (arena, front_raster(arena, self.cells.spacing))
+        return self._front_rasters[key][1]
 
     def _svf_everywhere(self, res: WaveResult) -> dict[str, np.ndarray]:
         """The wave's Δw SVF at every environment's centres: the same synapse changes, Eq. 9

@@ -315,7 +315,7 @@ def environment_keys(data: dict, count: int) -> list[str]:
     return [f"environments[{k}]" for k in range(count)] if "environments" in data else [""]
 
 
-ONE_ENVIRONMENT_COSTS = "costly regions need one environment ([arena]), not [[environments]]"
+ONE_ENVIRONMENT_COSTS = "costly regions need a plain [arena], not [[environments]]"
 
 
 def parse_environments(data: dict, source: str, base: Path, given: MapArena | None) -> list[Environment]:
@@ -399,6 +399,9 @@ def parse_arena(table: dict, source: str, base: Path | None = None, given: MapAr
                 where: str = ""):
     """The arena of an [arena] table: polygons, or a map file (or `given`, the map it names)."""
     key = at(where, "arena")
+    for cost_key in ("cost", "cost_max"):
+        if cost_key in table and where:
+            raise ScenarioError(source, f"{key}.{cost_key}", ONE_ENVIRONMENT_COSTS)
     if "map" in table:
         return parse_map(table, source, base or Path("."), given, key)
     check_keys(table, ("free", "obstacles"), key, source)
@@ -413,9 +416,6 @@ def parse_arena(table: dict, source: str, base: Path | None = None, given: MapAr
 
 
 def parse_map(table: dict, source: str, base: Path, given: MapArena | None, key: str = "arena") -> MapArena:
-    for cost_key in ("cost", "cost_max"):
-        if cost_key in table and key != "arena":
-            raise ScenarioError(source, f"{key}.{cost_key}", ONE_ENVIRONMENT_COSTS)
     check_keys(table, ("map", "resolution") + (("cost", "cost_max") if key == "arena" else ()), key, source)
     name = require(table, "map", str, source, key)
     resolution = None

@@ -8,7 +8,7 @@ The model's parameters are the scenario's (default: two-environments, tuned for 
 count). With k environments a cell has more synapse slots, so the adaptation jump grows with the
 slots (it must stay above the largest synaptic drive a cell can see after its spike) while
 exploration and navigation keep the same jump per spike (their adaptation scales shrink by the
-same factor); and the wave's inhibition, which cancels the mean drive of the other environments'
+same factor); and the wave's inhibition, which offsets the mean drive of the other environments'
 synapses, grows with their number and shrinks with the cell count (the drive per cell is
 ~ weight x m x (k - 1) x tau_syn x activity / N).
 """
