@@ -39,18 +39,38 @@ def local_coherence(positions: np.ndarray, vectors: np.ndarray, neighbours: int 
 
 def crosstalk_spikes(positions: np.ndarray, spike_cell: np.ndarray, spike_ms: np.ndarray, spacing: float,
                      radius: float = CROSSTALK_RADIUS, window_ms: float = CROSSTALK_WINDOW_MS) -> int:
-    """Spikes with no spike of another cell within `radius` spacings and `window_ms`."""
-    if len(spike_cell) == 0:
+    """Spikes with no spike of another cell within `radius` spacings and `window_ms`.
+
+    Each spike's nearest spikes in the box of those half-widths (time and place scaled to 1) are
+    checked for another cell inside the disc; only spikes whose k nearest all lie in the box
+    without one ask for more (k x 4), so a front's spikes, which have neighbours at once, cost
+    one vectorised query."""
+    n = len(spike_cell)
+    if n == 0:
         return 0
     r = radius * spacing
-    xy = np.asarray(positions, np.float64)[spike_cell]
-    # candidates in a box (Chebyshev distance 1 in scaled units), then the exact disc
-    scaled = np.column_stack([xy / r, np.asarray(spike_ms, np.float64) / window_ms])
-    near = cKDTree(scaled).query_ball_point(scaled, 1.0, p=np.inf)
-    count = 0
-    for s, others in enumerate(near):
-        others = np.asarray(others)
-        others = others[spike_cell[others] != spike_cell[s]]
-        if not len(others) or not np.any(np.sum((xy[others] - xy[s]) ** 2, axis=1) <= r * r):
-            count += 1
-    return count
+    cell = np.asarray(spike_cell)
+    xy = np.asarray(positions, np.float64)[cell]
+    ms = np.asarray(spike_ms, np.float64)
+    scaled = np.column_stack([xy / r, ms / window_ms])
+    tree = cKDTree(scaled)
+    lone = np.ones(n, bool)
+    pending = np.arange(n)
+    k = 8
+    while len(pending):
+        k = min(k, n)
+        # the bound is strict, and the window and the disc include their edges: query a hair
+        # wider, then check both exactly
+        _, idx = tree.query(scaled[pending], k=k, p=np.inf, distance_upper_bound=1.0 + 1e-9)
+        idx = idx.reshape(len(pending), k)
+        in_box = idx < n  # missing neighbours come back as index n
+        nb = np.where(in_box, idx, 0)
+        hit = (in_box & (cell[nb] != cell[pending, None])
+               & (np.abs(ms[nb] - ms[pending, None]) <= window_ms)
+               & (np.sum((xy[nb] - xy[pending, None]) ** 2, axis=2) <= r * r)).any(axis=1)
+        lone[pending[hit]] = False
+        if k == n:
+            break
+        pending = pending[~hit & in_box[:, -1]]  # k candidates, none a hit: there may be more
+        k *= 4
+    return int(lone.sum())
