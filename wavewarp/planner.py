@@ -315,8 +315,17 @@ class Planner:
         self.front = wave_front(res, self.cells, self.scenario.arena, targets, self.wave_speed, own,
                                 self._front_raster(self.scenario.arena))
         self.svf = res.svf
-        self.svf_by_environment = self._svf_everywhere(res)
+        self._measure_crosstalk(res)
+        self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf,
+                          self.svf_by_environment if len(self.layouts) > 1 else None)
+        self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, own)
+        return res
+
+    def _measure_crosstalk(self, res: WaveResult) -> None:
+        """The wave's SVF at every environment's centres, over every synapse and over each
+        environment's own, their local coherence, and the crosstalk spikes (Fig. 7)."""
         names = self.scenario.environment_names
+        self.svf_by_environment = self._svf_everywhere(res)
         self.svf_coherence = {name: local_coherence(self.layouts[k].positions, self.svf_by_environment[name])
                               for k, name in enumerate(names)}
         self.svf_own_synapses = {name: self.svf if len(names) == 1 else synaptic_vector_field(
@@ -326,10 +335,6 @@ class Planner:
                                            for k, name in enumerate(names)}
         self.crosstalk_spikes = crosstalk_spikes(self.cells.positions, res.spike_cell, res.spike_ms,
                                                  self.cells.spacing)
-        self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf,
-                          self.svf_by_environment if len(names) > 1 else None)
-        self.recorder.basins(self.sheet.step_index, self.cells.positions, self.basin, own)
-        return res
 
     def _front_raster(self, arena):
         """The front diagnostics' raster graph of `arena` at the active cells' spacing, made on
