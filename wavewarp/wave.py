@@ -117,7 +117,8 @@ def run_wave(
     weights_before = sheet.weights() if keep_weights else None
     w_before_dev = wp.clone(sheet.synapses.w) if plastic else None
     phase = PhaseSettings(name="wave", polarity=-1.0 if plastic else 0.0, noise=w.noise, inhibition=w.inhibition,
-                          lazy=w.lazy, inhibition_gain=w.inhibition_gain or None, inhibition_tau=w.inhibition_tau or None)
+                          synaptic_gain=w.synaptic_gain, adaptation_scale=w.adaptation_scale, lazy=w.lazy,
+                          inhibition_gain=w.inhibition_gain or None, inhibition_tau=w.inhibition_tau or None)
     sheet.begin_phase(phase)
     max_steps = int(w.max_duration / dt)
     rule = StopRule(quiet_steps=int(w.quiet_after / dt), last_exciter=int(off.max()))
