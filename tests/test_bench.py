@@ -50,3 +50,30 @@ def test_bench_json_with_baselines(tmp_path):
 def test_bench_refuses_bad_sizes(capsys):
     assert main(["bench", "--sizes", "10,abc"]) == 2
     assert "--sizes" in capsys.readouterr().err
+
+
+def test_bench_set_changes_the_model_it_times(tmp_path):
+    """--set reaches the benched wave: a wave with twice Eq. 3's gain crosses the sheet in fewer
+    steps, and the JSON says what was changed."""
+    plain = _bench(tmp_path, "--no-nav")
+    strong = _bench(tmp_path, "--no-nav", "--set", "wave.synaptic_gain=2", "--set", "wave.adaptation_scale=2.5")
+    assert plain["overrides"] == {}
+    assert strong["overrides"] == {"wave": {"synaptic_gain": 2, "adaptation_scale": 2.5}}
+    for a, b in zip(plain["results"], strong["results"]):
+        assert a["cells"] == b["cells"] and b["fired_fraction"] == 1.0
+        assert b["steps"] < 0.8 * a["steps"]
+
+
+@pytest.mark.parametrize("item, named", [
+    ("wave.synaptic_gain=-1", "wave.synaptic_gain"),
+    ("wave.no_such_field=1", "wave.no_such_field"),
+    ("nosuch.field=1", "nosuch"),
+    ("cells.cell_count=500", "--sizes"),
+    ("wave.noise", "GROUP.FIELD=VALUE"),
+    ("stdp.amplitude_causal=0.1", "amplitude_causal"),  # A_ji > A_ij, checked across fields
+])
+def test_bench_refuses_bad_set_before_running(tmp_path, capsys, item, named):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--sizes", "256", "--json", str(out), "--set", item]) == 2
+    assert named in capsys.readouterr().err
+    assert not out.exists()

@@ -59,18 +59,20 @@ class BenchRow:
     dijkstra_s: float | None = None
 
 
-def bench_params(n: int) -> ModelParameters:
-    """The bench's parameters: noise off in the wave, a limit long enough for a corner wave."""
+def bench_params(n: int, overrides: dict | None = None) -> ModelParameters:
+    """The bench's parameters: noise off in the wave, a limit long enough for a corner wave, then
+    `overrides` ({group: {field: value}}, checked by the caller) on top; n cells whatever they say."""
     side_ms = 2.0 * math.sqrt(2.0 * n) / 0.4  # the diagonal at a front speed of >= 0.4 spacings/ms
-    return ModelParameters().replace(
-        cells={"cell_count": n},
-        wave={"noise": False, "max_duration": side_ms + 200.0},
-        navigate={"time_limit": NAV_MS},
-    )
+    groups = {"wave": {"noise": False, "max_duration": side_ms + 200.0}, "navigate": {"time_limit": NAV_MS}}
+    for group, values in (overrides or {}).items():
+        groups[group] = {**groups.get(group, {}), **values}
+    groups["cells"] = {**groups.get("cells", {}), "cell_count": n}
+    return ModelParameters().replace(**groups)
 
 
-def build_sheet(n: int, device: str, seed: int = 0) -> tuple[Arena, PlaceCells, Sheet, ModelParameters, np.ndarray]:
-    params = bench_params(n)
+def build_sheet(n: int, device: str, seed: int = 0, overrides: dict | None = None
+                ) -> tuple[Arena, PlaceCells, Sheet, ModelParameters, np.ndarray]:
+    params = bench_params(n, overrides)
     arena = Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]])
     cells = place_cells(arena, params.cells, np.random.default_rng(seed))
     sheet = Sheet(cells.positions, params, device, seed, cells.spacing)
@@ -88,11 +90,12 @@ def peak_device_mb(device: str) -> float | None:
         return None
 
 
-def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3) -> tuple[BenchRow, dict]:
+def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3,
+               overrides: dict | None = None) -> tuple[BenchRow, dict]:
     """One size: the build once, the best of `repeats` waves (each from the explored weights),
     then one batch of navigation trials."""
     t0 = time.perf_counter()
-    arena, cells, sheet, params, pre = build_sheet(n, device)
+    arena, cells, sheet, params, pre = build_sheet(n, device, overrides=overrides)
     wp.synchronize_device(device)
     build_s = time.perf_counter() - t0
     explored = sheet.weights()
@@ -166,17 +169,18 @@ def fitted_exponent(rows: list[BenchRow], low: int = 0, high: int = 1 << 62) -> 
 
 
 def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: bool = False,
-              json_path: str | None = None, echo=print, on_row=None) -> list[BenchRow]:
-    """Bench every size; `on_row(row, sheet_data)` sees each size's network (for other baselines)."""
+              json_path: str | None = None, echo=print, on_row=None, overrides: dict | None = None) -> list[BenchRow]:
+    """Bench every size; `on_row(row, sheet_data)` sees each size's network (for other baselines);
+    `overrides` changes parameters as `wavewarp bench --set` does."""
     init_warp()
     device = resolve_device(device)
-    bench_size(min(sizes), device, navigate, repeats=1)  # compile and warm up
+    bench_size(min(sizes), device, navigate, repeats=1, overrides=overrides)  # compile and warm up
     base = load_baselines() if baselines else None
     rows = []
     echo(f"{'device':<8} {'cells':>9} {'steps':>6} {'wave s':>8} {'us/step':>8} {'fired':>6} {'nav s':>7} "
          f"{'build s':>7} {'Mev/s':>7} {'brian2 cpp':>10} {'cython':>8} {'dijkstra':>8}")
     for n in sizes:
-        row, data = bench_size(n, device, navigate)
+        row, data = bench_size(n, device, navigate, overrides=overrides)
         if base is not None:
             row.dijkstra_s = min(dijkstra_seconds(data["positions"], data["pre"], data["exciters"]) for _ in range(3))
             row.brian2_cpp_wave_s, row.brian2_cpp_compile_s = base.brian2_wave_seconds(data, "cpp_standalone")
@@ -195,7 +199,7 @@ def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: b
     if exponent is not None:
         echo(f"wave time grows as N^{exponent:.2f} over {rows[0].cells}-{rows[-1].cells} cells")
     if json_path:
-        out = {"results": [asdict(r) for r in rows], "wave_exponent": exponent}
+        out = {"results": [asdict(r) for r in rows], "wave_exponent": exponent, "overrides": overrides or {}}
         with open(json_path, "w") as f:
             json.dump(out, f, indent=1)
     return rows

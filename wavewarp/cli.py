@@ -82,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="also time Brian2 (C++ standalone and cython) and a scipy Dijkstra on the same graph "
                             "(pip install '.[bench]')")
     bench.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the results as JSON")
+    bench.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
+                       help="change a parameter (repeatable), e.g. --set wave.synaptic_gain=2; the cell count "
+                            "is --sizes")
     check = sub.add_parser("check", help="validate a scenario without running it")
     check.add_argument("scenario", help="a .toml file or a built-in name")
     sw = sub.add_parser("sweep", help="a parameter study: every point of a spec as a task, locally or on Ray")
@@ -432,13 +435,23 @@ def cmd_bench(args) -> int:
         print("wavewarp: --sizes: expected comma-separated cell counts of at least 16", file=sys.stderr)
         return EXIT_BAD_INPUT
     from .bench import run_bench
+    from .params import ModelParameters
+    from .scenario_tables import checked_parameters, parse_set
 
+    try:
+        overrides = parse_set(args.set)
+        if "cell_count" in overrides.get("cells", {}):
+            raise ValueError("--set cells.cell_count: the bench's cell counts are --sizes")
+        checked_parameters(ModelParameters(), overrides, "--set")
+    except ValueError as e:  # a ScenarioError too
+        print(f"wavewarp: bench: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     device, status = _device(args)
     if status is not None:
         return status
     try:
         run_bench(device, sizes, navigate=not args.no_nav, baselines=args.baselines,
-                  json_path=str(args.json) if args.json else None)
+                  json_path=str(args.json) if args.json else None, overrides=overrides)
     except RuntimeError as e:
         print(f"wavewarp: bench: {e}", file=sys.stderr)
         return EXIT_CANNOT_GO_ON

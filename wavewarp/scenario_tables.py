@@ -79,3 +79,35 @@ def group_overrides(table, group: str, defaults, source: str) -> dict:
                 raise ScenarioError(source, full, problem)
         out[key] = value
     return out
+
+
+def parse_set(items: list[str]) -> dict[str, dict]:
+    """{group: {field: value}} from command-line `GROUP.FIELD=VALUE` items, each value read as a
+    TOML value (a bare word stays a string). Raises ValueError naming a malformed item."""
+    import tomllib
+
+    out: dict[str, dict] = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        group, dot, field = key.strip().partition(".")
+        if not eq or not dot or not group or not field:
+            raise ValueError(f"--set {item!r}: expected GROUP.FIELD=VALUE")
+        try:
+            parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            parsed = value.strip()
+        out.setdefault(group, {})[field.strip()] = parsed
+    return out
+
+
+def checked_parameters(params, overrides: dict[str, dict], source: str):
+    """`params` with `overrides` applied, each value checked as a scenario file's would be (its
+    type and range, then the ranges that involve several parameters)."""
+    from .params import GROUPS
+    from .validation import check_consistency
+
+    check_keys(overrides, GROUPS, "", source)
+    groups = {g: group_overrides(values, g, getattr(params, g), source) for g, values in overrides.items()}
+    params = params.replace(**groups)
+    check_consistency(params, source)
+    return params

@@ -42,19 +42,9 @@ def add_arguments(p) -> None:
 
 def check_arguments(args) -> None:
     """--set values parse as the scenario file's would (a bad one fails before any run)."""
-    import tomllib
+    from ..scenario_tables import parse_set
 
-    args.overrides = {}
-    for item in args.set:
-        key, eq, value = item.partition("=")
-        group, dot, field = key.strip().partition(".")
-        if not eq or not dot or not group or not field:
-            raise ValueError(f"--set {item!r}: expected GROUP.FIELD=VALUE")
-        try:
-            parsed = tomllib.loads(f"v = {value.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            parsed = value.strip()
-        args.overrides.setdefault(group, {})[field] = parsed
+    args.overrides = parse_set(args.set)
 
 
 def with_overrides(scenario, overrides: dict):
