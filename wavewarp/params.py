@@ -255,10 +255,11 @@ class WaveParameters:
     synaptic_gain: float = param(1.0, non_negative(100.0))
     """Multiplies Eq. 3's a_syn while the wave runs. [choice: 1, the synapses exploration made
     and navigation uses. 2 (with adaptation_scale 2.5, so that no cell fires twice) halves the
-    time per spacing and the delays where the front bends round an inner corner or a pillar: r
-    0.9866-0.9944 -> 0.9923-0.9950 in the pillared room at seeds 1-6, with the SVF and the mean
-    paths as good or a little better, but one corridor-maze path at 1.080 x the geodesic (1.068
-    at 1) and one spiral wave lost to noise at 3 (benchmarks/RESULTS.md, "A stronger wave")]"""
+    time per spacing and much of the delay where the front bends round an inner corner or a
+    pillar: r 0.9866-0.9944 -> 0.9923-0.9950 in the pillared room at seeds 1-6, the SVF and the
+    mean paths within the seeds' spread, but one corridor-maze path at 1.080 x the geodesic
+    (1.068 at 1), half the tolerance of injected spikes on the T-maze (0.5 Hz against 1 Hz),
+    and at 3 a spiral wave lost to noise (benchmarks/RESULTS.md, "A stronger wave")]"""
     adaptation_scale: float = param(1.0, non_negative(100.0))
     """Multiplies the adaptation jump i_Ca while the wave runs (neuron.ca_increment, 16 nA).
     [choice: 1; a stronger wave (synaptic_gain) needs a jump above its larger drive]"""
