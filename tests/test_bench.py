@@ -56,11 +56,14 @@ def test_bench_set_changes_the_model_it_times(tmp_path):
     """--set reaches the benched wave: a wave with twice Eq. 3's gain crosses the sheet in fewer
     steps, and the JSON says what was changed."""
     plain = _bench(tmp_path, "--no-nav")
+    same = _bench(tmp_path, "--no-nav", "--set", "wave.synaptic_gain=1")  # the bench's own wave settings kept
     strong = _bench(tmp_path, "--no-nav", "--set", "wave.synaptic_gain=2", "--set", "wave.adaptation_scale=2.5")
     assert plain["overrides"] == {}
     assert strong["overrides"] == {"wave": {"synaptic_gain": 2, "adaptation_scale": 2.5}}
-    for a, b in zip(plain["results"], strong["results"]):
-        assert a["cells"] == b["cells"] and b["fired_fraction"] == 1.0
+    assert len(plain["results"]) == len(same["results"]) == len(strong["results"]) == 2
+    for a, a1, b in zip(plain["results"], same["results"], strong["results"]):
+        assert a["cells"] == a1["cells"] == b["cells"] and b["fired_fraction"] == 1.0
+        assert a1["steps"] == a["steps"]
         assert b["steps"] < 0.8 * a["steps"]
 
 
@@ -70,6 +73,9 @@ def test_bench_set_changes_the_model_it_times(tmp_path):
     ("nosuch.field=1", "nosuch"),
     ("cells.cell_count=500", "--sizes"),
     ("wave.noise", "GROUP.FIELD=VALUE"),
+    ("wave.synaptic_gain=", "no value"),
+    ("wave.synaptic_gain=0", "wave.synaptic_gain"),
+    ("explore.coverage=2", "does not explore"),
     ("stdp.amplitude_causal=0.1", "amplitude_causal"),  # A_ji > A_ij, checked across fields
 ])
 def test_bench_refuses_bad_set_before_running(tmp_path, capsys, item, named):
@@ -77,3 +83,8 @@ def test_bench_refuses_bad_set_before_running(tmp_path, capsys, item, named):
     assert main(["bench", "--sizes", "256", "--json", str(out), "--set", item]) == 2
     assert named in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_bench_refuses_set_with_baselines(capsys):
+    assert main(["bench", "--sizes", "256", "--baselines", "--set", "wave.synaptic_gain=2"]) == 2
+    assert "--baselines" in capsys.readouterr().err

@@ -1,8 +1,8 @@
 """The wave's own synaptic gain and adaptation jump (`wave.synaptic_gain`, `wave.adaptation_scale`).
 
 They scale Eq. 3's a_syn and the i_Ca jump in the wave phase alone: a wave with gain g must be
-the wave of a sheet whose a_syn is g times larger, the front must cross the sheet sooner, and the
-larger jump must still leave every cell one spike.
+the wave of a sheet whose a_syn is g times larger, the front must cross the sheet sooner, the
+larger jump must still leave every cell one spike, and navigation must keep its own settings.
 """
 
 import numpy as np
@@ -60,7 +60,14 @@ def test_a_stronger_wave_crosses_sooner_with_one_spike_a_cell(waves):
     assert np.corrcoef(slow.first_spike_ms[ok], fast.first_spike_ms[ok])[0, 1] > 0.99
 
 
-def test_the_default_gain_changes_nothing(t_maze, waves):
+def test_navigation_keeps_its_own_gain_and_jump(t_maze):
+    """The wave's settings stay in the wave: the navigation phase takes navigate's."""
+    from wavewarp.navigate import Navigator
+
     sc, params, cells, pre = t_maze
-    same = _wave(params.replace(wave={"synaptic_gain": 1.0, "adaptation_scale": 1.0}), sc, cells, pre)
-    np.testing.assert_array_equal(same.first_spike_ms, waves["default"].first_spike_ms)
+    strong = params.replace(wave={"synaptic_gain": 2.0, "adaptation_scale": 2.5})
+    sheet = Sheet(cells.positions, strong, "cpu", sc.seed, cells.spacing)
+    sheet.set_synapses(pre, np.where(pre >= 0, strong.synapse.weight, 0.0))
+    phase = Navigator(sheet, sc.arena, cells, sc.target_positions, strong).phase
+    assert phase.synaptic_gain == strong.navigate.synaptic_gain == 1.0
+    assert phase.adaptation_scale == strong.navigate.adaptation_scale

@@ -63,7 +63,8 @@ def bench_params(n: int, overrides: dict | None = None) -> ModelParameters:
     """The bench's parameters: noise off in the wave, a limit long enough for a corner wave, then
     `overrides` ({group: {field: value}}, checked by the caller) on top; n cells whatever they say."""
     side_ms = 2.0 * math.sqrt(2.0 * n) / 0.4  # the diagonal at a front speed of >= 0.4 spacings/ms
-    groups = {"wave": {"noise": False, "max_duration": side_ms + 200.0}, "navigate": {"time_limit": NAV_MS}}
+    groups = {"wave": {"noise": False, "max_duration": side_ms + 200.0}, "navigate": {"time_limit": NAV_MS},
+              "explore": {"connectivity": "knn"}}
     for group, values in (overrides or {}).items():
         groups[group] = {**groups.get(group, {}), **values}
     groups["cells"] = {**groups.get("cells", {}), "cell_count": n}

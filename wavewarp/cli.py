@@ -434,15 +434,18 @@ def cmd_bench(args) -> int:
     if not sizes or min(sizes) < 16:
         print("wavewarp: --sizes: expected comma-separated cell counts of at least 16", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from .bench import run_bench
-    from .params import ModelParameters
+    from .bench import bench_params, run_bench
     from .scenario_tables import checked_parameters, parse_set
 
     try:
         overrides = parse_set(args.set)
         if "cell_count" in overrides.get("cells", {}):
             raise ValueError("--set cells.cell_count: the bench's cell counts are --sizes")
-        checked_parameters(ModelParameters(), overrides, "--set")
+        if "explore" in overrides:
+            raise ValueError("--set explore.*: the bench does not explore (its synapses are each cell's m nearest)")
+        if overrides and args.baselines:
+            raise ValueError("--set with --baselines: the baselines run the default model, not the changed one")
+        checked_parameters(bench_params(min(sizes)), overrides, "--set")
     except ValueError as e:  # a ScenarioError too
         print(f"wavewarp: bench: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

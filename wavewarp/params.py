@@ -252,7 +252,7 @@ class WaveParameters:
     """Exciter drive, nA. [tuned]"""
     exciter_duration: float = param(2.0, positive(1e4, "ms"))
     """How long the exciter is on, ms. [tuned: long enough for one spike, too short for two]"""
-    synaptic_gain: float = param(1.0, non_negative(100.0))
+    synaptic_gain: float = param(1.0, positive(100.0))
     """Multiplies Eq. 3's a_syn while the wave runs. [choice: 1, the synapses exploration made
     and navigation uses. 2 (with adaptation_scale 2.5, so that no cell fires twice) halves the
     time per spacing and much of the delay where the front bends round an inner corner or a
@@ -261,8 +261,9 @@ class WaveParameters:
     (1.068 at 1), half the tolerance of injected spikes on the T-maze (0.5 Hz against 1 Hz),
     and at 3 a spiral wave lost to noise (benchmarks/RESULTS.md, "A stronger wave")]"""
     adaptation_scale: float = param(1.0, non_negative(100.0))
-    """Multiplies the adaptation jump i_Ca while the wave runs (neuron.ca_increment, 16 nA).
-    [choice: 1; a stronger wave (synaptic_gain) needs a jump above its larger drive]"""
+    """Multiplies the adaptation jump i_Ca while the wave runs (neuron.ca_increment, 16 nA), and so
+    the adaptation navigation starts with under navigate.carry_adaptation. [choice: 1; a stronger
+    wave (synaptic_gain) needs a jump above its larger drive]"""
     max_duration: float = param(3000.0, positive(60_000.0, "ms: a minute of model time"))
     """Upper bound on the wave phase, ms; it ends earlier once the sheet is quiet. [choice]"""
     quiet_after: float = param(30.0, positive(60_000.0, "ms"))

@@ -90,13 +90,16 @@ def parse_set(items: list[str]) -> dict[str, dict]:
     for item in items:
         key, eq, value = item.partition("=")
         group, dot, field = key.strip().partition(".")
+        group, field = group.strip(), field.strip()
         if not eq or not dot or not group or not field:
             raise ValueError(f"--set {item!r}: expected GROUP.FIELD=VALUE")
+        if not value.strip():
+            raise ValueError(f"--set {item!r}: no value after '='")
         try:
             parsed = tomllib.loads(f"v = {value.strip()}")["v"]
         except tomllib.TOMLDecodeError:
             parsed = value.strip()
-        out.setdefault(group, {})[field.strip()] = parsed
+        out.setdefault(group, {})[field] = parsed
     return out
 
 
