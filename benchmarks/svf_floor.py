@@ -44,13 +44,13 @@ def main(argv=None) -> int:
 
     from wavewarp.accuracy import TARGET_CLEARANCE, reference
     from wavewarp.evaluation import angle_errors
-    from wavewarp.experiments.accuracy import check_arguments, load_scenario, with_overrides
+    from wavewarp.experiments.accuracy import load_scenario, with_overrides
     from wavewarp.planner import Planner
+    from wavewarp.scenario_tables import parse_set
     from wavewarp.svf import synaptic_vector_field
 
     try:
-        check_arguments(args)
-        scenario = with_overrides(load_scenario(args.scenario), args.overrides)
+        scenario = with_overrides(load_scenario(args.scenario), parse_set(args.set))
     except (ValueError, FileNotFoundError) as e:
         p.error(str(e))
     planner = Planner(scenario, seed=args.seed)

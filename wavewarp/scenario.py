@@ -49,8 +49,8 @@ from .maps import read_map
 from .params import GROUPS, CostParameters, ModelParameters
 from .ranges import ranges_of
 from .recorder import RecordOptions
-from .scenario_tables import check_keys, group_overrides, require, require_list
-from .validation import (RANGES, ScenarioError, check_budget, check_cells_fit, check_consistency, check_vertex_total,
+from .scenario_tables import check_keys, checked_parameters, group_overrides, require, require_list
+from .validation import (RANGES, ScenarioError, check_budget, check_cells_fit, check_vertex_total,
                          finite_number, point, polygon, type_name)
 
 __all__ = ["Environment", "Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario",
@@ -276,13 +276,7 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     environments = parse_environments(data, source, base, arena)
     costs = parse_cost_map(data, environments[0].arena, source, base, cost_image)
 
-    params = ModelParameters()
-    overrides = {}
-    for group in GROUPS:
-        if group in data:
-            overrides[group] = group_overrides(data[group], group, getattr(params, group), source)
-    params = params.replace(**overrides)
-    check_consistency(params, source)
+    params, overrides = checked_parameters(ModelParameters(), {g: data[g] for g in GROUPS if g in data}, source)
     wheres = environment_keys(data, len(environments))
     params, cell_note = count_cells(environments, wheres, params, overrides, source)
     for e, where in zip(environments, wheres):

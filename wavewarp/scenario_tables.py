@@ -103,9 +103,10 @@ def parse_set(items: list[str]) -> dict[str, dict]:
     return out
 
 
-def checked_parameters(params, overrides: dict[str, dict], source: str):
-    """`params` with `overrides` applied, each value checked as a scenario file's would be (its
-    type and range, then the ranges that involve several parameters)."""
+def checked_parameters(params, overrides: dict, source: str) -> tuple:
+    """(`params` with `overrides` applied, the checked {group: {field: value}}): each value
+    checked as a scenario file's is (its type and range, then the ranges that involve several
+    parameters)."""
     from .params import GROUPS
     from .validation import check_consistency
 
@@ -113,4 +114,4 @@ def checked_parameters(params, overrides: dict[str, dict], source: str):
     groups = {g: group_overrides(values, g, getattr(params, g), source) for g, values in overrides.items()}
     params = params.replace(**groups)
     check_consistency(params, source)
-    return params
+    return params, groups
