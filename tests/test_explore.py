@@ -109,3 +109,25 @@ def test_explored_weights_equal_or_by_potential():
     np.testing.assert_allclose(w.sum(axis=1), [1.0, 1.5])  # each cell's total input as with equal weights
     np.testing.assert_allclose(explored_weights(pre, potential, 0.5, 0.5)[0], [0.5 * 2 / (1 + 3**0.5),
                                                                              0.5 * 2 * 3**0.5 / (1 + 3**0.5), 0.0])
+
+
+
+def test_knn_cells_in_a_sliver_at_a_wall_see_their_neighbours():
+    """A cell a hair below an obstacle lies on a raster cell that is not free (the raster cell
+    straddles the edge); its line of sight is still judged by the arena itself, so it keeps m
+    partners, none of them across the obstacle."""
+    from wavewarp.cells import PlaceCells
+
+    edge = 0.4205  # not on a raster line: the raster cell below the edge is mostly obstacle
+    arena = parse_scenario(ROOM.replace("[[0.45, 0.15], [0.55, 0.15]", f"[[0.45, {edge}], [0.55, {edge}]")).arena
+    h = 0.02
+    xs, ys = np.meshgrid(np.arange(0.01, 1.0, h), np.arange(0.01, edge, h))
+    grid = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    grid = grid[arena.contains(grid)]
+    sliver = np.array([[0.5, edge - 0.0002], [0.52, edge - 0.0003]])
+    pos = np.vstack([grid, sliver])
+    assert arena.contains(pos).all() and not arena.fine_raster.is_free(sliver).any()  # guard: the raster blocks them
+    pre = knn_connectivity(arena, PlaceCells(pos.astype(np.float32), h), 6).pre
+    for i in range(len(grid), len(pos)):
+        assert (pre[i] >= 0).all()
+        assert (pos[pre[i], 1] < edge).all()

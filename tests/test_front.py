@@ -206,7 +206,7 @@ def test_cells_beyond_the_synapses_reach_are_not_extinct():
 
 def tmaze_wave(noise_std: float | None):
     sc = load_scenario("t-maze")
-    wave = {"noise": noise_std is not None, "max_duration": 200.0}
+    wave = {"noise": noise_std is not None, "max_duration": 400.0}
     params = sc.params.replace(wave=wave, neuron={"noise_std": noise_std or 0.0})
     cells = place_cells(sc.arena, params.cells, np.random.default_rng(sc.seed))
     sheet = Sheet(cells.positions, params, "cpu", sc.seed, cells.spacing)

@@ -52,13 +52,14 @@ def test_every_start_reaches_the_target_by_a_short_path(run):
 
 ACCURACY = {
     # Issue 15's targets: paths <= 1.08 x the geodesic in corridors 8-12 spacings wide (the corridor
-    # maze and the spiral) and <= 1.05 x in open rooms; r >= 0.99. What the defaults give here:
-    # corridors 1.051 and spiral 1.069 (met), pillars 1.052 (not met); the bounds below are the
-    # targets where met, else those measures with a small margin, so the tests hold what was
-    # reached (benchmarks/RESULTS.md).
-    "corridors": {"path": 1.08, "median": 13.0, "wall": 16.0},
-    "spiral": {"path": 1.08, "median": 16.0, "wall": 20.0},
-    "pillars": {"path": 1.07, "median": 16.5, "wall": 25.0},
+    # maze and the spiral) and <= 1.05 x in open rooms; r >= 0.99. What the defaults give here
+    # (4000 cells): worst paths corridors 1.035, spiral 1.045, pillars 1.034, all met; SVF medians
+    # 9.2, 11.6 and 11.0 deg, at walls 12.3, 14.8 and 17.5. The path bounds are the targets, the
+    # SVF bounds those measures with a margin, so the tests hold what was reached
+    # (benchmarks/RESULTS.md).
+    "corridors": {"path": 1.08, "median": 11.0, "wall": 15.0},
+    "spiral": {"path": 1.08, "median": 13.5, "wall": 18.0},
+    "pillars": {"path": 1.05, "median": 13.0, "wall": 20.0},
 }
 
 def test_accuracy_as_summary_json_reports_it(run):

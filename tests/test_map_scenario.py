@@ -11,6 +11,7 @@ import pytest
 from wavewarp.cells import place_cells
 from wavewarp.map_arena import MapArena
 from wavewarp.maps import OccupancyGrid, write_movingai
+from wavewarp.params import PlaceCellParameters
 from wavewarp.scenario import ScenarioError, load_scenario, parse_scenario
 
 DATA = Path(__file__).parent / "data"
@@ -90,7 +91,7 @@ def test_a_large_map_loads_as_a_raster(tmp_path):
     free[8:-8, -24:-8] = True
     write_movingai(tmp_path / "big.map", free)
     sc = load_scenario(write(tmp_path, scenario_text("big.map", target="[16.0, 16.0]", start="[496.0, 16.0]")))
-    assert sc.arena.area == free.sum() and sc.params.cells.cell_count == 2000
+    assert sc.arena.area == free.sum() and sc.params.cells.cell_count == PlaceCellParameters().cell_count  # the default count: no opening needs more
     assert sc.regions[0][0] == sc.regions[1][0]
 
 

@@ -17,11 +17,13 @@ ROWS = ["@@@@@@@@@@@@@@", "@............@", "@............@", "@............@", 
 
 @pytest.fixture(scope="module")
 def scenario(tmp_path_factory):
+    # jitter 0.25 spacings: with the default's more regular grid no centre lies close enough to
+    # the wall for a synapse through it even without the gate, and the test would show nothing
     folder = tmp_path_factory.mktemp("sight")
     write_movingai(folder / "rooms.map", np.array([[c == "." for c in r] for r in ROWS]))
     (folder / "s.toml").write_text('name = "rooms"\nseed = 2\n[arena]\nmap = "rooms.map"\n'
                                    "[[targets]]\nposition = [1.5, 7.5]\n[[starts]]\nposition = [1.5, 1.5]\n"
-                                   "[cells]\nper_map_cell = 4.0\n[explore]\ncoverage = 8.0\nmax_coverage = 8.0\n")
+                                   "[cells]\nper_map_cell = 4.0\njitter = 0.25\n[explore]\ncoverage = 8.0\nmax_coverage = 8.0\n")
     return load_scenario(folder / "s.toml")
 
 

@@ -70,16 +70,16 @@ def test_navigation_reaches_the_target_by_a_short_path(run):
 
 
 def test_accuracy_against_issue_15s_targets(run):
-    """The SVF within 20 deg of the geodesic direction at walls (median; the target, met), r >=
-    0.99 (met). Over the sheet the median is 10.5 deg (T-maze) and 12.2 deg (two-bifurcation),
-    above the 10 deg target, and the worst path 1.042 and 1.032 x the geodesic: the bounds hold
-    what was reached."""
+    """Issue 15's targets on the paper's mazes: the SVF within 10 deg of the geodesic direction
+    over the sheet and 20 deg within 2 spacings of walls (medians), r >= 0.99, and paths short
+    (<= 1.05 x the geodesic here). The defaults give 8.7 and 9.7 deg over the sheet, 12.4 and
+    12.6 at walls, and worst paths of 1.016 and 1.023 (T-maze, two-bifurcation maze)."""
     _, _, result, _ = run
     acc = plan_accuracy(result)
     assert acc["svf_angle_wall_median_deg"] <= 20.0
-    assert acc["svf_angle_median_deg"] <= 13.0
+    assert acc["svf_angle_median_deg"] <= 10.0
     assert acc["first_spike_r"] >= 0.99
-    assert max(acc["path_ratio"]) <= 1.06
+    assert max(acc["path_ratio"]) <= 1.05
 
 
 def test_two_bifurcation_agent_takes_the_upper_branch(run):

@@ -57,10 +57,11 @@ def place_cells(arena: Arena, params: PlaceCellParameters, rng: np.random.Genera
 
 
 def free_grid(arena: Arena, h: float) -> np.ndarray:
-    """[P, 2] the points of the grid of spacing h that lie in free space."""
+    """[P, 2] the points of the grid of spacing h that lie in free space, judged as float32
+    (the precision the cells keep), so that a point just inside an edge does not round onto it."""
     xs, ys = grid_axes(arena.bounds, h)
     grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
-    return grid[arena.contains(grid)]
+    return grid[arena.contains(grid.astype(np.float32))]
 
 
 def jittered(arena: Arena, grid: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
@@ -70,7 +71,7 @@ def jittered(arena: Arena, grid: np.ndarray, sigma: float, rng: np.random.Genera
     pending = np.arange(len(grid))
     for _ in range(10):
         trial = grid[pending] + rng.normal(0.0, sigma, size=(len(pending), 2))
-        ok = arena.contains(trial)
+        ok = arena.contains(trial.astype(np.float32))
         points[pending[ok]] = trial[ok]
         pending = pending[~ok]
         if len(pending) == 0:

@@ -86,11 +86,14 @@ class SynapseParameters:
 
     tau_syn: float = param(25.0, positive(TIME_CONSTANT_LIMIT, "ms"))
     """Decay of each synaptic current i_j, ms. [paper]"""
-    inputs_per_cell: int = param(24, Range(1, 256, text="must be between 1 and 256"))
-    """m: incoming synapses each cell keeps after exploration. [tuned: about the cells inside a
-    receptive-field footprint, which the paper puts at 25-50]"""
-    weight: float = param(0.45, non_negative(1e3, "nA"))
-    """Weight of every synapse made by exploration, nA per unit current. [tuned]"""
+    inputs_per_cell: int = param(30, Range(1, 256, text="must be between 1 and 256"))
+    """m: incoming synapses each cell keeps after exploration. [tuned with cells.cell_count: in
+    the paper's 25-50 cells of a receptive-field footprint; at 4000 cells m = 36 (reach 3.6)
+    bent the two-bifurcation maze's front (SVF 10.8-11.5 deg against 9.7-10.7), m = 24 left the
+    T-maze's at 10.2 (seed 1)]"""
+    weight: float = param(0.36, non_negative(1e3, "nA"))
+    """Weight of every synapse made by exploration, nA per unit current. [tuned: 0.45 at m = 24,
+    scaled by 24 / m so that a cell's summed input is unchanged]"""
     a_syn: float = param(1.0, non_negative(1e3))
     """Eq. 3 gain. [tuned; weights carry the scale]"""
     b_syn: float = param(0.3, non_negative(1e3))
@@ -113,17 +116,18 @@ class SynapseParameters:
 class StdpParameters:
     """Exponential STDP windows (Eq. 7-8); the polarity d is set by each phase."""
 
-    amplitude_causal: float = param(0.6, non_negative(1e3, "nA"))
-    """A_ji, pre before post, nA. [tuned: above the explored weight (0.45 nA), so a front
-    silences the synapses it runs along (w_min clips them) for partners up to ~7 ms behind it;
-    A_ji > A_ij as the paper requires. With 0.3 (and A_ij 0.2, tau 25 ms) the agent followed
+    amplitude_causal: float = param(0.48, non_negative(1e3, "nA"))
+    """A_ji, pre before post, nA. [tuned: 0.6 at m = 24 and weight 0.45, scaled by 24 / m with the
+    weight since. Above the explored weight, so a front silences the synapses it runs along
+    (w_min clips them) for partners up to ~7 ms behind it; A_ji > A_ij as the paper requires.
+    With 0.3 (and A_ij 0.2, tau 25 ms, at m = 24) the agent followed
     weights whose explored baseline still pulled it off the walls. `benchmarks/accuracy_options.py`,
     5 arenas x 6 seeds, with navigate.force_gain 0.0015 and damping 0.03: the SVF median 0.3-1.3
     deg closer to the geodesic, at walls 1.5-4 deg, the mean path per arena 1.047-1.116 ->
     1.026-1.069 x the geodesic (benchmarks/RESULTS.md)]"""
-    amplitude_anticausal: float = param(0.45, non_negative(1e3, "nA"))
-    """A_ij, post before pre, nA. [tuned with amplitude_causal: about the explored weight, so
-    the synapses towards the target about double; with A_ji 0.6, A_ij 0.3 left the SVF of the
+    amplitude_anticausal: float = param(0.36, non_negative(1e3, "nA"))
+    """A_ij, post before pre, nA. [tuned with amplitude_causal (0.45 at m = 24): about the
+    explored weight, so the synapses towards the target about double; with A_ji 0.6, A_ij 0.3 left the SVF of the
     change 0.4-0.9 deg further off and 0.2 1.5-2 deg (the earlier and later halves of a cell's
     partners weighted unequally)]"""
     tau: float = param(100.0, positive(TIME_CONSTANT_LIMIT, "ms"))
@@ -169,15 +173,20 @@ class OscillationParameters:
 class PlaceCellParameters:
     """The sheet: centres on a jittered grid in free space, Gaussian receptive fields."""
 
-    cell_count: int = param(2000, Range(2, 2_000_000, text="must be between 2 and 2000000"))
-    """Approximate number of place cells. [range: paper uses 2000-4000; the lower end keeps a
-    CPU run to about ten seconds]"""
+    cell_count: int = param(4000, Range(2, 2_000_000, text="must be between 2 and 2000000"))
+    """Approximate number of place cells. [range: the paper uses 2000-4000; tuned: the upper
+    end, with m = 30 partners within 3.4 spacings and jitter 0.1. Against 2000 cells with m = 24
+    within 3.2 and jitter 0.25, the SVF median 7.7-9.1 deg on the T-maze (was 9.9-11.6) and
+    9.7-10.7 on the two-bifurcation maze (11.9-12.2), worst paths 1.016-1.055 x the geodesic on
+    six arenas (1.030-1.087), r >= 0.99 everywhere (`wavewarp experiment accuracy t-maze two-bifurcation spiral pillars corridors three-targets --seed S`, S = 1-6, benchmarks/RESULTS.md); a CPU run takes about twice as long]"""
     per_map_cell: float = param(0.0, non_negative(1e4, "place cells per map cell"))
     """Place cells per free cell of an [arena] map, instead of cell_count; 0 chooses the
     density: at least 2 cells across the map's narrowest opening, and at least cell_count
     cells in all. [choice: two cells span any gap the front must cross]"""
-    jitter: float = param(0.25, non_negative(10.0, "cell spacings"))
-    """Standard deviation of the Gaussian jitter of each centre, in cell spacings. [tuned]"""
+    jitter: float = param(0.1, non_negative(10.0, "cell spacings"))
+    """Standard deviation of the Gaussian jitter of each centre, in cell spacings; the paper puts
+    centres on a grid with Gaussian noise. [tuned with cell_count: at 4000 cells 0.25 left the
+    two-bifurcation maze's SVF 0.1-1.3 deg further off and 0.05 did no better (6 seeds)]"""
     field_sigma: float = param(2.5, positive(20.0, "cell spacings"))
     """Receptive-field width sigma, in cell spacings. [tuned: within 1.5 sigma a field holds
     ~45 cells, inside the paper's 25-50; under global inhibition 10-16 of them fire in any
@@ -216,14 +225,15 @@ class ExploreParameters:
     near-simultaneous spikes; 20 ms favours partners far along the path]"""
     pair_window: float = param(5.0, positive(1e3))
     """Pairs further apart than pair_window * pair_tau are not counted. [choice]"""
-    partner_reach: float = param(3.2, non_negative(100.0, "cell spacings"))
+    partner_reach: float = param(3.4, non_negative(100.0, "cell spacings"))
     """Partners farther apart than this many spacings are not chosen; 0: no limit, the m
     strongest wherever they are, as in the paper. [tuned: about the farthest of an interior
     cell's 24 strongest partners, so only cells at walls lose partners (a wall cell's m strongest
     reach ~25 % farther, along the wall, and the front led there). `wavewarp experiment
     accuracy`, 5 arenas x 3 seeds: SVF median angle error 15-19 -> 11-16 deg, within 2 spacings
     of walls 22-39 -> 15-27 deg, worst path 1.08-1.29 -> 1.05-1.13 x the geodesic; 2.9 and 3.6
-    did worse (benchmarks/RESULTS.md)]"""
+    did worse (benchmarks/RESULTS.md). 3.4 since m = 30: at 4000 cells 3.2 left the
+    two-bifurcation maze's SVF 10.5-11.9 deg, 3.6 the T-maze's 9.2-9.4 and 3.8 both worse]"""
     weight_exponent: float = param(0.0, non_negative(4.0))
     """Each explored synapse's weight in proportion to its pair potential to this power, each
     cell's inputs averaging synapse.weight; 0: equal weights. [paper: 0, equal weights]"""
@@ -320,8 +330,10 @@ class NavigateParameters:
     """c / M, per ms. [tuned with force_gain: the agent averages the pull of the spikes of ~33 ms]"""
     goal_radius: float = param(3.0, positive(1e3, "cell spacings"))
     """A trial has reached a target within this many spacings of it. [choice]"""
-    time_limit: float = param(8000.0, positive(600_000.0, "ms: ten minutes of model time"))
-    """Longest trial, ms of model time; then the trial is a timeout. [choice]"""
+    time_limit: float = param(12000.0, positive(600_000.0, "ms: ten minutes of model time"))
+    """Longest trial, ms of model time; then the trial is a timeout. [choice: the agent's speed
+    is set in cell spacings, so a denser sheet makes trials longer; at 4000 cells one spiral
+    start needed 8.0 s of 8]"""
     sample_every: float = param(1.0, positive(5.0, "ms: the output contract asks for a trajectory point every 5 ms "
                                                    "or less"))
     """Trajectory sampling interval, ms. [choice: the output contract asks for <= 5 ms]"""
