@@ -22,20 +22,12 @@ DEFAULT_ARENAS = ("t-maze", "two-bifurcation", "spiral", "pillars", "corridors")
 
 
 def parse_option(text: str) -> tuple[str, dict]:
-    """'NAME' (the defaults) or 'NAME:group.field=value,group.field=value'."""
-    import tomllib
+    """'NAME' (the defaults) or 'NAME:group.field=value,group.field=value', each item read as
+    `--set` reads it (`scenario_tables.parse_set`)."""
+    from wavewarp.scenario_tables import parse_set
 
     name, _, body = text.partition(":")
-    groups: dict = {}
-    for item in filter(None, body.split(",")):
-        key, _, value = item.partition("=")
-        group, _, field = key.strip().partition(".")
-        try:
-            parsed = tomllib.loads(f"v = {value.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            parsed = value.strip()
-        groups.setdefault(group, {})[field] = parsed
-    return name, groups
+    return name, parse_set([item for item in body.split(",") if item])
 
 
 def main(argv=None) -> int:

@@ -97,6 +97,15 @@ class RasterQueries:
             out[miss] = labels[ny_idx[iy[miss], ix[miss]], nx_idx[iy[miss], ix[miss]]]
         return out
 
+    def free_at(self, points: np.ndarray, raster: Raster | None = None) -> np.ndarray:
+        """Whether each point lies in free space: the raster, and where it says blocked the
+        arena's own `contains`, so that a point in a sliver of free space at a wall (its raster
+        cell mostly obstacle) counts as free."""
+        free = (raster or self.fine_raster).is_free(points)
+        if not free.all():
+            free[~free] = self.contains(points[~free])
+        return free
+
     def visible_from(self, a, points, raster: Raster | None = None) -> np.ndarray:
         """For each point, whether the straight segment from `a` stays in free space."""
         r = raster or self.fine_raster

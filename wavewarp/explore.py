@@ -243,21 +243,11 @@ def explored_weights(pre: np.ndarray, potential: np.ndarray, weight: float, expo
     return np.where(used & (mean > 0), weight * share / np.where(mean > 0, mean, 1.0), np.where(used, weight, 0.0))
 
 
-def free_point(arena: Arena, raster, points: np.ndarray) -> np.ndarray:
-    """Whether each point lies in free space: the raster, and where it says blocked the arena's
-    own test, so that a cell in a sliver of free space at a wall (its raster cell is not free)
-    still sees its neighbours."""
-    free = raster.is_free(points)
-    if not free.all():
-        free[~free] = arena.contains(points[~free])
-    return free
-
-
 def knn_connectivity(arena: Arena, cells: PlaceCells, m: int, chunk: int = 1 << 14) -> Exploration:
     """Shortcut: each cell's m nearest neighbours with a straight line of sight in free space.
 
     Candidates come from a k-d tree; each candidate segment is sampled every half raster cell
-    (vectorised in chunks of cells) and dropped if a sample is not free (`free_point`)."""
+    (vectorised in chunks of cells) and dropped if a sample is not free (`Arena.free_at`)."""
     n = cells.count
     pos = cells.positions.astype(np.float64)
     k = min(n, knn_candidates(m))
@@ -272,7 +262,7 @@ def knn_connectivity(arena: Arena, cells: PlaceCells, m: int, chunk: int = 1 << 
         samples = max(2, int(np.ceil(np.linalg.norm(b - a, axis=-1).max() / (0.5 * raster.cell))) + 1)
         visible = np.ones(b.shape[:2], dtype=bool)
         for t in np.linspace(0.0, 1.0, samples):
-            visible &= free_point(arena, raster, a + t * (b - a))
+            visible &= arena.free_at(a + t * (b - a), raster)
         rank = np.cumsum(visible, axis=1) - 1
         keep = visible & (rank < m)
         r, c = np.nonzero(keep)
