@@ -3,12 +3,13 @@
 Every spike pairs with the spikes of other cells in the preceding `window_steps` (and earlier
 in the same step's list), adding exp(-|t_i - t_j| / tau) to the unordered pair (i, j). Only pairs
 that actually fired together get an entry, so memory follows co-activity, never N^2.
-Amounts are fixed point, so the table's contents do not depend on thread order.
+Amounts are fixed point, so the table's contents do not depend on thread order, and they are
+read from a table of exp(-lag / tau) per lag in steps made on the host, so they do not depend on
+the device's exp either: CPU and CUDA build the same partners.
 """
 
 import warp as wp
 
-from .fixed_point import to_fixed
 from .state import SpikeLog, event_cell, step_event_range
 
 wp.set_module_options({"enable_backward": False})
@@ -51,8 +52,7 @@ def accumulate_coactivity(
     log: SpikeLog,
     table: PairTable,
     window_steps: int,
-    step_ms: float,
-    tau_ms: float,
+    amount_by_lag: wp.array(dtype=wp.int64),
     since: int,
     live: wp.array(dtype=wp.int32),
     threads: int,
@@ -71,9 +71,9 @@ def accumulate_coactivity(
         while e < me:
             j = event_cell(log, e)
             if j != i:
-                lag = float(step - log.step[int(e % wp.int64(log.capacity))]) * step_ms
+                lag = step - log.step[int(e % wp.int64(log.capacity))]
                 lo = wp.min(i, j)
                 hi = wp.max(i, j)
                 key = wp.int64(lo) * wp.int64(table.cell_count) + wp.int64(hi)
-                pair_table_add(table, key, to_fixed(wp.exp(-lag / tau_ms)))
+                pair_table_add(table, key, amount_by_lag[lag])
             e += wp.int64(1)

@@ -163,7 +163,7 @@ def walk(sheet: Sheet, arena: Arena, cells: PlaceCells, params: ModelParameters,
         bump_on_path=True,
     )
     window_steps = pair_window_steps(params)
-    sheet.begin_phase(phase, center=path_dev, coactivity=Coactivity(table, window_steps, e.pair_tau))
+    sheet.begin_phase(phase, center=path_dev, coactivity=Coactivity.of(table, window_steps, dt, e.pair_tau, sheet.device))
 
     def under_explored(fired: np.ndarray) -> bool:
         """Some cell never fired, or too many fired fewer than `min_spikes` times."""

@@ -28,6 +28,7 @@ import numpy as np
 import warp as wp
 
 from . import kernels as K
+from .kernels.fixed_point import FIXED_SCALE
 from .errors import NumericalError, PlanningError
 from .kernel_params import (
     PhaseSettings,
@@ -72,7 +73,15 @@ class Coactivity:
 
     table: K.PairTable
     window_steps: int
-    tau_ms: float
+    amount_by_lag: wp.array
+    """[window_steps + 1] fixed-point exp(-lag dt / tau) per lag in steps, made in float64 on the
+    host so that every device adds the same amounts."""
+
+    @classmethod
+    def of(cls, table: K.PairTable, window_steps: int, dt_ms: float, tau_ms: float, device) -> Coactivity:
+        lags = np.arange(window_steps + 1, dtype=np.float64)
+        amounts = np.rint(np.exp(-lags * dt_ms / tau_ms) * float(FIXED_SCALE)).astype(np.int64)
+        return cls(table, window_steps, wp.array(amounts, dtype=wp.int64, device=device))
 
 
 class Stepper:
@@ -194,8 +203,8 @@ class Stepper:
             threads = min(self.threads, 1 << 12)
             launches.append(wp.launch(
                 K.accumulate_coactivity, dim=threads,
-                inputs=[st.clock, st.log, coactivity.table, coactivity.window_steps, p.neuron.dt,
-                        coactivity.tau_ms, self.step_index, ctl.live, threads],
+                inputs=[st.clock, st.log, coactivity.table, coactivity.window_steps,
+                        coactivity.amount_by_lag, self.step_index, ctl.live, threads],
                 device=d, record_cmd=True))
         agent_struct, space = agent if agent is not None else (self._no_agent, self._no_space)
         self._end_inputs = [st.clock, st.log, st.trials, inhibition_params(p, phase), agent_struct, space]
