@@ -112,6 +112,21 @@ def test_explored_weights_equal_or_by_potential():
 
 
 
+def test_a_point_in_a_sliver_at_a_wall_is_visible_and_its_segments_free():
+    """Line of sight for the wave's diagnostics and the geodesic checks judges samples as
+    `free_at` does: a point a hair below an obstacle (its raster cell mostly obstacle) is seen
+    from below, and a segment through the obstacle is still blocked."""
+    edge = 0.4205
+    arena = parse_scenario(ROOM.replace("[[0.45, 0.15], [0.55, 0.15]", f"[[0.45, {edge}], [0.55, {edge}]")).arena
+    sliver = np.array([[0.5, edge - 0.0002], [0.52, edge - 0.0003]])
+    assert arena.contains(sliver).all() and not arena.fine_raster.is_free(sliver).any()  # guard
+    assert arena.visible_from([0.5, 0.05], sliver).all()
+    assert arena.segment_is_free([0.3, 0.05], sliver[0])
+    # across the obstacle (it spans x 0.45-0.55 from the edge to the top wall)
+    assert arena.visible_from([0.3, 0.6], [[0.7, 0.6], [0.3, 0.1]]).tolist() == [False, True]
+    assert not arena.segment_is_free([0.3, 0.6], [0.7, 0.6])
+
+
 def test_knn_cells_in_a_sliver_at_a_wall_see_their_neighbours():
     """A cell a hair below an obstacle lies on a raster cell that is not free (the raster cell
     straddles the edge); its line of sight is still judged by the arena itself, so it keeps m

@@ -107,23 +107,25 @@ class RasterQueries:
         return free
 
     def visible_from(self, a, points, raster: Raster | None = None) -> np.ndarray:
-        """For each point, whether the straight segment from `a` stays in free space."""
+        """For each point, whether the straight segment from `a` stays in free space (sampled
+        as `free_at` judges it, so a point in a sliver at a wall can be seen)."""
         r = raster or self.fine_raster
         a = np.asarray(a, float)
         pts = np.atleast_2d(np.asarray(points, float))
         n = int(np.ceil(np.linalg.norm(pts - a, axis=1).max(initial=0.0) / (0.5 * r.cell))) + 2
         ok = np.ones(len(pts), dtype=bool)
         for t in np.linspace(0.0, 1.0, n):
-            ok &= r.is_free(a + t * (pts - a))
+            ok[ok] = self.free_at(a + t * (pts[ok] - a), r)
         return ok
 
     def segment_is_free(self, a, b, raster: Raster | None = None) -> bool:
-        """True when the straight segment a-b stays in free space (sampled on the raster)."""
+        """True when the straight segment a-b stays in free space (sampled as `free_at` judges
+        it)."""
         r = raster or self.fine_raster
         a, b = np.asarray(a, float), np.asarray(b, float)
         n = int(np.ceil(np.linalg.norm(b - a) / (0.5 * r.cell))) + 2
         t = np.linspace(0.0, 1.0, n)[:, None]
-        return bool(r.is_free(a + t * (b - a)).all())
+        return bool(self.free_at(a + t * (b - a), r).all())
 
 
 @dataclass(frozen=True)
