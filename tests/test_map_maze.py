@@ -1,6 +1,7 @@
 """Planning on the built-in small maze against the exact any-angle geodesic: random start/target
 pairs, every reachable one reached on a path at most 1.15 x the geodesic that stays in free
-space, and pairs in the sealed-off component reported unreachable.
+space, and pairs in the sealed-off component reported unreachable. Each wave's first spikes
+follow the geodesic distance from its target (r >= 0.99) round the maze's many bends.
 
 One network is explored once; the pairs share their targets, so each plan is one wave and one
 batch of trials.
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 
 import wavewarp
+from wavewarp.accuracy import Reference, first_spike_r, reference
 from wavewarp.grid_reference import GridGeodesic, distance_outside
 from wavewarp.scenario import builtin_folder, parse_scenario
 
@@ -56,9 +58,11 @@ def maze():
 
 def test_random_pairs_on_the_maze(maze):
     arena, geodesic, net, pairs = maze
-    reachable, ratios, outside = 0, [], []
+    reachable, ratios, outside, r = 0, [], [], []
     for target, starts in pairs:
         plan = net.plan(targets=[target], starts=starts)
+        field = reference(arena, [target], net.spacing).nearest
+        r.append(first_spike_r(Reference([field], field), net.positions.astype(float), plan.first_spike_ms))
         for s, outcome, path in zip(starts, plan.outcomes, plan.trajectories):
             g = geodesic.distance(s, target)
             if not np.isfinite(g):
@@ -70,7 +74,8 @@ def test_random_pairs_on_the_maze(maze):
             ratios.append(length / g)
             outside.append(np.mean(distance_outside(arena, path) > 0.5 * arena.resolution))
     print(f"\nmaze pairs: {reachable} reachable, path / geodesic max {max(ratios):.3f} mean {np.mean(ratios):.3f}, "
-          f"samples outside free space max {max(outside):.2%}")
+          f"samples outside free space max {max(outside):.2%}, first-spike r {min(r):.4f}-{max(r):.4f}")
     assert reachable == TARGETS * (STARTS_PER_TARGET - 1) and len(pairs) * STARTS_PER_TARGET >= 20
     assert max(ratios) <= 1.15
     assert max(outside) < 0.02
+    assert min(r) >= 0.99
