@@ -5,7 +5,7 @@ in the same step's list), adding exp(-|t_i - t_j| / tau) to the unordered pair (
 that actually fired together get an entry, so memory follows co-activity, never N^2.
 Amounts are fixed point, so the table's contents do not depend on thread order, and they are
 read from a table of exp(-lag / tau) per lag in steps made on the host, so they do not depend on
-the device's exp either: CPU and CUDA build the same partners.
+the device's exp either: CPU and CUDA build the same table from the same spikes.
 """
 
 import warp as wp

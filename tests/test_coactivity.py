@@ -32,25 +32,41 @@ def reference_potentials(trains: list[list[int]], window: int, dt: float, tau: f
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_pair_potentials_match_the_float64_pair_sum(device, seed):
+    """Over more steps than the spike log's ring holds, after an earlier phase whose spikes must
+    not pair with this one's."""
     params = make_params()
     dt, tau = params.neuron.dt, params.explore.pair_tau
     window = pair_window_steps(params)
     rng = np.random.default_rng(seed)
-    n_steps = 400
+    before, n_steps = 100, 1200
     # trains as dense as the refractory period allows, so that pairs fall at every lag of the
     # window; cells 0-2 also fire together once (same-step pairs)
-    trains = random_trains(rng, N_CELLS, n_steps, rate=0.08, min_gap=12)
+    trains = random_trains(rng, N_CELLS, before + n_steps, rate=0.08, min_gap=12)
+    together = before + n_steps // 2
     for c in (0, 1, 2):
-        trains[c] = sorted({x for x in trains[c] if abs(x - n_steps // 2) >= 12} | {n_steps // 2})
+        trains[c] = sorted({x for x in trains[c] if abs(x - together) >= 12} | {together})
     sheet = make_sheet(N_CELLS, params, device)
+    assert sheet.state.log.ring_steps < n_steps  # guard: the ring wraps during the phase
+    rec = SpikeRecorder(sheet)
+    schedule = schedule_from_trains(trains)
+    sheet.begin_phase(quiet_phase(transmit=False))  # the earlier phase: no pair table
+    run_forced(sheet, schedule, before)
     table = new_pair_table(sheet.device, N_CELLS)
     sheet.begin_phase(quiet_phase(polarity=1.0, transmit=False),
                       coactivity=Coactivity.of(table, window, dt, tau, sheet.device))
-    rec = SpikeRecorder(sheet)
-    run_forced(sheet, schedule_from_trains(trains), n_steps)
+    run_forced(sheet, schedule, n_steps)
     assert rec.trains(N_CELLS) == trains, "forced spikes did not happen exactly as scheduled"
     lo, hi, value = read_pairs(table, N_CELLS)
     got = {(int(a), int(b)): int(v) for a, b, v in zip(lo, hi, np.rint(value * 2.0**32).astype(np.int64))}
-    want = reference_potentials(trains, window, dt, tau)
+    want = reference_potentials([[s for s in t if s >= before] for t in trains], window, dt, tau)
     assert len(want) == N_CELLS * (N_CELLS - 1) // 2  # every pair met
     assert got == want
+
+
+def test_a_table_of_the_wrong_length_is_refused():
+    params = make_params()
+    window = pair_window_steps(params)
+    table = new_pair_table("cpu", N_CELLS)
+    good = Coactivity.of(table, window, params.neuron.dt, params.explore.pair_tau, "cpu")
+    with pytest.raises(ValueError, match="lags"):
+        Coactivity(table, window + 1, good.amount_by_lag)

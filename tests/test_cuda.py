@@ -55,7 +55,17 @@ def test_cuda_is_deterministic(runs):
 TWO_ROOMS = Path(__file__).parent / "data" / "two-rooms-envs.toml"
 
 
-def test_several_environments_give_the_same_network_and_waves_on_cpu_and_cuda():
+def differing_partners(a: np.ndarray, b: np.ndarray, m: int) -> int:
+    """Partners that one exploration chose and the other did not, per cell and environment block
+    of m slots (a partner in another slot of the same block is the same partner)."""
+    out = 0
+    for k in range(0, a.shape[1], m):
+        for x, y in zip(a[:, k:k + m], b[:, k:k + m]):
+            out += len(set(x[x >= 0].tolist()) ^ set(y[y >= 0].tolist()))
+    return out
+
+
+def test_several_environments_explore_alike_and_give_the_same_waves_on_cpu_and_cuda():
     """Exploration of each environment in turn, and a wave in each, read the active
     environment's centres on either device alike. The explorations agree but for a few near-tied
     partners (the devices' exp in the sensory drive may differ in the last bit, so a cell can
@@ -68,7 +78,7 @@ def test_several_environments_give_the_same_network_and_waves_on_cpu_and_cuda():
         p.explore()
     cpu, cuda = planners["cpu"], planners["cuda:0"]
     a, b = cpu.exploration, cuda.exploration
-    assert np.mean(np.sort(a.pre, axis=1) == np.sort(b.pre, axis=1)) >= 0.998
+    assert differing_partners(a.pre, b.pre, sc.params.synapse.inputs_per_cell) <= 0.002 * np.sum(a.pre >= 0)
     same = a.pre == b.pre
     np.testing.assert_array_equal(a.environment[same], b.environment[same])
     cuda.install(a, cpu.explored_weights)

@@ -77,6 +77,11 @@ class Coactivity:
     """[window_steps + 1] fixed-point exp(-lag dt / tau) per lag in steps, made in float64 on the
     host so that every device adds the same amounts."""
 
+    def __post_init__(self):
+        if self.amount_by_lag.shape[0] != self.window_steps + 1:
+            raise ValueError(f"amount_by_lag has {self.amount_by_lag.shape[0]} lags, the window "
+                             f"{self.window_steps + 1}: the kernel would read past it")
+
     @classmethod
     def of(cls, table: K.PairTable, window_steps: int, dt_ms: float, tau_ms: float, device) -> Coactivity:
         lags = np.arange(window_steps + 1, dtype=np.float64)
