@@ -111,15 +111,21 @@ def test_explored_weights_equal_or_by_potential():
                                                                              0.5 * 2 * 3**0.5 / (1 + 3**0.5), 0.0])
 
 
+def sliver_room():
+    """ROOM with its obstacle's lower edge off the raster lines, and two points a hair below that
+    edge: free, but on raster cells that are mostly obstacle (checked)."""
+    edge = 0.4205
+    arena = parse_scenario(ROOM.replace("[[0.45, 0.15], [0.55, 0.15]", f"[[0.45, {edge}], [0.55, {edge}]")).arena
+    sliver = np.array([[0.5, edge - 0.0002], [0.52, edge - 0.0003]])
+    assert arena.contains(sliver).all() and not arena.fine_raster.is_free(sliver).any()  # guard
+    return arena, edge, sliver
+
 
 def test_a_point_in_a_sliver_at_a_wall_is_visible_and_its_segments_free():
     """Line of sight for the wave's diagnostics and the geodesic checks judges samples as
     `free_at` does: a point a hair below an obstacle (its raster cell mostly obstacle) is seen
     from below, and a segment through the obstacle is still blocked."""
-    edge = 0.4205
-    arena = parse_scenario(ROOM.replace("[[0.45, 0.15], [0.55, 0.15]", f"[[0.45, {edge}], [0.55, {edge}]")).arena
-    sliver = np.array([[0.5, edge - 0.0002], [0.52, edge - 0.0003]])
-    assert arena.contains(sliver).all() and not arena.fine_raster.is_free(sliver).any()  # guard
+    arena, _, sliver = sliver_room()
     assert arena.visible_from([0.5, 0.05], sliver).all()
     assert arena.segment_is_free([0.3, 0.05], sliver[0])
     # across the obstacle (it spans x 0.45-0.55 from the edge to the top wall)
@@ -133,15 +139,13 @@ def test_knn_cells_in_a_sliver_at_a_wall_see_their_neighbours():
     partners, none of them across the obstacle."""
     from wavewarp.cells import PlaceCells
 
-    edge = 0.4205  # not on a raster line: the raster cell below the edge is mostly obstacle
-    arena = parse_scenario(ROOM.replace("[[0.45, 0.15], [0.55, 0.15]", f"[[0.45, {edge}], [0.55, {edge}]")).arena
+    arena, edge, sliver = sliver_room()
     h = 0.02
     xs, ys = np.meshgrid(np.arange(0.01, 1.0, h), np.arange(0.01, edge, h))
     grid = np.stack([xs.ravel(), ys.ravel()], axis=1)
     grid = grid[arena.contains(grid)]
-    sliver = np.array([[0.5, edge - 0.0002], [0.52, edge - 0.0003]])
     pos = np.vstack([grid, sliver])
-    assert arena.contains(pos).all() and not arena.fine_raster.is_free(sliver).any()  # guard: the raster blocks them
+    assert arena.contains(pos).all()
     pre = knn_connectivity(arena, PlaceCells(pos.astype(np.float32), h), 6).pre
     for i in range(len(grid), len(pos)):
         assert (pre[i] >= 0).all()

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import wavewarp
-from wavewarp.accuracy import first_spike_r, reference
+from wavewarp.accuracy import Reference, first_spike_r, reference
 from wavewarp.grid_reference import GridGeodesic, distance_outside
 from wavewarp.scenario import builtin_folder, parse_scenario
 
@@ -59,10 +59,10 @@ def maze():
 def test_random_pairs_on_the_maze(maze):
     arena, geodesic, net, pairs = maze
     reachable, ratios, outside, r = 0, [], [], []
-    for target, starts in pairs:
+    fields = reference(arena, [t for t, _ in pairs], net.spacing).per_target  # one raster graph for all
+    for (target, starts), field in zip(pairs, fields):
         plan = net.plan(targets=[target], starts=starts)
-        ref = reference(arena, [target], net.spacing)
-        r.append(first_spike_r(ref, net.positions.astype(float), plan.first_spike_ms))
+        r.append(first_spike_r(Reference([field], field), net.positions.astype(float), plan.first_spike_ms))
         for s, outcome, path in zip(starts, plan.outcomes, plan.trajectories):
             g = geodesic.distance(s, target)
             if not np.isfinite(g):
