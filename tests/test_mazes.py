@@ -73,8 +73,8 @@ def test_accuracy_against_issue_15s_targets(run):
     """Issue 15's targets on the paper's mazes: the SVF within 10 deg of the geodesic direction
     over the sheet and 20 deg within 2 spacings of walls (medians), r >= 0.99, and paths short
     (<= 1.05 x the geodesic here). The scenarios give 8.7 and 9.1 deg over the sheet, 12.4 and
-    13.7 at walls, and worst paths of 1.016 and 1.026 (T-maze; two-bifurcation maze, 6000 cells:
-    9.75, 12.6 and 1.023 at the default 4000)."""
+    13.7 at walls, and worst paths of 1.016 and 1.026 (T-maze; two-bifurcation maze at its 6000
+    cells, where the default 4000 gave 9.75, 12.6 and 1.023)."""
     _, _, result, _ = run
     acc = plan_accuracy(result)
     assert acc["svf_angle_wall_median_deg"] <= 20.0

@@ -179,10 +179,11 @@ class PlaceCellParameters:
     within 3.2 and jitter 0.25, the SVF median 7.7-9.1 deg on the T-maze (was 9.9-11.6) and
     9.7-10.7 on the two-bifurcation maze (11.9-12.2), worst paths 1.016-1.055 x the geodesic on
     six arenas (1.030-1.087), r >= 0.99 everywhere (`wavewarp experiment accuracy t-maze two-bifurcation spiral pillars corridors three-targets --seed S`, S = 1-6, benchmarks/RESULTS.md); a CPU run takes about twice as long.
-    The two-bifurcation scenario sets 6000: SVF median 8.9-9.9 deg at seeds 1-6 (8000: no further
+    The two-bifurcation scenario sets 6000: SVF median 8.9-9.9 deg at seeds 1-6 (8000: no consistent
     gain). In the pillared room 6000 gives worst paths 1.025-1.051 at seeds 1-12 (4000: 1.031-1.055;
-    5000: 1.034-1.070 at seeds 1-6); the default stays 4000, since it sets the generated corridors'
-    8-12 spacings and the noise margin (more cells, more spontaneous spikes to start a front)]"""
+    5000: 1.034-1.070 at seeds 1-6); the default stays 4000: runs cost less, the T-maze's noise
+    margin fell from 2000 to 4000 cells, and the generated spiral and corridor maze are 12 spacings
+    wide at 4000, the top of the 8-12 their path target is set for]"""
     per_map_cell: float = param(0.0, non_negative(1e4, "place cells per map cell"))
     """Place cells per free cell of an [arena] map, instead of cell_count; 0 chooses the
     density: at least 2 cells across the map's narrowest opening, and at least cell_count
