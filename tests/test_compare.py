@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import wavewarp
-from wavewarp.arena_generators import room_with_pillars, scenario_text
+from wavewarp.arena_generators import scenario_text
+from wavewarp.generated_arenas import room_with_pillars
 from wavewarp.arena import Arena
 from wavewarp.cli import main
 from wavewarp.compare import METHODS, ROW_KEYS, SUMMARY_KEYS, Comparison

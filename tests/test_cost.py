@@ -12,6 +12,7 @@ import wavewarp
 from wavewarp.arena import points_in_polygon
 from wavewarp.cost import CostMap, CostRegion, SpeedTable
 from wavewarp.cost_calibration import SURVIVAL, measure, speed_table
+from wavewarp.planner import Planner
 from wavewarp.errors import PlanningError
 from wavewarp.geodesic import geodesic_field
 from wavewarp.outputs import summary_dict
@@ -98,7 +99,7 @@ def test_the_front_slows_by_the_factor_in_a_costly_band(band):
 def test_the_stored_calibration_matches_a_fresh_measurement():
     table = speed_table(ModelParameters())
     scales = (1.0, 0.7, table.scale[-1])
-    fresh = measure(ModelParameters(), scales=scales, seeds=(1,))
+    fresh = measure(ModelParameters(), scales=scales, seeds=(1,), make_planner=Planner)
     stored = np.interp(scales[1:], table.scale[::-1], table.speed[::-1])
     np.testing.assert_allclose(fresh.speed[0, 1:], stored, atol=0.06)
     assert (fresh.reached[0] >= SURVIVAL).all()  # the weakest scale of the table still carries a front
@@ -205,9 +206,9 @@ def test_a_run_records_and_draws_its_costs(tmp_path):
 
 
 def test_figures_hatch_the_costly_regions():
-    from wavewarp.figures import _pyplot, draw_costs
+    from wavewarp.drawing import draw_costs, pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots()
     draw_costs(ax, [{"polygon": [[0, 0], [0.3, 0], [0.3, 0.3]], "factor": 2.0}, {"image": "c.pgm", "max_factor": 2.0}])
     assert len(ax.patches) == 1 and ax.patches[0].get_hatch() == "//"

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from wavewarp.accuracy import plan_accuracy
-from wavewarp.arena_generators import corridor_maze, room_with_pillars, scenario_text, square_spiral
+from wavewarp.arena_generators import scenario_text
+from wavewarp.generated_arenas import corridor_maze, room_with_pillars, square_spiral
 from wavewarp.evaluation import score_path
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner

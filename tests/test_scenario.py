@@ -114,7 +114,7 @@ import typing  # noqa: E402
 
 from wavewarp.params import GROUPS, ModelParameters  # noqa: E402
 from wavewarp.scenario import Scenario  # noqa: E402
-from wavewarp.recorder import RecordOptions  # noqa: E402
+from wavewarp.record_options import RecordOptions  # noqa: E402
 from wavewarp.ranges import range_of  # noqa: E402
 from wavewarp.validation import RANGES  # noqa: E402
 

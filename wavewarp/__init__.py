@@ -2,7 +2,7 @@
 
 import os as _os
 
-__version__ = "0.1.0"
+from .version import __version__
 
 # An installed wavewarp holds kernels/ and scenarios/ as wavewarp.kernels and wavewarp.scenarios.
 # In a source checkout they sit beside this folder; let the package find them there too, so the

@@ -28,7 +28,8 @@ from .explore import Exploration
 from .map_arena import MapArena
 from .maps import OccupancyGrid
 from .params import EXPLORATION_GROUPS
-from .planner import Planner, PlanResult
+from .planner import Planner
+from .results import PlanResult
 from .scenario import Scenario, Target, load_scenario, parse_costs, parse_scenario
 from .spikes import SpikeCollector, SpikeMonitor
 

@@ -28,7 +28,7 @@ class ArgumentParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from .version import __version__
 
     parser = ArgumentParser(prog="wavewarp", description="Spiking-wavefront path planning on NVIDIA Warp.")
     parser.add_argument("--version", action="version", version=f"wavewarp {__version__}")
@@ -536,7 +536,7 @@ def cmd_scen(args) -> int:
     import numpy as np
 
     from .errors import PlanningError
-    from .scen import run_scen
+    from .scen_run import run_scen
     from .scenario import ScenarioError
 
     if args.scenario is not None or args.network is not None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .figures import SOURCE, START, _pyplot, draw_arena, legend_below, save
+from .drawing import SOURCE, START, draw_arena, legend_below, pyplot, save
 
 STYLE = {
     "wavewarp": ("#1f4e9c", "-", 1.4, "wavewarp (spikes)"),
@@ -34,7 +34,7 @@ def _strip(ax, rows: list[dict], key: str, methods: list[str]) -> None:
 
 def compare_figure(arena, shown: list, rows: list[dict], path: Path, title: str = "") -> None:
     """`shown`: QueryResults whose paths are drawn; `rows`: every query's rows."""
-    plt = _pyplot()
+    plt = pyplot()
     fig = plt.figure(figsize=(10, 4.6))
     grid = fig.add_gridspec(2, 2, width_ratios=(1.5, 1), hspace=0.45, wspace=0.25)
     ax = fig.add_subplot(grid[:, 0])

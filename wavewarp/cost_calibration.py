@@ -12,7 +12,9 @@ with the wave's noise off (noise only helps a weak front), still reached every c
 front reached. (A band fed by a strong front from outside survives weaker scales.)
 
 The default parameters' table lives in `params.CostParameters.front_speed`; `speed_table`
-measures it anew for a scenario that changes what the front depends on.
+measures it anew for a scenario that changes what the front depends on. A measurement runs the
+phases on planners its caller makes (`make_planner`, the planner's own class), so this module
+needs nothing above the phases.
 """
 
 from __future__ import annotations
@@ -57,19 +59,21 @@ def front_params(params: ModelParameters) -> ModelParameters:
                                                          per_map_cell=d.cells.per_map_cell))
 
 
-def speed_table(params: ModelParameters, device: str = "cpu") -> SpeedTable:
-    """The table for `params`: the stored one at the default parameters, else measured (once per
-    parameter set in a process)."""
+def speed_table(params: ModelParameters, device: str = "cpu", make_planner=None) -> SpeedTable:
+    """The table for `params`: the stored one at the default parameters, else measured on
+    planners from `make_planner` (see `measure`; once per parameter set in a process)."""
     key = front_params(params)
     if key == ModelParameters():
         stored = CostParameters().front_speed
         return SpeedTable(tuple(s for s, _ in stored), tuple(v for _, v in stored))
-    return _measured(key, device)
+    if make_planner is None:
+        raise ValueError("these parameters change the front's speed: measuring it needs make_planner")
+    return _measured(key, device, make_planner)
 
 
 @lru_cache(maxsize=8)
-def _measured(params: ModelParameters, device: str) -> SpeedTable:
-    return measure(params, device=device).table()
+def _measured(params: ModelParameters, device: str, make_planner) -> SpeedTable:
+    return measure(params, device=device, make_planner=make_planner).table()
 
 
 @dataclasses.dataclass
@@ -90,10 +94,12 @@ class Calibration:
         return SpeedTable(tuple(float(s) for s in self.scales[:last]), tuple(float(v) for v in mean))
 
 
-def measure(params: ModelParameters, scales=SCALES, seeds=SEEDS, device: str = "cpu") -> Calibration:
+def measure(params: ModelParameters, scales=SCALES, seeds=SEEDS, device: str = "cpu", *,
+            make_planner) -> Calibration:
     """Front speed in the band and survival on the whole room at each weight scale, for each
-    seed; scales after the first at which some front died are not tried."""
-    from .planner import Planner
+    seed; scales after the first at which some front died are not tried. `make_planner(scenario,
+    device=, seed=)` makes the planner of a seed (`wavewarp.planner.Planner`): its `explore()`,
+    `wave()`, `set_parameters()`, `cells` and `sheet` are what is used."""
     from .scenario import parse_scenario
 
     sc = dataclasses.replace(parse_scenario(ROOM, "<front-speed calibration>"),
@@ -103,7 +109,7 @@ def measure(params: ModelParameters, scales=SCALES, seeds=SEEDS, device: str = "
     reached = np.zeros((len(seeds), len(scales)))
     planners = []
     for seed in seeds:
-        planners.append(Planner(sc, device=device, seed=seed))
+        planners.append(make_planner(sc, device=device, seed=seed))
         planners[-1].explore()
     bases = [p.sheet.weights() for p in planners]
     for j, s in enumerate(scales):

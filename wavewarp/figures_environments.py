@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .figures import SOURCE, SPIKE, _pyplot, _trajectory_axes, draw_arena, save, scale_bar
+from .drawing import SOURCE, SPIKE, draw_arena, pyplot, save, scale_bar, trajectory_axes
 from .outputs import arena_from_summary
 
 ACTIVITY_AT = 0.3
@@ -47,7 +47,7 @@ def wave_arrays(z, summary: dict) -> dict[str, dict]:
 
 def fig7(summary: dict, z, path: Path) -> None:
     """Rows: for each wave, its activity and its SVF; columns: every environment's coordinates."""
-    plt = _pyplot()
+    plt = pyplot()
     envs = environments_of(summary)
     waves = wave_arrays(z, summary)
     rows = [(w, kind) for w in waves for kind in ("activity", "svf")]
@@ -91,12 +91,12 @@ def fig7(summary: dict, z, path: Path) -> None:
 
 def fig8(summary: dict, path: Path) -> None:
     """One panel per environment: its trials' trajectories, starts and target."""
-    plt = _pyplot()
+    plt = pyplot()
     envs = environments_of(summary)
     fig, axes = plt.subplots(1, len(envs), figsize=(4.2 * len(envs), 4.2), squeeze=False, constrained_layout=True)
     for ax, env in zip(axes[0], envs):
         trials = [t for t in summary["trials"] if t.get("environment") == env["name"]]
-        _trajectory_axes(ax, env["arena_obj"], trials, env["targets"], env["cell_spacing"])
+        trajectory_axes(ax, env["arena_obj"], trials, env["targets"], env["cell_spacing"])
         reached = sum(t.get("outcome") == "reached" for t in trials)
         ax.set_title(f"'{env['name']}': {reached} of {len(trials)} trials reached the target", fontsize=9)
     save(fig, path)

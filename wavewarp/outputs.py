@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .accuracy import plan_accuracy
-from .planner import PlanResult
+from .results import PlanResult
 from .provenance import versions
 
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz")
@@ -71,18 +71,17 @@ def same_arena(a, b) -> bool:
         for p, q in zip(a.free + a.obstacles, b.free + b.obstacles))
 
 
-def arena_summary(sc) -> dict:
+def arena_summary(plan: PlanResult) -> dict:
     """summary.json's `arena`: its polygons or map, and the costly regions the run used."""
-    return {**arena_dict(sc.arena), "costs": cost_dicts(sc)}
+    return {**arena_dict(plan.scenario.arena), "costs": cost_dicts(plan)}
 
 
-def cost_dicts(sc) -> list[dict]:
-    """The costly regions a run used, each with the weight scale its factor mapped to."""
+def cost_dicts(plan: PlanResult) -> list[dict]:
+    """The costly regions a run used, each with the weight scale its factor mapped to (by the
+    plan's own speed table)."""
+    sc, table = plan.scenario, plan.speed_table
     if not sc.costs:
         return []
-    from .cost_calibration import speed_table
-
-    table = speed_table(sc.params)
     return [{**d, "weight_scale": float(table.weight_scale(d["factor"] if "factor" in d else d["max_factor"]))}
             for d in sc.costs.as_dict()]
 def environment_dict(plan: PlanResult, accuracy: dict) -> dict:
@@ -91,7 +90,7 @@ def environment_dict(plan: PlanResult, accuracy: dict) -> dict:
     sc = plan.scenario
     return {
         "name": plan.environment,
-        "arena": arena_summary(sc),
+        "arena": arena_summary(plan),
         "cell_spacing": plan.cells.spacing,
         "targets": point_lists(t.position for t in sc.targets),
         "starts": point_lists(sc.starts),
@@ -146,7 +145,7 @@ def summary_dict(result: PlanResult) -> dict:
         "cell_count": result.cells.count,
         "cell_spacing": result.cells.spacing,
         "synapse_count": result.synapse_count,
-        "arena": arena_summary(sc),
+        "arena": arena_summary(result),
         "targets": point_lists(t.position for t in sc.targets),
         "starts": point_lists(s for p in result.plans for s in p.scenario.starts),
         "rewards": sc.rewards.tolist(),

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,6 +29,7 @@ from .errors import PlanningError
 from .sheet import Sheet
 from .progress import Progress
 from .recorder import NullRecorder
+from .results import PlanResult, TrialOutcome
 from .params import GROUPS, ModelParameters
 from .provenance import versions
 from .scenario import SINGLE_ENVIRONMENT, Environment, Scenario
@@ -37,62 +37,6 @@ from .sizes import synapse_slots
 from .spikes import SpikeCollector, SpikeFanout
 from .svf import device_svf, synaptic_vector_field
 from .wave import WaveResult, run_wave
-
-
-@dataclass
-class TrialOutcome:
-    trial: Trial
-    outcome: str
-    """'reached', 'timeout', or 'unreachable' (the wave never reached the start)."""
-    environment: str = SINGLE_ENVIRONMENT
-    """The environment the trial ran in (its start and target are in its coordinates)."""
-
-
-@dataclass
-class PlanResult:
-    scenario: Scenario
-    device: str
-    seed: int
-    cells: PlaceCells
-    exploration: Exploration
-    wave: WaveResult
-    svf: np.ndarray
-    trials: list[TrialOutcome]
-    phase_seconds: dict[str, float] = field(default_factory=dict)
-    synapse_count: int = 0
-    basin: np.ndarray | None = None
-    """[N] target whose front reached each cell first (-1: none)."""
-    wave_speed: float = float("nan")
-    """Front speed measured on the sheet, arena units per ms."""
-    probe_speed: float | None = None
-    """Speed measured by the probe wave that set the reward delays (None: equal rewards)."""
-    probe_spikes: int = 0
-    front: FrontDiagnostics | None = None
-    """Extra sources and extinct cells of the wave (wavewarp/front.py)."""
-    environment: str = SINGLE_ENVIRONMENT
-    """The environment the wave ran in; `scenario` has it active."""
-    positions_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
-    """[N, 2] the cells' centres in every environment, by name."""
-    svf_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
-    """[N, 2] this wave's Δw SVF (Eq. 9) drawn at each environment's centres, by name."""
-    svf_coherence: dict[str, float] = field(default_factory=dict)
-    """Local coherence (wavewarp/crosstalk.py) of each of those fields."""
-    svf_own_synapses: dict[str, np.ndarray] = field(default_factory=dict)
-    """[N, 2] the same Δw SVF over only the synapses learnt in each environment, at its centres:
-    without the long-range synapses of the others, whose net Δw adds a pull towards the arena's
-    centroid (README, Several environments)."""
-    svf_coherence_own_synapses: dict[str, float] = field(default_factory=dict)
-    """Local coherence of each of those fields."""
-    crosstalk_spikes: int = 0
-    """Spikes of the wave away from every other spike (wavewarp/crosstalk.py)."""
-    environment_plans: list["PlanResult"] = field(default_factory=list)
-    """A plan in every environment (`Planner.plan()` of several); this result is the first, its
-    `trials` those of all of them in order. Empty: this plan alone."""
-
-    @property
-    def plans(self) -> list["PlanResult"]:
-        """The plan in each environment: `environment_plans`, or this one alone."""
-        return self.environment_plans or [self]
 
 
 FIXED_ONCE_BUILT = (("neuron", "dt"), ("synapse", "inputs_per_cell"), ("synapse", "tau_syn"),
@@ -162,6 +106,8 @@ class Planner:
         """[N, m] the weights exploration made, before any cost."""
         self.costs = CostMap()
         """The costs the explored weights carry now (`set_costs`)."""
+        self.speed_table = None
+        """The front-speed table those costs' factors were mapped by (None: no costs)."""
         self.wave_result: WaveResult | None = None
         self.front: FrontDiagnostics | None = None
         self._front_rasters: dict[tuple[int, float], tuple] = {}
@@ -255,8 +201,10 @@ class Planner:
         """Weaken the synapses onto the cells of costly regions (wavewarp/cost.py). The result is
         the state every wave starts from, so plans under the same costs agree in any order."""
         weights = self.explored_weights
+        self.speed_table = None
         if costs:
-            weights = costed_weights(weights, self.cells.positions, costs, speed_table(self.params, self.device))
+            self.speed_table = speed_table(self.params, self.device, make_planner=Planner)
+            weights = costed_weights(weights, self.cells.positions, costs, self.speed_table)
         self.sheet.network.set_explored_weights(weights)
         self.costs = costs
 
@@ -452,4 +400,5 @@ class Planner:
             svf_own_synapses=self.svf_own_synapses,
             svf_coherence_own_synapses=self.svf_coherence_own_synapses,
             crosstalk_spikes=self.crosstalk_spikes,
+            speed_table=self.speed_table,
         )

@@ -30,12 +30,11 @@ leaves a truncated recording under the final name.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .ranges import non_negative, param, positive
+from .record_options import RecordOptions
 
 PHASES = ("explore", "wave", "navigate")
 """Class ids of the phases in the recording's annotation context (spikes carry the id)."""
@@ -45,24 +44,6 @@ PHASE_COLORS = {
     "navigate": (60, 200, 90),
 }
 BASIN_RGB = ((76, 114, 176), (221, 132, 82), (85, 168, 104), (196, 78, 82), (129, 114, 179), (147, 120, 96))
-
-
-@dataclass(frozen=True, kw_only=True)
-class RecordOptions:
-    """What a recording holds ([record] in a scenario, or --record KEY=VALUE)."""
-
-    spikes: bool = True
-    """Log every spike."""
-    spikes_npz: bool = True
-    """Write every spike to spikes.npz in the run directory (`wavewarp run`)."""
-    explore_spikes: bool = True
-    """Log the spikes of the exploration too (most of a run's spikes)."""
-    adaptation_every_ms: float = param(5.0, non_negative(1e5, "ms; 0 never samples"))
-    """Sample i_Ca during the wave this often, ms of model time (0: never)."""
-    rate_bin_ms: float = param(1.0, positive(1e4, "ms"))
-    """Bin of the population rate, ms."""
-    agent_every_ms: float = param(1.0, positive(1e4, "ms"))
-    """Log the agent's position this often, ms (a multiple of the trajectory's 1 ms sampling)."""
 
 
 def colormap(values: np.ndarray, lo: float | None = None, hi: float | None = None) -> np.ndarray:

@@ -1,5 +1,5 @@
-"""Moving AI scenario files (.scen): one network per map, one plan per line, each path judged
-against the line's optimal length.
+"""Moving AI scenario files (.scen), read and checked: the problems of each line, the map it
+names and the scenario of a map.
 
 A .scen file is `version 1` and then one line per problem, tab-separated: bucket, map, map width,
 map height, start x, start y, goal x, goal y, optimal length. x is the column and y the row
@@ -7,11 +7,11 @@ map height, start x, start y, goal x, goal y, optimal length. x is the column an
 map convention of `wavewarp.map_arena`. The map is named relative to the .scen file (or found
 beside it by its file name, as the benchmark's own paths assume another root). The optimal
 length is the benchmark's octile distance (8-connected moves, no corner cutting) in cells.
+Running every line of a file is wavewarp/scen_run.py's.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .map_arena import MapArena
-from .maps import read_bytes, read_map
+from .maps import read_bytes
 from .validation import ScenarioError, one_line
 
 LINE_LIMIT = 100_000
@@ -111,48 +111,3 @@ def scenario_for(map_path: Path, lines: list[ScenLine], seed: int, arena: MapAre
             "targets": [{"position": goals[k].tolist()} for k in sorted(first)],
             "starts": [{"position": start.tolist()}]}
     return scenario_from_data(data, str(map_path), arena=arena)
-
-
-def run_scen(scen: Path, bucket: int | None, out: Path, device: str, seed: int, echo=print) -> list[dict]:
-    """Every line of `scen` (of `bucket`): a network per map, explored once, and a plan per line.
-    Writes out/scen.json and out/scen.csv; returns the rows."""
-    from . import api
-    from .outputs import atomic_write_bytes
-
-    lines = read_scen(scen, bucket)
-    by_map: dict[str, list[ScenLine]] = {}
-    for ln in lines:
-        by_map.setdefault(ln.map_name, []).append(ln)
-    plans = []
-    for name, group in by_map.items():  # every map is checked before any exploration starts
-        path = find_map(scen, name)
-        arena = MapArena(read_map(path), name)
-        check_lines(scen, arena, group)
-        plans.append((path, arena, group, scenario_for(path, group, seed, arena)))
-    rows = []
-    for path, arena, group, scenario in plans:
-        echo(f"{path.name}: {scenario.cell_note}")
-        net = api.build(scenario, device=device, seed=seed)
-        for ln in group:
-            start, goal = cell_centre(arena, ln.start), cell_centre(arena, ln.goal)
-            plan = net.plan(targets=[goal], starts=[start])
-            traj = plan.trajectories[0]
-            length = float(np.linalg.norm(np.diff(traj, axis=0), axis=1).sum())
-            optimal = ln.optimal * arena.resolution
-            row = {"line": ln.number, "bucket": ln.bucket, "map": ln.map_name, "start": list(ln.start),
-                   "goal": list(ln.goal), "optimal": optimal, "outcome": plan.outcomes[0], "path_length": length,
-                   "ratio": length / optimal if optimal > 0 and plan.outcomes[0] == "reached" else None,
-                   "time_s": plan.result.trials[0].trial.time_ms / 1000.0}
-            rows.append(row)
-            ratio = f"{row['ratio']:.3f} x optimal" if row["ratio"] is not None else ""
-            echo(f"  line {ln.number} (bucket {ln.bucket}): {row['outcome']:<11} path {length:.2f} {ratio}")
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(out / "scen.json", json.dumps({"scen": str(scen), "bucket": bucket, "seed": seed,
-                                                      "device": device, "lines": rows}, indent=1).encode())
-    head = ["line", "bucket", "map", "start_x", "start_y", "goal_x", "goal_y", "optimal", "outcome", "path_length",
-            "ratio"]
-    csv = [",".join(head)] + [",".join(str(v) for v in (r["line"], r["bucket"], r["map"], *r["start"], *r["goal"],
-                                                        r["optimal"], r["outcome"], r["path_length"],
-                                                        "" if r["ratio"] is None else r["ratio"])) for r in rows]
-    atomic_write_bytes(out / "scen.csv", ("\n".join(csv) + "\n").encode())
-    return rows

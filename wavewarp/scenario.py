@@ -48,7 +48,7 @@ from .map_arena import MapArena
 from .maps import read_map
 from .params import GROUPS, CostParameters, ModelParameters
 from .ranges import ranges_of
-from .recorder import RecordOptions
+from .record_options import RecordOptions
 from .scenario_tables import check_keys, checked_parameters, group_overrides, require, require_list
 from .validation import (RANGES, ScenarioError, check_budget, check_cells_fit, check_vertex_total,
                          finite_number, point, polygon, type_name)

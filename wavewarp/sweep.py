@@ -85,7 +85,7 @@ def run_point(spec: SweepSpec, point: Point, cache_dir: str) -> dict:
     row of the table. Runs in a worker process, under either engine."""
     t = time.perf_counter()
     row = {name: value for name, value in point.values} | {"seed": point.seed}
-    from . import __version__
+    from .version import __version__
 
     row.update(device=spec.device, version=__version__)
     try:

@@ -36,7 +36,7 @@ from scipy import ndimage
 from .cells import cell_spacing, grid_axes, grid_shape
 from .params import GROUPS, ModelParameters
 from .ranges import Range, ranges_of
-from .recorder import RecordOptions
+from .record_options import RecordOptions
 from .sizes import (EXPLORE_CHUNK_MS, PAIR_SLOT_BYTES, exploration_span, knn_candidates, pair_table_capacity,
                     pair_window_ms)
 
@@ -283,7 +283,7 @@ RANGES: dict[tuple[str, str], Range] = {
     (table, name): accepted for table, cls in parameter_tables().items() for name, accepted in ranges_of(cls).items()
 }
 """(table, key) -> accepted range, read from the fields (`param(default, Range(...))` in
-`wavewarp.params` and `wavewarp.recorder`): each range is written once, beside its default."""
+`wavewarp.params` and `wavewarp.record_options`): each range is written once, beside its default."""
 
 
 def check_consistency(p: ModelParameters, source: str) -> None:

@@ -24,7 +24,7 @@ WALL_BINS = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 10.0)
 
 def load_scenario(name: str):
     """A built-in or file scenario, or one of the generated arenas by its name."""
-    from ..arena_generators import GENERATED, generated_scenario_text
+    from ..generated_arenas import GENERATED, generated_scenario_text
     from ..scenario import ScenarioError, load_scenario as load, parse_scenario
 
     if name in GENERATED:
@@ -128,10 +128,10 @@ def summary(result: dict) -> str:
 def figure(result: dict, path: Path) -> None:
     """Per arena, the SVF angle error of each cell as a map, and the median error against the
     distance to the nearest wall (all arenas on one axis)."""
-    from ..figures import _pyplot, draw_arena, save
+    from ..drawing import draw_arena, pyplot, save
     from ..outputs import arena_from_summary
 
-    plt = _pyplot()
+    plt = pyplot()
     arenas = result["arenas"]
     cols = min(4, len(arenas) + 1)
     rows = -(-(len(arenas) + 1) // cols)

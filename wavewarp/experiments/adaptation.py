@@ -68,9 +68,9 @@ def summary(result: dict) -> str:
 
 
 def figure(result: dict, path: Path) -> None:
-    from ..figures import _pyplot, save
+    from ..drawing import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     rows = result["rows"]
     names = [r["condition"].replace("_", "\n") for r in rows]
     fig, axes = plt.subplots(1, 3, figsize=(10, 3))

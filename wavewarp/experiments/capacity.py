@@ -177,9 +177,9 @@ def summary(result: dict) -> str:
 
 def figure(result: dict, path: Path) -> None:
     """Navigation success against the number of environments, one line per cell count."""
-    from ..figures import _pyplot, save
+    from ..drawing import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
     for cells in sorted({r["cells"] for r in result["rows"]}):
         rows = sorted((r for r in result["rows"] if r["cells"] == cells), key=lambda r: r["environments"])

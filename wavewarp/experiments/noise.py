@@ -123,9 +123,9 @@ def summary(result: dict) -> str:
 
 def figure(result: dict, path: Path) -> None:
     """Success and extra sources against the noise level, one panel per noise model."""
-    from ..figures import _pyplot, save
+    from ..drawing import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(8, 5.5), sharex="col")
     colors = {"supralinear": "#e0201b", "linear": "#1f4e9c"}
     for col, model in enumerate(("background", "injected")):

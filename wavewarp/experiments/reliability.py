@@ -68,9 +68,9 @@ def run(study: Study, args) -> dict:
 
 def figure(result: dict, path: Path) -> None:
     """Overlaid rate profiles, without (blue) and with (red) the oscillation, as in Fig. 6."""
-    from ..figures import _pyplot, save
+    from ..drawing import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7, 4.2), sharex=True)
     for ax, (name, color) in zip(axes, (("oscillation_off", "#1f4e9c"), ("oscillation_on", "#e0201b"))):
         profiles = np.asarray(result["profiles"][name])

@@ -52,9 +52,9 @@ def summary(result: dict) -> str:
 
 
 def figure(result: dict, path: Path) -> None:
-    from ..figures import _pyplot, save
+    from ..drawing import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     rows = result["rows"]
     x = [r["causal_fraction_of_weight"] for r in rows]
     fig, axes = plt.subplots(1, 3, figsize=(10, 3))

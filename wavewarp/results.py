@@ -1,0 +1,76 @@
+"""What a plan found: the result of the three phases on one scenario (`PlanResult`) and each
+trial's outcome. The planner makes them; the outputs (summary.json, svf.npz, figures) and the API
+read them, so they live apart from both."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .cells import PlaceCells
+from .cost import SpeedTable
+from .explore import Exploration
+from .front import FrontDiagnostics
+from .navigate import Trial
+from .scenario import SINGLE_ENVIRONMENT, Scenario
+from .wave import WaveResult
+
+
+@dataclass
+class TrialOutcome:
+    trial: Trial
+    outcome: str
+    """'reached', 'timeout', or 'unreachable' (the wave never reached the start)."""
+    environment: str = SINGLE_ENVIRONMENT
+    """The environment the trial ran in (its start and target are in its coordinates)."""
+
+
+@dataclass
+class PlanResult:
+    scenario: Scenario
+    device: str
+    seed: int
+    cells: PlaceCells
+    exploration: Exploration
+    wave: WaveResult
+    svf: np.ndarray
+    trials: list[TrialOutcome]
+    phase_seconds: dict[str, float] = field(default_factory=dict)
+    synapse_count: int = 0
+    basin: np.ndarray | None = None
+    """[N] target whose front reached each cell first (-1: none)."""
+    wave_speed: float = float("nan")
+    """Front speed measured on the sheet, arena units per ms."""
+    probe_speed: float | None = None
+    """Speed measured by the probe wave that set the reward delays (None: equal rewards)."""
+    probe_spikes: int = 0
+    front: FrontDiagnostics | None = None
+    """Extra sources and extinct cells of the wave (wavewarp/front.py)."""
+    environment: str = SINGLE_ENVIRONMENT
+    """The environment the wave ran in; `scenario` has it active."""
+    positions_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
+    """[N, 2] the cells' centres in every environment, by name."""
+    svf_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
+    """[N, 2] this wave's Δw SVF (Eq. 9) drawn at each environment's centres, by name."""
+    svf_coherence: dict[str, float] = field(default_factory=dict)
+    """Local coherence (wavewarp/crosstalk.py) of each of those fields."""
+    svf_own_synapses: dict[str, np.ndarray] = field(default_factory=dict)
+    """[N, 2] the same Δw SVF over only the synapses learnt in each environment, at its centres:
+    without the long-range synapses of the others, whose net Δw adds a pull towards the arena's
+    centroid (README, Several environments)."""
+    svf_coherence_own_synapses: dict[str, float] = field(default_factory=dict)
+    """Local coherence of each of those fields."""
+    crosstalk_spikes: int = 0
+    """Spikes of the wave away from every other spike (wavewarp/crosstalk.py)."""
+    environment_plans: list["PlanResult"] = field(default_factory=list)
+    """A plan in every environment (`Planner.plan()` of several); this result is the first, its
+    `trials` those of all of them in order. Empty: this plan alone."""
+    speed_table: SpeedTable | None = None
+    """The front-speed table the costs' factors were mapped by (wavewarp/cost_calibration.py;
+    None: no costs)."""
+
+    @property
+    def plans(self) -> list["PlanResult"]:
+        """The plan in each environment: `environment_plans`, or this one alone."""
+        return self.environment_plans or [self]
