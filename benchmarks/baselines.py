@@ -53,7 +53,7 @@ def brian2_wave_seconds(data: dict, target: str, repeats: int = 3) -> tuple[floa
 def _simulate(npz: str, target: str, repeats: int, workdir: str) -> dict:
     import brian2 as b2
 
-    from wavewarp.params import ModelParameters
+    from wavewarp.model.params import ModelParameters
 
     d = np.load(npz)
     p = ModelParameters()

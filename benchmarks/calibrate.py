@@ -1,6 +1,6 @@
 """Score one parameter set on a scenario against the geodesic reference.
 
-The open parameters in wavewarp/params.py were chosen with this script: it runs the three
+The open parameters in wavewarp/model/params.py were chosen with this script: it runs the three
 phases and prints the wave's timing correlation, the SVF angle errors, and every trial's path
 length over the geodesic, plus how the explored connectivity compares with line-of-sight kNN.
 

@@ -137,9 +137,9 @@ def floor(log: Log, device: str) -> dict:
     cost) and one captured launch over 1M elements."""
     import warp as wp
 
-    from wavewarp.kernel_params import PhaseSettings
-    from wavewarp.params import ModelParameters
-    from wavewarp.sheet import Sheet
+    from wavewarp.model.kernel_params import PhaseSettings
+    from wavewarp.model.params import ModelParameters
+    from wavewarp.model.sheet import Sheet
 
     from benchmarks.floor_kernels import touch
 
@@ -190,7 +190,7 @@ def main() -> None:
     import warp as wp
 
     from wavewarp.bench import dijkstra_seconds, run_bench
-    from wavewarp.device import init_warp
+    from wavewarp.model.device import init_warp
 
     init_warp()
     cuda = wp.is_cuda_available()

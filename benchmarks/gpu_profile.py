@@ -17,12 +17,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import warp as wp  # noqa: E402
 
-import wavewarp.stepper as S  # noqa: E402
+import wavewarp.model.stepper as S  # noqa: E402
 from benchmarks.lattice_wave import lattice  # noqa: E402
 from wavewarp.cells import PlaceCells  # noqa: E402
-from wavewarp.device import init_warp  # noqa: E402
-from wavewarp.params import ModelParameters  # noqa: E402
-from wavewarp.sheet import Sheet  # noqa: E402
+from wavewarp.model.device import init_warp  # noqa: E402
+from wavewarp.model.params import ModelParameters  # noqa: E402
+from wavewarp.model.sheet import Sheet  # noqa: E402
 from wavewarp.wave import run_wave  # noqa: E402
 
 

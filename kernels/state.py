@@ -12,7 +12,7 @@ wp.set_module_options({"enable_backward": False})
 
 @wp.struct
 class CellState:
-    """What changes per cell slot; units as in wavewarp/state.py."""
+    """What changes per cell slot; units as in wavewarp/model/state.py."""
 
     u: wp.array(dtype=float)  # membrane potential, mV
     ca: wp.array(dtype=float)  # adaptation current i_Ca, nA

@@ -4,7 +4,7 @@ cleanly where no CUDA device is available)."""
 import pytest
 import warp as wp
 
-from wavewarp.device import init_warp
+from wavewarp.model.device import init_warp
 
 init_warp()
 

@@ -13,9 +13,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from wavewarp.kernel_params import PhaseSettings
-from wavewarp.sheet import Sheet
-from wavewarp.params import ModelParameters
+from wavewarp.model.kernel_params import PhaseSettings
+from wavewarp.model.sheet import Sheet
+from wavewarp.model.params import ModelParameters
 
 PULSE_NA = 5000.0
 FOREVER = 1 << 30

@@ -10,8 +10,8 @@ from wavewarp.arena import Arena
 from wavewarp.cells import place_cells
 from wavewarp.explore import knn_connectivity
 from wavewarp.navigate import Navigator
-from wavewarp.params import ModelParameters
-from wavewarp.sheet import Sheet
+from wavewarp.model.params import ModelParameters
+from wavewarp.model.sheet import Sheet
 from wavewarp.wave import run_wave
 
 from conftest import DEVICES

@@ -13,8 +13,8 @@ import pytest
 
 from sheet_helpers import SpikeRecorder, make_params, make_sheet, quiet_phase, random_trains, run_forced, schedule_from_trains
 from wavewarp.explore import new_pair_table, read_pairs
-from wavewarp.sizes import pair_window_steps
-from wavewarp.stepper import Coactivity
+from wavewarp.model.sizes import pair_window_steps
+from wavewarp.model.stepper import Coactivity
 
 N_CELLS = 7
 

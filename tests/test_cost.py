@@ -16,8 +16,8 @@ from wavewarp.planner import Planner
 from wavewarp.errors import PlanningError
 from wavewarp.geodesic import geodesic_field
 from wavewarp.outputs import summary_dict
-from wavewarp.params import CostParameters, ModelParameters
-from wavewarp.ranges import ranges_of
+from wavewarp.model.params import CostParameters, ModelParameters
+from wavewarp.model.ranges import ranges_of
 from wavewarp.scenario import ScenarioError, load_scenario, parse_scenario
 
 TINY = Path(__file__).parent / "data" / "tiny.toml"

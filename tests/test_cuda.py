@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from wavewarp.device import init_warp
+from wavewarp.model.device import init_warp
 from wavewarp.planner import Planner
 from wavewarp.scenario import load_scenario
 

@@ -8,7 +8,7 @@ from wavewarp.cells import cell_spacing
 from wavewarp.explore import knn_connectivity, strongest_partners
 from wavewarp.planner import Planner
 from wavewarp.scenario import parse_scenario
-from wavewarp.sizes import EXPLORE_CHUNK_MS, exploration_span
+from wavewarp.model.sizes import EXPLORE_CHUNK_MS, exploration_span
 
 ROOM = """
 name = "room"

@@ -10,7 +10,7 @@ from wavewarp.cells import PlaceCells, place_cells
 from wavewarp.explore import knn_connectivity
 from wavewarp.front import CLEARANCE, front_diagnostics, wave_front
 from wavewarp.scenario import load_scenario
-from wavewarp.sheet import Sheet
+from wavewarp.model.sheet import Sheet
 from wavewarp.wave import run_wave
 
 from sheet_helpers import SpikeRecorder

@@ -27,7 +27,7 @@ from pathlib import Path
 import pytest
 
 from wavewarp.cli import main
-from wavewarp.params import GROUPS, ModelParameters
+from wavewarp.model.params import GROUPS, ModelParameters
 from wavewarp.scenario import builtin_names, builtin_text
 
 DATA = Path(__file__).parent / "data"

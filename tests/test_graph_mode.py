@@ -6,11 +6,11 @@ import pytest
 
 from wavewarp.arena import Arena
 from wavewarp.cells import place_cells
-from wavewarp.device import init_warp
+from wavewarp.model.device import init_warp
 from wavewarp.explore import knn_connectivity
 from wavewarp.navigate import Navigator
-from wavewarp.params import ModelParameters
-from wavewarp.sheet import Sheet
+from wavewarp.model.params import ModelParameters
+from wavewarp.model.sheet import Sheet
 from wavewarp.wave import run_wave
 
 from conftest import DEVICES

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from wavewarp.cells import PlaceCells
-from wavewarp.device import init_warp
+from wavewarp.model.device import init_warp
 from wavewarp.errors import NumericalError
-from wavewarp.sheet import Sheet
-from wavewarp.params import ModelParameters
+from wavewarp.model.sheet import Sheet
+from wavewarp.model.params import ModelParameters
 from wavewarp.wave import run_wave
 
 

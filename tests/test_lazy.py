@@ -14,7 +14,7 @@ import pytest
 from wavewarp.cells import place_cells
 from wavewarp.explore import knn_connectivity
 from wavewarp.scenario import load_scenario
-from wavewarp.sheet import Sheet
+from wavewarp.model.sheet import Sheet
 from wavewarp.wave import run_wave
 
 from conftest import DEVICES
@@ -75,8 +75,8 @@ def test_same_svf(both):
 def test_inputs_expire_when_the_active_window_is_longer_than_512_steps():
     """At dt = 0.1 ms an input stays active for 576 steps: the spike log's step ring must reach
     back that far, or inputs would never expire."""
-    from wavewarp.kernel_params import active_steps
-    from wavewarp.stepper import StopRule
+    from wavewarp.model.kernel_params import active_steps
+    from wavewarp.model.stepper import StopRule
 
     sc = load_scenario(str(Path(__file__).parent / "data" / "tiny.toml"))
     params = sc.params.replace(neuron={"dt": 0.1}, wave={"noise": False, "quiet_after": 70.0})

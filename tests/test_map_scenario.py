@@ -11,7 +11,7 @@ import pytest
 from wavewarp.cells import place_cells
 from wavewarp.map_arena import MapArena
 from wavewarp.maps import OccupancyGrid, write_movingai
-from wavewarp.params import PlaceCellParameters
+from wavewarp.model.params import PlaceCellParameters
 from wavewarp.scenario import ScenarioError, load_scenario, parse_scenario
 
 DATA = Path(__file__).parent / "data"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sheet_helpers import empty_synapses, make_params, make_sheet
-from wavewarp.kernel_params import PhaseSettings
+from wavewarp.model.kernel_params import PhaseSettings
 
 
 @pytest.mark.parametrize("frequency", [400.0, 150.0])

@@ -112,10 +112,10 @@ import dataclasses  # noqa: E402
 import math  # noqa: E402
 import typing  # noqa: E402
 
-from wavewarp.params import GROUPS, ModelParameters  # noqa: E402
+from wavewarp.model.params import GROUPS, ModelParameters  # noqa: E402
 from wavewarp.scenario import Scenario  # noqa: E402
 from wavewarp.record_options import RecordOptions  # noqa: E402
-from wavewarp.ranges import range_of  # noqa: E402
+from wavewarp.model.ranges import range_of  # noqa: E402
 from wavewarp.validation import RANGES  # noqa: E402
 
 

@@ -7,8 +7,8 @@ import pytest
 from wavewarp.arena import Arena
 from wavewarp.cells import place_cells
 from wavewarp.explore import knn_connectivity
-from wavewarp.params import ModelParameters
-from wavewarp.sheet import Sheet
+from wavewarp.model.params import ModelParameters
+from wavewarp.model.sheet import Sheet
 from wavewarp.svf import synaptic_vector_field
 from wavewarp.wave import run_wave
 

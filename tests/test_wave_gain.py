@@ -11,7 +11,7 @@ import pytest
 from wavewarp.cells import place_cells
 from wavewarp.explore import knn_connectivity
 from wavewarp.scenario import load_scenario
-from wavewarp.sheet import Sheet
+from wavewarp.model.sheet import Sheet
 from wavewarp.wave import run_wave
 
 

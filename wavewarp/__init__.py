@@ -23,7 +23,7 @@ def __getattr__(name: str):
 
         return getattr(api, name)
     if name == "SpikeMonitor":
-        from .spikes import SpikeMonitor
+        from .model.spikes import SpikeMonitor
 
         return SpikeMonitor
     raise AttributeError(f"module 'wavewarp' has no attribute {name!r}")

@@ -27,11 +27,11 @@ from .cost_image import cost_raster
 from .explore import Exploration
 from .map_arena import MapArena
 from .maps import OccupancyGrid
-from .params import EXPLORATION_GROUPS
+from .model.params import EXPLORATION_GROUPS
 from .planner import Planner
 from .results import PlanResult
 from .scenario import Scenario, Target, load_scenario, parse_costs, parse_scenario
-from .spikes import SpikeCollector, SpikeMonitor
+from .model.spikes import SpikeCollector, SpikeMonitor
 
 FORMAT = 1
 """Version of the .npz layout that `save` writes (a network of several environments adds
@@ -45,7 +45,7 @@ class Plan:
     result: PlanResult
     spikes: dict[str, np.ndarray] | None = None
     """With `plan(spikes=True)`: every spike's `cell`, `time_ms`, `phase` and `trial` (see
-    wavewarp/spikes.py), as a spike monitor gives them."""
+    wavewarp/model/spikes.py), as a spike monitor gives them."""
 
     @property
     def spike_monitor(self) -> SpikeMonitor:

@@ -22,11 +22,11 @@ import warp as wp
 
 from .arena import Arena
 from .cells import PlaceCells, place_cells
-from .device import init_warp, resolve_device
+from .model.device import init_warp, resolve_device
 from .explore import knn_connectivity
 from .navigate import Navigator
-from .params import ModelParameters
-from .sheet import Sheet
+from .model.params import ModelParameters
+from .model.sheet import Sheet
 from .wave import run_wave
 
 TARGET = np.array([[0.02, 0.02]])

@@ -169,7 +169,7 @@ def _scenario_and_device(args):
 
 def _device(args):
     """A command's --device resolved, or an exit status after a one-line message."""
-    from .device import resolve_device
+    from .model.device import resolve_device
 
     try:
         return resolve_device(args.device), None
@@ -203,7 +203,7 @@ def parse_record_options(pairs: list[str], defaults) -> dict:
     import math
     import typing
 
-    from .ranges import ranges_of
+    from .model.ranges import ranges_of
 
     hints = typing.get_type_hints(type(defaults))
     ranges = ranges_of(type(defaults))

@@ -26,7 +26,7 @@ import numpy as np
 
 from .cost import SpeedTable
 from .errors import PlanningError
-from .params import CostParameters, ModelParameters
+from .model.params import CostParameters, ModelParameters
 
 SCALES = (1.0, 0.9, 0.8, 0.7, 0.6, 0.55, 0.5, 0.45, 0.4, 0.35, 0.3)
 """Weight scales tried, strongest first."""

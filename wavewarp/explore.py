@@ -25,11 +25,11 @@ from . import kernels as K
 from .arena import Arena
 from .cells import PlaceCells
 from .errors import PlanningError
-from .kernel_params import PhaseSettings
-from .sheet import Sheet
-from .sizes import EXPLORE_CHUNK_MS, exploration_span, knn_candidates, pair_table_capacity, pair_window_steps
-from .stepper import Coactivity
-from .params import ModelParameters
+from .model.kernel_params import PhaseSettings
+from .model.sheet import Sheet
+from .model.sizes import EXPLORE_CHUNK_MS, exploration_span, knn_candidates, pair_table_capacity, pair_window_steps
+from .model.stepper import Coactivity
+from .model.params import ModelParameters
 from .wander import Walker
 
 

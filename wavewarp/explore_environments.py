@@ -23,9 +23,9 @@ from .arena import Arena
 from .cells import PlaceCells
 from .explore import (Exploration, knn_connectivity, new_pair_table, read_pairs, strongest_partners, walk,
                       within_partner_reach)
-from .params import ModelParameters
-from .sheet import Sheet
-from .sizes import exploration_span, synapse_slots
+from .model.params import ModelParameters
+from .model.sheet import Sheet
+from .model.sizes import exploration_span, synapse_slots
 
 
 @dataclass(frozen=True)

@@ -20,11 +20,11 @@ import warp as wp
 from . import kernels as K
 from .arena import Arena
 from .cells import PlaceCells
-from .kernel_params import PhaseSettings
-from .params import ModelParameters
-from .sheet import Sheet
-from .state import SheetState
-from .stepper import StopRule, Stepper
+from .model.kernel_params import PhaseSettings
+from .model.params import ModelParameters
+from .model.sheet import Sheet
+from .model.state import SheetState
+from .model.stepper import StopRule, Stepper
 
 
 @dataclass

@@ -183,7 +183,7 @@ def summary_dict(result: PlanResult) -> dict:
 def write_spikes(out_dir: Path, arrays: dict, cell_count: int, rate_bin_ms: float = 1.0) -> None:
     """spikes.npz: every spike's `cell`, `time_ms`, `phase` (into `phase_names`) and `trial`, and
     the population rate `rate_t_ms` / `rate_hz` (mean per cell, bins of `rate_bin_ms`)."""
-    from .spikes import population_rate
+    from .model.spikes import population_rate
 
     t, hz = population_rate(arrays["time_ms"], cell_count, rate_bin_ms)
     buf = io.BytesIO()

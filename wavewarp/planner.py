@@ -16,7 +16,7 @@ import numpy as np
 
 from .cells import PlaceCells, environment_cells
 from .crosstalk import crosstalk_spikes, local_coherence
-from .device import init_warp, resolve_device
+from .model.device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
 from .cost import CostMap, costed_weights
 from .cost_calibration import speed_table
@@ -26,15 +26,15 @@ from .front import FrontDiagnostics, front_raster, wave_front
 from .navigate import Trial, navigate
 from . import interrupt
 from .errors import PlanningError
-from .sheet import Sheet
+from .model.sheet import Sheet
 from .progress import Progress
 from .recorder import NullRecorder
 from .results import PlanResult, TrialOutcome
-from .params import GROUPS, ModelParameters
+from .model.params import GROUPS, ModelParameters
 from .provenance import versions
 from .scenario import SINGLE_ENVIRONMENT, Environment, Scenario
-from .sizes import synapse_slots
-from .spikes import SpikeCollector, SpikeFanout
+from .model.sizes import synapse_slots
+from .model.spikes import SpikeCollector, SpikeFanout
 from .svf import device_svf, synaptic_vector_field
 from .wave import WaveResult, run_wave
 

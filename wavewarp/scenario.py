@@ -18,7 +18,7 @@ Keys (see README for a full example):
                    [[environments.starts]] ...  (the same keys, per environment; no costs)
   [[costs]]   polygon = [[x, y], ...], factor = C   (cost per unit length there; wavewarp/cost.py)
   [neuron] [synapse] [stdp] [inhibition] [oscillation] [cells] [explore] [wave] [navigate]:
-      overrides of the fields of the same-named groups in wavewarp.params
+      overrides of the fields of the same-named groups in wavewarp.model.params
 
 What an accepted scenario guarantees is listed in `wavewarp.validation`. Starts whose connected
 region of free space holds no target are not an error: `Scenario.warnings()` names them, and the
@@ -46,8 +46,8 @@ from .cost import CostMap, CostRegion
 from .cost_image import parse_cost_image
 from .map_arena import MapArena
 from .maps import read_map
-from .params import GROUPS, CostParameters, ModelParameters
-from .ranges import ranges_of
+from .model.params import GROUPS, CostParameters, ModelParameters
+from .model.ranges import ranges_of
 from .record_options import RecordOptions
 from .scenario_tables import check_keys, checked_parameters, group_overrides, require, require_list
 from .validation import (RANGES, ScenarioError, check_budget, check_cells_fit, check_vertex_total,

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .params import EXPLORATION_GROUPS, GROUPS
+from .model.params import EXPLORATION_GROUPS, GROUPS
 from .scenario import Scenario, ScenarioError, base_of, builtin_names, builtin_text, scenario_from_data
 
 SPEC_KEYS = ("scenario", "device", "seeds", "metrics", "axes")

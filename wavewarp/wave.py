@@ -16,11 +16,11 @@ import numpy as np
 import warp as wp
 
 from .cells import PlaceCells
-from .kernel_params import PhaseSettings
-from .params import ModelParameters
-from .sheet import Sheet
-from .spikes import SpikeCollector, SpikeFanout
-from .stepper import StopRule
+from .model.kernel_params import PhaseSettings
+from .model.params import ModelParameters
+from .model.sheet import Sheet
+from .model.spikes import SpikeCollector, SpikeFanout
+from .model.stepper import StopRule
 from .svf import device_svf
 
 

@@ -63,7 +63,7 @@ def check_arguments(args) -> None:
 
 def network_parameters(base, cells: int, k: int, knn: bool):
     """The scenario's parameters for N cells storing k environments (see the module's note)."""
-    from ..sizes import synapse_slots
+    from ..model.sizes import synapse_slots
 
     m, partners = base.synapse.inputs_per_cell, base.explore.partners
     factor = synapse_slots(m, k, partners) / synapse_slots(m, TUNED_FOR, partners)

@@ -90,7 +90,7 @@ def score_navigation(study: Study, trials) -> NavigationScore:
 
 def rate_profile(times_ms: np.ndarray, bin_ms: float, duration_ms: float) -> np.ndarray:
     """Spikes per bin from 0 to `duration_ms` (the population rate profile of Fig. 6)."""
-    from ..spikes import binned_spikes
+    from ..model.spikes import binned_spikes
 
     return binned_spikes(times_ms, bin_ms, duration_ms)[1].astype(float)
 

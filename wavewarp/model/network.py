@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from . import kernels as K
-from .errors import NumericalError, PlanningError  # noqa: F401  (re-exported for callers)
+from .. import kernels as K
+from ..errors import NumericalError, PlanningError  # noqa: F401  (re-exported for callers)
 from .params import ModelParameters
 
 

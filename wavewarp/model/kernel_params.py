@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from . import kernels as K
+from .. import kernels as K
 from .params import ModelParameters
 
 NOISE_GENERATORS = {"uniform4": 0, "box-muller": 1}

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from . import kernels as K
-from .kernels.fixed_point import FIXED_SCALE
-from .errors import NumericalError, PlanningError
+from .. import kernels as K
+from ..kernels.fixed_point import FIXED_SCALE
+from ..errors import NumericalError, PlanningError
 from .kernel_params import (
     PhaseSettings,
     allows_lazy,

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from . import kernels as K
+from .. import kernels as K
 from .network import Network
 from .sizes import next_power_of_two, pair_window_steps
 

@@ -12,7 +12,7 @@ Provenance tags used below:
 - [choice] an implementation decision the paper does not need (documented where used).
 
 Each numeric field declares the values a scenario may give it, `param(default, Range(...))`
-(`wavewarp.ranges`); the scenario checks read the ranges from the fields.
+(`wavewarp.model.ranges`); the scenario checks read the ranges from the fields.
 """
 
 from __future__ import annotations
