@@ -24,7 +24,7 @@ DEFAULT_ARENAS = ("t-maze", "two-bifurcation", "spiral", "pillars", "corridors")
 def parse_option(text: str) -> tuple[str, dict]:
     """'NAME' (the defaults) or 'NAME:group.field=value,group.field=value', each item read as
     `--set` reads it (`scenario_tables.parse_set`)."""
-    from wavewarp.scenario_tables import parse_set
+    from wavewarp.world.scenario_tables import parse_set
 
     name, _, body = text.partition(":")
     return name, parse_set([item for item in body.split(",") if item])

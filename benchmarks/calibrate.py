@@ -20,7 +20,7 @@ from wavewarp.evaluation import expected_basins, score_path, score_wave
 from wavewarp.explore import knn_connectivity
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 
 def overrides(pairs: list[str]) -> dict:

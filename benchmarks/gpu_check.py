@@ -71,7 +71,7 @@ def same_fraction(a: np.ndarray, b: np.ndarray) -> float:
 def compare(log: Log, name: str, cuda: str) -> dict:
     from wavewarp.navigate import Navigator
     from wavewarp.planner import Planner
-    from wavewarp.scenario import load_scenario
+    from wavewarp.world.scenario import load_scenario
 
     sc = noise_off(load_scenario(str(ROOT / name) if name.endswith(".toml") else name))
     t = time.perf_counter()

@@ -19,7 +19,7 @@ import warp as wp  # noqa: E402
 
 import wavewarp.model.stepper as S  # noqa: E402
 from benchmarks.lattice_wave import lattice  # noqa: E402
-from wavewarp.cells import PlaceCells  # noqa: E402
+from wavewarp.world.cells import PlaceCells  # noqa: E402
 from wavewarp.model.device import init_warp  # noqa: E402
 from wavewarp.model.params import ModelParameters  # noqa: E402
 from wavewarp.model.sheet import Sheet  # noqa: E402

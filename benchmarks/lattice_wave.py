@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from wavewarp.cells import PlaceCells  # noqa: E402
+from wavewarp.world.cells import PlaceCells  # noqa: E402
 from wavewarp.model.device import init_warp  # noqa: E402
 from wavewarp.model.sheet import Sheet  # noqa: E402
 from wavewarp.model.params import ModelParameters  # noqa: E402

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from wavewarp.planner import Planner
 from wavewarp.recorder import NullRecorder, RerunRecorder
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 
 def timed(scenario, recorder) -> float:

@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     from wavewarp.evaluation import angle_errors
     from wavewarp.experiments.accuracy import load_scenario, with_overrides
     from wavewarp.planner import Planner
-    from wavewarp.scenario_tables import parse_set
+    from wavewarp.world.scenario_tables import parse_set
     from wavewarp.svf import synaptic_vector_field
 
     try:

@@ -25,7 +25,7 @@ def main(argv: list[str]) -> int:
     from wavewarp.experiments.accuracy import with_overrides
     from wavewarp.geodesic import geodesic_field
     from wavewarp.planner import Planner
-    from wavewarp.scenario import load_scenario
+    from wavewarp.world.scenario import load_scenario
 
     parser = argparse.ArgumentParser(description="two-environments' parameters against what the issue of "
                                                  "several environments asks")

@@ -9,14 +9,14 @@ import pytest
 from scipy.spatial import cKDTree
 
 from wavewarp.accuracy import wall_distance
-from wavewarp.arena import Arena
+from wavewarp.world.arena import Arena
 from wavewarp.evaluation import angle_errors
 from wavewarp.geodesic import geodesic_field
-from wavewarp.map_arena import MapArena
-from wavewarp.maps import OccupancyGrid
+from wavewarp.world.map_arena import MapArena
+from wavewarp.world.maps import OccupancyGrid
 from wavewarp.outputs import arena_from_summary, write_outputs
 from wavewarp.planner import Planner
-from wavewarp.scenario import parse_scenario
+from wavewarp.world.scenario import parse_scenario
 
 L_ROOM = """name = "l-room"
 seed = 11
@@ -152,7 +152,7 @@ def test_the_accuracy_experiment_writes_its_table_and_figure(tmp_path):
     import sys
     from pathlib import Path
 
-    from wavewarp.maps import write_movingai
+    from wavewarp.world.maps import write_movingai
 
     write_movingai(tmp_path / "ring.map", np.array([[c == "." for c in row] for row in RING]))
     (tmp_path / "ring.toml").write_text('name = "ring"\nseed = 3\n[arena]\nmap = "ring.map"\n[[targets]]\n'

@@ -11,7 +11,7 @@ import pytest
 import wavewarp
 from wavewarp.api import NetworkMismatch
 from wavewarp.cli import main
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 TINY = Path(__file__).parent / "data" / "tiny.toml"
 README = Path(__file__).parents[1] / "README.md"

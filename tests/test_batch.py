@@ -6,8 +6,8 @@ step count, so neither the batch slot nor the other trials may change anything."
 import numpy as np
 import pytest
 
-from wavewarp.arena import Arena
-from wavewarp.cells import place_cells
+from wavewarp.world.arena import Arena
+from wavewarp.world.cells import place_cells
 from wavewarp.explore import knn_connectivity
 from wavewarp.navigate import Navigator
 from wavewarp.model.params import ModelParameters

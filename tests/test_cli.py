@@ -84,7 +84,7 @@ def test_bad_scenario_is_one_line_exit_2(tmp_path, text, words):
                                          ("agent_every_ms=nan", "finite"), ("spikes=maybe", "true or false")])
 def test_record_options_keep_the_ranges_of_a_scenario(item, words):
     from wavewarp.cli import parse_record_options
-    from wavewarp.record_options import RecordOptions
+    from wavewarp.world.record_options import RecordOptions
 
     assert parse_record_options(["rate_bin_ms=2", "spikes=no"], RecordOptions()) == {"rate_bin_ms": 2.0,
                                                                                       "spikes": False}

@@ -11,7 +11,7 @@ import wavewarp
 from wavewarp import figures
 from wavewarp.cli import main
 from wavewarp.outputs import SCHEMA_VERSION
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 TINY = Path(__file__).parent / "data" / "tiny.toml"
 

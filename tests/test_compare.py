@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 import wavewarp
-from wavewarp.arena_generators import scenario_text
+from wavewarp.world.arena_generators import scenario_text
 from wavewarp.generated_arenas import room_with_pillars
-from wavewarp.arena import Arena
+from wavewarp.world.arena import Arena
 from wavewarp.cli import main
 from wavewarp.compare import METHODS, ROW_KEYS, SUMMARY_KEYS, Comparison
 from wavewarp.queries import Query, random_queries, scenario_queries
-from wavewarp.scenario import load_scenario, parse_scenario
+from wavewarp.world.scenario import load_scenario, parse_scenario
 from wavewarp.svf_path import SvfFollower
 
 DATA = Path(__file__).parent / "data"

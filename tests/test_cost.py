@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import wavewarp
-from wavewarp.arena import points_in_polygon
-from wavewarp.cost import CostMap, CostRegion, SpeedTable
+from wavewarp.world.arena import points_in_polygon
+from wavewarp.world.cost import CostMap, CostRegion, SpeedTable
 from wavewarp.cost_calibration import SURVIVAL, measure, speed_table
 from wavewarp.planner import Planner
 from wavewarp.errors import PlanningError
@@ -18,7 +18,7 @@ from wavewarp.geodesic import geodesic_field
 from wavewarp.outputs import summary_dict
 from wavewarp.model.params import CostParameters, ModelParameters
 from wavewarp.model.ranges import ranges_of
-from wavewarp.scenario import ScenarioError, load_scenario, parse_scenario
+from wavewarp.world.scenario import ScenarioError, load_scenario, parse_scenario
 
 TINY = Path(__file__).parent / "data" / "tiny.toml"
 DEAREST = ranges_of(CostParameters)["factor"].hi
@@ -219,7 +219,7 @@ def test_figures_hatch_the_costly_regions():
 # ---- a map's cost image ----------------------------------------------------------------------
 def map_with_cost_image(folder: Path, grey: np.ndarray, extra: str = "") -> Path:
     """A walled 16 x 10 room as a .map, the cost image `grey` beside it, and a scenario."""
-    from wavewarp.maps import write_movingai
+    from wavewarp.world.maps import write_movingai
 
     free = np.ones((10, 16), bool)
     free[0], free[-1], free[:, 0], free[:, -1] = False, False, False, False
@@ -240,7 +240,7 @@ def stripe() -> np.ndarray:
 
 
 def test_a_cost_image_maps_grey_to_factors_cell_by_cell(tmp_path):
-    from wavewarp.cost_image import grey_to_factor
+    from wavewarp.world.cost_image import grey_to_factor
 
     sc = load_scenario(map_with_cost_image(tmp_path, stripe()))
     rows, cols = np.mgrid[0:10, 0:16]

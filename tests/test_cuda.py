@@ -11,7 +11,7 @@ import warp as wp
 
 from wavewarp.model.device import init_warp
 from wavewarp.planner import Planner
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 init_warp()
 pytestmark = pytest.mark.skipif(not wp.is_cuda_available(), reason="no CUDA device on this machine")
@@ -70,7 +70,7 @@ def test_several_environments_explore_alike_and_give_the_same_waves_on_cpu_and_c
     environment's centres on either device alike. The explorations agree but for a few near-tied
     partners (the devices' exp in the sensory drive may differ in the last bit, so a cell can
     fire a step apart); on the same synapses the waves are identical."""
-    from wavewarp.scenario import parse_scenario
+    from wavewarp.world.scenario import parse_scenario
 
     sc = quiet(parse_scenario(TWO_ROOMS.read_text() + "[cells]\ncell_count = 400\n", str(TWO_ROOMS)))
     planners = {dev: Planner(sc, device=dev) for dev in ("cpu", "cuda:0")}

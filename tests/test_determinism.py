@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 
 from wavewarp.planner import Planner
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 TINY = Path(__file__).parent / "data" / "tiny.toml"
 

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
-from wavewarp.cells import cell_spacing, environment_cells, place_cells
-from wavewarp.scenario import load_scenario, parse_scenario
+from wavewarp.world.cells import cell_spacing, environment_cells, place_cells
+from wavewarp.world.scenario import load_scenario, parse_scenario
 
 TWO = parse_scenario((Path(__file__).parent / "data" / "two-rooms-envs.toml").read_text())
 

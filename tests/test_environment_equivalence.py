@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from wavewarp.planner import Planner
-from wavewarp.scenario import parse_scenario
+from wavewarp.world.scenario import parse_scenario
 
 TINY = (Path(__file__).parent / "data" / "tiny.toml").read_text()
 

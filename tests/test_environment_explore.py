@@ -9,7 +9,7 @@ import pytest
 
 from wavewarp.explore_environments import choose_partners
 from wavewarp.planner import Planner
-from wavewarp.scenario import parse_scenario
+from wavewarp.world.scenario import parse_scenario
 
 TWO = parse_scenario((Path(__file__).parent / "data" / "two-rooms-envs.toml").read_text()
                      + "[cells]\ncell_count = 400\n")

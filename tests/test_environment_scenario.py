@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavewarp.scenario import ScenarioError, load_scenario, parse_scenario
+from wavewarp.world.scenario import ScenarioError, load_scenario, parse_scenario
 
 TWO = (Path(__file__).parent / "data" / "two-rooms-envs.toml").read_text()
 PLAIN = """

@@ -4,10 +4,10 @@ m nearest neighbours in free space, with nothing through walls."""
 import numpy as np
 import pytest
 
-from wavewarp.cells import cell_spacing
+from wavewarp.world.cells import cell_spacing
 from wavewarp.explore import knn_connectivity, strongest_partners
 from wavewarp.planner import Planner
-from wavewarp.scenario import parse_scenario
+from wavewarp.world.scenario import parse_scenario
 from wavewarp.model.sizes import EXPLORE_CHUNK_MS, exploration_span
 
 ROOM = """
@@ -137,7 +137,7 @@ def test_knn_cells_in_a_sliver_at_a_wall_see_their_neighbours():
     """A cell a hair below an obstacle lies on a raster cell that is not free (the raster cell
     straddles the edge); its line of sight is still judged by the arena itself, so it keeps m
     partners, none of them across the obstacle."""
-    from wavewarp.cells import PlaceCells
+    from wavewarp.world.cells import PlaceCells
 
     arena, edge, sliver = sliver_room()
     h = 0.02

@@ -4,12 +4,12 @@ here with a known answer, then on real T-maze waves without and with strong nois
 import numpy as np
 import pytest
 
-from wavewarp.arena import Arena
+from wavewarp.world.arena import Arena
 from wavewarp.basins import front_speed
-from wavewarp.cells import PlaceCells, place_cells
+from wavewarp.world.cells import PlaceCells, place_cells
 from wavewarp.explore import knn_connectivity
 from wavewarp.front import CLEARANCE, front_diagnostics, wave_front
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 from wavewarp.model.sheet import Sheet
 from wavewarp.wave import run_wave
 

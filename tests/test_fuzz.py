@@ -28,7 +28,7 @@ import pytest
 
 from wavewarp.cli import main
 from wavewarp.model.params import GROUPS, ModelParameters
-from wavewarp.scenario import builtin_names, builtin_text
+from wavewarp.world.scenario import builtin_names, builtin_text
 
 DATA = Path(__file__).parent / "data"
 SEED = 20130611

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from wavewarp.accuracy import plan_accuracy
-from wavewarp.arena_generators import scenario_text
+from wavewarp.world.arena_generators import scenario_text
 from wavewarp.generated_arenas import corridor_maze, room_with_pillars, square_spiral
 from wavewarp.evaluation import score_path
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner
-from wavewarp.scenario import parse_scenario
+from wavewarp.world.scenario import parse_scenario
 
 CASES = {
     "pillars": lambda: room_with_pillars(seed=5),

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from wavewarp.arena import Arena
+from wavewarp.world.arena import Arena
 from wavewarp.geodesic import geodesic_field, raster_graph
 
 

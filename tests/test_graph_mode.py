@@ -4,8 +4,8 @@ of eager stepping, launch by launch, on each device."""
 import numpy as np
 import pytest
 
-from wavewarp.arena import Arena
-from wavewarp.cells import place_cells
+from wavewarp.world.arena import Arena
+from wavewarp.world.cells import place_cells
 from wavewarp.model.device import init_warp
 from wavewarp.explore import knn_connectivity
 from wavewarp.navigate import Navigator

@@ -8,8 +8,8 @@ import warp as wp
 from wavewarp import kernels as K
 from wavewarp.geodesic import geodesic_field
 from wavewarp.grid_reference import GridGeodesic, distance_outside, segments_free
-from wavewarp.map_arena import MapArena
-from wavewarp.maps import OccupancyGrid
+from wavewarp.world.map_arena import MapArena
+from wavewarp.world.maps import OccupancyGrid
 
 
 def arena_of(rows: list[str], res=1.0, origin=(0.0, 0.0)) -> MapArena:

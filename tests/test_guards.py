@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wavewarp.cells import PlaceCells
+from wavewarp.world.cells import PlaceCells
 from wavewarp.model.device import init_warp
 from wavewarp.errors import NumericalError
 from wavewarp.model.sheet import Sheet

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavewarp.cells import place_cells
+from wavewarp.world.cells import place_cells
 from wavewarp.explore import knn_connectivity
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 from wavewarp.model.sheet import Sheet
 from wavewarp.wave import run_wave
 

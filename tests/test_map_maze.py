@@ -13,7 +13,7 @@ import pytest
 import wavewarp
 from wavewarp.accuracy import Reference, first_spike_r, reference
 from wavewarp.grid_reference import GridGeodesic, distance_outside
-from wavewarp.scenario import builtin_folder, parse_scenario
+from wavewarp.world.scenario import builtin_folder, parse_scenario
 
 TARGETS = 5
 STARTS_PER_TARGET = 4  # three in the target's component, one in the sealed one

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavewarp.cells import place_cells
-from wavewarp.map_arena import MapArena
-from wavewarp.maps import OccupancyGrid, write_movingai
+from wavewarp.world.cells import place_cells
+from wavewarp.world.map_arena import MapArena
+from wavewarp.world.maps import OccupancyGrid, write_movingai
 from wavewarp.model.params import PlaceCellParameters
-from wavewarp.scenario import ScenarioError, load_scenario, parse_scenario
+from wavewarp.world.scenario import ScenarioError, load_scenario, parse_scenario
 
 DATA = Path(__file__).parent / "data"
 ROOT = Path(__file__).parent.parent

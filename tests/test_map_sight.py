@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from wavewarp.grid_reference import GridGeodesic, segments_free
-from wavewarp.maps import write_movingai
+from wavewarp.world.maps import write_movingai
 from wavewarp.planner import Planner
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 # two rooms under one 1-cell wall, joined by a door at the right end
 ROWS = ["@@@@@@@@@@@@@@", "@............@", "@............@", "@............@", "@@@@@@@@@@@..@",

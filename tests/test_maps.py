@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavewarp.maps import read_map
-from wavewarp.validation import ScenarioError
+from wavewarp.world.maps import read_map
+from wavewarp.world.validation import ScenarioError
 
 DATA = Path(__file__).parent / "data"
 
@@ -156,8 +156,8 @@ def test_missing_and_unknown_files(tmp_path):
 
 
 def test_builtin_maps_are_what_the_generator_writes():
-    from wavewarp.map_generators import BUILT_IN
-    from wavewarp.scenario import builtin_folder
+    from wavewarp.world.map_generators import BUILT_IN
+    from wavewarp.world.scenario import builtin_folder
 
     for name, make in BUILT_IN.items():
         np.testing.assert_array_equal(read_map(builtin_folder() / "maps" / name).free, make(), err_msg=name)

@@ -9,7 +9,7 @@ from wavewarp.accuracy import plan_accuracy
 from wavewarp.evaluation import score_path, score_wave
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 MAZES = ["t-maze", "two-bifurcation"]
 

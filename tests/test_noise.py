@@ -12,7 +12,7 @@ from sheet_helpers import SpikeRecorder, empty_synapses, make_params, make_sheet
 from wavewarp.experiments import noise as noise_experiment
 from wavewarp.experiments import reliability
 from wavewarp.experiments.common import Study, variability
-from wavewarp.scenario import Target, load_scenario
+from wavewarp.world.scenario import Target, load_scenario
 
 
 def test_injected_spikes_fire_random_cells_at_the_configured_rate(device):

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavewarp.scen import read_scen
-from wavewarp.scenario import ScenarioError, builtin_folder
+from wavewarp.world.scen import read_scen
+from wavewarp.world.scenario import ScenarioError, builtin_folder
 
 ROOT = Path(__file__).parent.parent
 MAP = builtin_folder() / "maps" / "maze-small.map"
@@ -45,7 +45,7 @@ def octile(free: np.ndarray, start, goal) -> float:
 
 
 def scen_text(problems) -> str:
-    from wavewarp.maps import read_map
+    from wavewarp.world.maps import read_map
 
     free = read_map(MAP).free
     lines = ["version 1"]

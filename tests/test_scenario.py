@@ -2,7 +2,7 @@
 
 import pytest
 
-from wavewarp.scenario import ScenarioError, builtin_names, load_scenario, parse_scenario
+from wavewarp.world.scenario import ScenarioError, builtin_names, load_scenario, parse_scenario
 
 GOOD = """
 name = "box"
@@ -113,10 +113,10 @@ import math  # noqa: E402
 import typing  # noqa: E402
 
 from wavewarp.model.params import GROUPS, ModelParameters  # noqa: E402
-from wavewarp.scenario import Scenario  # noqa: E402
-from wavewarp.record_options import RecordOptions  # noqa: E402
+from wavewarp.world.scenario import Scenario  # noqa: E402
+from wavewarp.world.record_options import RecordOptions  # noqa: E402
 from wavewarp.model.ranges import range_of  # noqa: E402
-from wavewarp.validation import RANGES  # noqa: E402
+from wavewarp.world.validation import RANGES  # noqa: E402
 
 
 def rejects(text, key, words, source="f.toml"):
@@ -307,7 +307,7 @@ def test_cells_must_fit_the_free_space():
 def test_the_checked_grid_is_the_grid_cells_are_placed_on():
     import numpy as np
 
-    from wavewarp.cells import grid_axes, grid_shape
+    from wavewarp.world.cells import grid_axes, grid_shape
 
     rng = np.random.default_rng(5)
     cases = [((0.0, 0.0, 1.0, 1.0), 0.25), ((0.0, 0.0, 1.25, 1.75), 0.5), ((-3.0, 2.0, 4.0, 2.5), 1.0)]

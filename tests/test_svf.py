@@ -4,8 +4,8 @@ weights copied to the host, for the weight change and for the full weights."""
 import numpy as np
 import pytest
 
-from wavewarp.arena import Arena
-from wavewarp.cells import place_cells
+from wavewarp.world.arena import Arena
+from wavewarp.world.cells import place_cells
 from wavewarp.explore import knn_connectivity
 from wavewarp.model.params import ModelParameters
 from wavewarp.model.sheet import Sheet

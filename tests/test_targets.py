@@ -8,7 +8,7 @@ from wavewarp.basins import label_basins, reward_delays
 from wavewarp.evaluation import expected_basins, score_path
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 from wavewarp.wave import WaveResult
 
 

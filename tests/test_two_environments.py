@@ -7,7 +7,7 @@ import pytest
 from wavewarp.evaluation import plan_svf_angle, score_path
 from wavewarp.geodesic import geodesic_field
 from wavewarp.planner import Planner
-from wavewarp.scenario import load_scenario
+from wavewarp.world.scenario import load_scenario
 
 SCENARIO = load_scenario("two-environments")
 

@@ -21,16 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .cells import PlaceCells
-from .cost import CostMap
-from .cost_image import cost_raster
+from .world.cells import PlaceCells
+from .world.cost import CostMap
+from .world.cost_image import cost_raster
 from .explore import Exploration
-from .map_arena import MapArena
-from .maps import OccupancyGrid
+from .world.map_arena import MapArena
+from .world.maps import OccupancyGrid
 from .model.params import EXPLORATION_GROUPS
 from .planner import Planner
 from .results import PlanResult
-from .scenario import Scenario, Target, load_scenario, parse_costs, parse_scenario
+from .world.scenario import Scenario, Target, load_scenario, parse_costs, parse_scenario
 from .model.spikes import SpikeCollector, SpikeMonitor
 
 FORMAT = 1

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cells import PlaceCells
+from .world.cells import PlaceCells
 from .errors import PlanningError
 from .wave import WaveResult
 

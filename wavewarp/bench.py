@@ -20,8 +20,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import warp as wp
 
-from .arena import Arena
-from .cells import PlaceCells, place_cells
+from .world.arena import Arena
+from .world.cells import PlaceCells, place_cells
 from .model.device import init_warp, resolve_device
 from .explore import knn_connectivity
 from .navigate import Navigator

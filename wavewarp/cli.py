@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def cmd_list() -> int:
-    from .scenario import builtin_names, load_scenario
+    from .world.scenario import builtin_names, load_scenario
 
     for name in builtin_names():
         sc = load_scenario(name)
@@ -156,7 +156,7 @@ def cmd_list() -> int:
 
 def _scenario_and_device(args):
     """The scenario and device of a command, or an exit status after a one-line message."""
-    from .scenario import ScenarioError, load_scenario
+    from .world.scenario import ScenarioError, load_scenario
 
     try:
         scenario = load_scenario(args.scenario)
@@ -399,7 +399,7 @@ def cmd_compare(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from .scenario import builtin_names, builtin_text
+    from .world.scenario import builtin_names, builtin_text
 
     if args.name not in builtin_names():
         print(f"wavewarp: show: no built-in scenario '{args.name}'; built-in scenarios: {', '.join(builtin_names())}",
@@ -410,7 +410,7 @@ def cmd_show(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from .scenario import ScenarioError, load_scenario
+    from .world.scenario import ScenarioError, load_scenario
 
     try:
         sc = load_scenario(args.scenario)
@@ -435,7 +435,7 @@ def cmd_bench(args) -> int:
         print("wavewarp: --sizes: expected comma-separated cell counts of at least 16", file=sys.stderr)
         return EXIT_BAD_INPUT
     from .bench import bench_params, run_bench
-    from .scenario_tables import checked_parameters, parse_set
+    from .world.scenario_tables import checked_parameters, parse_set
 
     try:
         overrides = parse_set(args.set)
@@ -500,7 +500,7 @@ def figures_of_run(args) -> int:
 
     from .figures import render_run
     from .outputs import arena_from_summary, same_arena
-    from .scenario import ScenarioError, load_scenario
+    from .world.scenario import ScenarioError, load_scenario
 
     run = args.run
     if not (run / "summary.json").is_file() or not (run / "svf.npz").is_file():
@@ -537,7 +537,7 @@ def cmd_scen(args) -> int:
 
     from .errors import PlanningError
     from .scen_run import run_scen
-    from .scenario import ScenarioError
+    from .world.scenario import ScenarioError
 
     if args.scenario is not None or args.network is not None:
         print("wavewarp: --scen takes no SCENARIO and no --network", file=sys.stderr)

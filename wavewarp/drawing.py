@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .arena import Arena
+from .world.arena import Arena
 
 FREE = "#eeeeee"
 WALL = "#555555"

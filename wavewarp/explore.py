@@ -22,8 +22,8 @@ import warp as wp
 from scipy.spatial import cKDTree
 
 from . import kernels as K
-from .arena import Arena
-from .cells import PlaceCells
+from .world.arena import Arena
+from .world.cells import PlaceCells
 from .errors import PlanningError
 from .model.kernel_params import PhaseSettings
 from .model.sheet import Sheet

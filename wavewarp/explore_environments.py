@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arena import Arena
-from .cells import PlaceCells
+from .world.arena import Arena
+from .world.cells import PlaceCells
 from .explore import (Exploration, knn_connectivity, new_pair_table, read_pairs, strongest_partners, walk,
                       within_partner_reach)
 from .model.params import ModelParameters

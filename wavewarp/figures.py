@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .arena import Arena
+from .world.arena import Arena
 from .drawing import (BASIN_COLORS, SOURCE, SPIKE, draw_arena, draw_costs, legend_below, pyplot, save, scale_bar,
                       trajectory_axes)
 from .figures_environments import render_environments

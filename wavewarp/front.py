@@ -37,8 +37,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.spatial import cKDTree
 
-from .arena import Arena
-from .cells import PlaceCells
+from .world.arena import Arena
+from .world.cells import PlaceCells
 from .geodesic import RasterGraph, geodesic_field, raster_graph
 from .wave import WaveResult
 

@@ -1,5 +1,5 @@
 """The generated arenas of the tests and the `accuracy` experiment: a room with pillars, a maze
-of corridors, a square spiral corridor (from the pieces in wavewarp/arena_generators.py). Each
+of corridors, a square spiral corridor (from the pieces in wavewarp/world/arena_generators.py). Each
 returns the arena, a target and starts far from it, placed by geodesic distance; `GENERATED`
 names them."""
 
@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .arena import Arena
-from .arena_generators import corridors, place_pillars, rect, scenario_text, spanning_tree
+from .world.arena import Arena
+from .world.arena_generators import corridors, place_pillars, rect, scenario_text, spanning_tree
 from .geodesic import geodesic_field
 
 

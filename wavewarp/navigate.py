@@ -18,8 +18,8 @@ import numpy as np
 import warp as wp
 
 from . import kernels as K
-from .arena import Arena
-from .cells import PlaceCells
+from .world.arena import Arena
+from .world.cells import PlaceCells
 from .model.kernel_params import PhaseSettings
 from .model.params import ModelParameters
 from .model.sheet import Sheet

@@ -53,11 +53,11 @@ def arena_dict(arena) -> dict:
 
 def arena_from_summary(summary: dict):
     """The arena a run was made in, from its summary.json (None for a summary without one)."""
-    from .arena import Arena
+    from .world.arena import Arena
 
     a = summary.get("arena")
     if a is not None and "map" in a:
-        from .map_arena import MapArena
+        from .world.map_arena import MapArena
 
         return MapArena.from_dict(a["map"])
     return None if a is None else Arena.from_lists(a["free"], a["obstacles"])

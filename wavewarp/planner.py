@@ -14,11 +14,11 @@ import time
 
 import numpy as np
 
-from .cells import PlaceCells, environment_cells
+from .world.cells import PlaceCells, environment_cells
 from .crosstalk import crosstalk_spikes, local_coherence
 from .model.device import init_warp, resolve_device
 from .basins import front_speed, label_basins, reward_delays
-from .cost import CostMap, costed_weights
+from .world.cost import CostMap, costed_weights
 from .cost_calibration import speed_table
 from .explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
 from .explore_environments import Site, explore_environments, knn_environments
@@ -32,7 +32,7 @@ from .recorder import NullRecorder
 from .results import PlanResult, TrialOutcome
 from .model.params import GROUPS, ModelParameters
 from .provenance import versions
-from .scenario import SINGLE_ENVIRONMENT, Environment, Scenario
+from .world.scenario import SINGLE_ENVIRONMENT, Environment, Scenario
 from .model.sizes import synapse_slots
 from .model.spikes import SpikeCollector, SpikeFanout
 from .svf import device_svf, synaptic_vector_field
@@ -198,7 +198,7 @@ class Planner:
         self.set_costs(self.scenario.costs)
 
     def set_costs(self, costs: CostMap) -> None:
-        """Weaken the synapses onto the cells of costly regions (wavewarp/cost.py). The result is
+        """Weaken the synapses onto the cells of costly regions (wavewarp/world/cost.py). The result is
         the state every wave starts from, so plans under the same costs agree in any order."""
         weights = self.explored_weights
         self.speed_table = None

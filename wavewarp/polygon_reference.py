@@ -14,7 +14,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .arena import Arena
+from .world.arena import Arena
 
 PROBES = 32
 """Points on a small circle around a candidate corner that tell a reflex corner from others."""

@@ -8,12 +8,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cells import PlaceCells
-from .cost import SpeedTable
+from .world.cells import PlaceCells
+from .world.cost import SpeedTable
 from .explore import Exploration
 from .front import FrontDiagnostics
 from .navigate import Trial
-from .scenario import SINGLE_ENVIRONMENT, Scenario
+from .world.scenario import SINGLE_ENVIRONMENT, Scenario
 from .wave import WaveResult
 
 

@@ -1,5 +1,5 @@
 """A Moving AI scenario file (.scen) run whole: one network per map, one plan per line, each
-path judged against the line's optimal length (the file is read by wavewarp/scen.py).
+path judged against the line's optimal length (the file is read by wavewarp/world/scen.py).
 `wavewarp scen` writes the rows to scen.json and scen.csv."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from . import api
-from .map_arena import MapArena
-from .maps import read_map
+from .world.map_arena import MapArena
+from .world.maps import read_map
 from .outputs import atomic_write_bytes
-from .scen import ScenLine, cell_centre, check_lines, find_map, read_scen, scenario_for
+from .world.scen import ScenLine, cell_centre, check_lines, find_map, read_scen, scenario_for
 
 
 def run_scen(scen: Path, bucket: int | None, out: Path, device: str, seed: int, echo=print) -> list[dict]:

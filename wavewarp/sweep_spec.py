@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .model.params import EXPLORATION_GROUPS, GROUPS
-from .scenario import Scenario, ScenarioError, base_of, builtin_names, builtin_text, scenario_from_data
+from .world.scenario import Scenario, ScenarioError, base_of, builtin_names, builtin_text, scenario_from_data
 
 SPEC_KEYS = ("scenario", "device", "seeds", "metrics", "axes")
 AGGREGATES = ("mean", "min", "max", "fraction")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .cells import PlaceCells
+from .world.cells import PlaceCells
 from .model.kernel_params import PhaseSettings
 from .model.params import ModelParameters
 from .model.sheet import Sheet

@@ -25,7 +25,7 @@ WALL_BINS = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 10.0)
 def load_scenario(name: str):
     """A built-in or file scenario, or one of the generated arenas by its name."""
     from ..generated_arenas import GENERATED, generated_scenario_text
-    from ..scenario import ScenarioError, load_scenario as load, parse_scenario
+    from ..world.scenario import ScenarioError, load_scenario as load, parse_scenario
 
     if name in GENERATED:
         return parse_scenario(generated_scenario_text(name), f"<generated {name}>")
@@ -42,7 +42,7 @@ def add_arguments(p) -> None:
 
 def check_arguments(args) -> None:
     """--set values parse as the scenario file's would (a bad one fails before any run)."""
-    from ..scenario_tables import parse_set
+    from ..world.scenario_tables import parse_set
 
     args.overrides = parse_set(args.set)
 
@@ -51,7 +51,7 @@ def with_overrides(scenario, overrides: dict):
     """The scenario with --set applied, checked as the scenario file's own values are."""
     import tomllib
 
-    from ..scenario import base_of, scenario_from_data
+    from ..world.scenario import base_of, scenario_from_data
 
     if not overrides:
         return scenario

@@ -85,7 +85,7 @@ def scenario_of(study: Study, cells: int, k: int, knn: bool):
     """A scenario of k generated environments with the study's parameters at `cells` cells."""
     import dataclasses
 
-    from ..scenario import scenario_from_data
+    from ..world.scenario import scenario_from_data
     from .capacity_arenas import environment_tables
 
     seed = study.scenario.seed

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..arena import Arena
-from ..arena_generators import corridors, place_pillars, rect, spanning_tree
+from ..world.arena import Arena
+from ..world.arena_generators import corridors, place_pillars, rect, spanning_tree
 from ..generated_arenas import target_and_starts
 
 STARTS = 3

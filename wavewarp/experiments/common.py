@@ -14,7 +14,7 @@ from ..evaluation import score_path, score_wave
 from ..geodesic import GeodesicField, geodesic_field
 from ..planner import Planner
 from ..progress import Progress
-from ..scenario import Scenario
+from ..world.scenario import Scenario
 
 
 class Study:

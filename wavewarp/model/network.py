@@ -111,7 +111,7 @@ class Network:
 
     def set_explored_weights(self, weights: np.ndarray) -> None:
         """Replace the weights every wave starts from (and the current ones): cost regions are
-        part of the explored state (wavewarp/cost.py)."""
+        part of the explored state (wavewarp/world/cost.py)."""
         self.synapses.w_explored.assign(np.asarray(weights, np.float32).reshape(-1))
         self.restore_explored_weights()
 

@@ -388,7 +388,7 @@ without noise missed 3-5 % of the cells, at 0.35 it died at its start]"""
 
 @dataclass(frozen=True, kw_only=True)
 class CostParameters:
-    """A costly region (a scenario's [[costs]]; beyond the paper, see wavewarp/cost.py): the
+    """A costly region (a scenario's [[costs]]; beyond the paper, see wavewarp/world/cost.py): the
     synapses onto its cells are weakened until the front there runs at 1 / factor of its speed."""
 
     factor: float = param(1.0, Range(1.0, math.floor(10.0 / FRONT_SPEED[-1][1]) / 10.0,

@@ -1,7 +1,7 @@
 """Accepted values of a numeric parameter, kept in the parameter's own dataclass field.
 
 A field is declared `dt: float = param(0.2, Range(0.001, 1.0, note="ms"))`: its default and its
-range sit together, above its docstring, and are written nowhere else. `wavewarp.validation`
+range sit together, above its docstring, and are written nowhere else. `wavewarp.world.validation`
 reads the ranges from the fields (`ranges_of`), so a new field is checked as soon as it has one.
 This module imports nothing of wavewarp, so `params` and `validation` can both use it.
 """

@@ -1,5 +1,5 @@
 """How long and how large a run's phases are, from its parameters. Plain arithmetic without Warp,
-so that the scenario checks (`wavewarp.validation`) bound the very numbers that the phases
+so that the scenario checks (`wavewarp.world.validation`) bound the very numbers that the phases
 (`explore`, `state`) then run and allocate, computed in one place."""
 
 from __future__ import annotations

@@ -14,8 +14,8 @@ import numpy as np
 
 from .arena import Raster
 from .maps import read_image
-from .model.params import CostParameters
-from .model.ranges import ranges_of
+from ..model.params import CostParameters
+from ..model.ranges import ranges_of
 from .validation import ScenarioError, finite_number
 
 FACTOR = ranges_of(CostParameters)["factor"]

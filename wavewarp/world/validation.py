@@ -1,5 +1,5 @@
 """The rules of a valid scenario: numbers, points, polygons, the arena as a whole, parameter
-ranges, bounds on the whole run, and the connected regions of free space. `wavewarp.scenario` is
+ranges, bounds on the whole run, and the connected regions of free space. `wavewarp.world.scenario` is
 the loader that applies them.
 
 Every problem is a `ScenarioError(source, key, problem)`, one line "FILE: KEY: PROBLEM".
@@ -21,7 +21,7 @@ What an accepted scenario guarantees (so that no run takes days or allocates abs
     table and neighbour lists stay within SPIKING_CELL_LIMIT and NEIGHBOUR_SLOT_LIMIT.
 
 Where a bound is on a number the run derives, the check asks the code that derives it: the cell
-grid is `wavewarp.cells`'s, the exploration's duration and the table sizes are `wavewarp.model.sizes`'s
+grid is `wavewarp.world.cells`'s, the exploration's duration and the table sizes are `wavewarp.model.sizes`'s
 (which `explore` and `state` use too), the windows are the parameters' own.
 """
 
@@ -34,10 +34,10 @@ import numpy as np
 from scipy import ndimage
 
 from .cells import cell_spacing, grid_axes, grid_shape
-from .model.params import GROUPS, ModelParameters
-from .model.ranges import Range, ranges_of
+from ..model.params import GROUPS, ModelParameters
+from ..model.ranges import Range, ranges_of
 from .record_options import RecordOptions
-from .model.sizes import (EXPLORE_CHUNK_MS, PAIR_SLOT_BYTES, exploration_span, knn_candidates, pair_table_capacity,
+from ..model.sizes import (EXPLORE_CHUNK_MS, PAIR_SLOT_BYTES, exploration_span, knn_candidates, pair_table_capacity,
                     pair_window_ms)
 
 COORDINATE_LIMIT = 1e6
@@ -283,7 +283,7 @@ RANGES: dict[tuple[str, str], Range] = {
     (table, name): accepted for table, cls in parameter_tables().items() for name, accepted in ranges_of(cls).items()
 }
 """(table, key) -> accepted range, read from the fields (`param(default, Range(...))` in
-`wavewarp.model.params` and `wavewarp.record_options`): each range is written once, beside its default."""
+`wavewarp.model.params` and `wavewarp.world.record_options`): each range is written once, beside its default."""
 
 
 def check_consistency(p: ModelParameters, source: str) -> None:

@@ -3,7 +3,7 @@
 Every loader returns an `OccupancyGrid` whose rows are in file order (row 0 is the first row of
 the file, the top of the map), and every problem is one `ScenarioError` naming the file, the
 place in it and the problem, as scenario files do. The convention that places the grid in the
-world lives in `wavewarp.map_arena`.
+world lives in `wavewarp.world.map_arena`.
 
 Formats:
 - Moving AI: `type octile`, `height H`, `width W`, `map`, then H rows of W characters; `.` and

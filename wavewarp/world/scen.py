@@ -4,7 +4,7 @@ names and the scenario of a map.
 A .scen file is `version 1` and then one line per problem, tab-separated: bucket, map, map width,
 map height, start x, start y, goal x, goal y, optimal length. x is the column and y the row
 (row 0 first in the map file), so a cell's centre is ((x + 0.5) res, (H - 0.5 - y) res) in the
-map convention of `wavewarp.map_arena`. The map is named relative to the .scen file (or found
+map convention of `wavewarp.world.map_arena`. The map is named relative to the .scen file (or found
 beside it by its file name, as the benchmark's own paths assume another root). The optimal
 length is the benchmark's octile distance (8-connected moves, no corner cutting) in cells.
 Running every line of a file is wavewarp/scen_run.py's.

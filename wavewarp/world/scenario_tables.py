@@ -107,7 +107,7 @@ def checked_parameters(params, overrides: dict, source: str) -> tuple:
     """(`params` with `overrides` applied, the checked {group: {field: value}}): each value
     checked as a scenario file's is (its type and range, then the ranges that involve several
     parameters)."""
-    from .model.params import GROUPS
+    from ..model.params import GROUPS
     from .validation import check_consistency
 
     check_keys(overrides, GROUPS, "", source)

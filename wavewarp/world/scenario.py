@@ -2,7 +2,7 @@
 
 Every problem becomes one `ScenarioError` whose text names the file, the key and the problem,
 so the CLI can print it on one line and exit with status 2. This module is the loader: it walks
-the TOML (keys, tables, types) and applies the rules of `wavewarp.validation` (numbers, polygons,
+the TOML (keys, tables, types) and applies the rules of `wavewarp.world.validation` (numbers, polygons,
 the arena, parameter ranges, run budgets, connected regions). No other exception leaves
 `parse_scenario` or `load_scenario`, whatever the input bytes.
 
@@ -10,17 +10,17 @@ Keys (see README for a full example):
   name, description, seed
   [arena] free = [polygon, ...], obstacles = [polygon, ...]   (polygon = [[x, y], ...])
      or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R,
-          cost = "IMAGE" (optional grey cost per map cell, wavewarp/cost_image.py), cost_max = F
+          cost = "IMAGE" (optional grey cost per map cell, wavewarp/world/cost_image.py), cost_max = F
   [[targets]] position = [x, y], reward = R (optional)
   [[starts]]  position = [x, y]
   or, for several environments stored in one network (paper Fig. 7-8), instead of the three:
   [[environments]] name = "A", [environments.arena] ..., [[environments.targets]] ...,
                    [[environments.starts]] ...  (the same keys, per environment; no costs)
-  [[costs]]   polygon = [[x, y], ...], factor = C   (cost per unit length there; wavewarp/cost.py)
+  [[costs]]   polygon = [[x, y], ...], factor = C   (cost per unit length there; wavewarp/world/cost.py)
   [neuron] [synapse] [stdp] [inhibition] [oscillation] [cells] [explore] [wave] [navigate]:
       overrides of the fields of the same-named groups in wavewarp.model.params
 
-What an accepted scenario guarantees is listed in `wavewarp.validation`. Starts whose connected
+What an accepted scenario guarantees is listed in `wavewarp.world.validation`. Starts whose connected
 region of free space holds no target are not an error: `Scenario.warnings()` names them, and the
 run reports them as unreachable.
 
@@ -46,8 +46,8 @@ from .cost import CostMap, CostRegion
 from .cost_image import parse_cost_image
 from .map_arena import MapArena
 from .maps import read_map
-from .model.params import GROUPS, CostParameters, ModelParameters
-from .model.ranges import ranges_of
+from ..model.params import GROUPS, CostParameters, ModelParameters
+from ..model.ranges import ranges_of
 from .record_options import RecordOptions
 from .scenario_tables import check_keys, checked_parameters, group_overrides, require, require_list
 from .validation import (RANGES, ScenarioError, check_budget, check_cells_fit, check_vertex_total,

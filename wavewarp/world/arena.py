@@ -3,7 +3,7 @@
 Polygon tests are exact (even-odd ray casting); the raster serves everything that needs a
 walk through space: wall contact for the agent, bounces of the exploring animal, connected
 regions and the geodesic reference. `RasterQueries` holds what any free space answers from its
-raster, so an occupancy map (`wavewarp.map_arena`) answers it the same way.
+raster, so an occupancy map (`wavewarp.world.map_arena`) answers it the same way.
 """
 
 from __future__ import annotations

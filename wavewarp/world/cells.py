@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .arena import Arena
-from .model.params import PlaceCellParameters
+from ..model.params import PlaceCellParameters
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
 """The built-in maps, written by this module: a maze, rooms joined by doors, and a small maze
-for the tests. `python -m wavewarp.map_generators DIR` writes them as Moving AI .map files.
+for the tests. `python -m wavewarp.world.map_generators DIR` writes them as Moving AI .map files.
 
 Every choice comes from `random.Random(seed).random()`, whose stream Python keeps the same
 across versions, so the committed files can be compared with a fresh build.

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .model.ranges import non_negative, param, positive
+from ..model.ranges import non_negative, param, positive
 
 
 @dataclass(frozen=True, kw_only=True)

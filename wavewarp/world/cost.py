@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .arena import Raster, points_in_polygon
-from .errors import PlanningError
+from ..errors import PlanningError
 
 
 @dataclass(frozen=True, eq=False)
