@@ -16,9 +16,9 @@ import time
 
 import numpy as np
 
-from wavewarp.evaluation import expected_basins, score_path, score_wave
+from wavewarp.reference.evaluation import expected_basins, score_path, score_wave
 from wavewarp.explore import knn_connectivity
-from wavewarp.geodesic import geodesic_field
+from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import load_scenario
 

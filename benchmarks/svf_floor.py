@@ -42,8 +42,8 @@ def main(argv=None) -> int:
     p.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE")
     args = p.parse_args(argv)
 
-    from wavewarp.accuracy import TARGET_CLEARANCE, reference
-    from wavewarp.evaluation import angle_errors
+    from wavewarp.reference.accuracy import TARGET_CLEARANCE, reference
+    from wavewarp.reference.evaluation import angle_errors
     from wavewarp.experiments.accuracy import load_scenario, with_overrides
     from wavewarp.planner import Planner
     from wavewarp.world.scenario_tables import parse_set

@@ -21,9 +21,9 @@ import numpy as np
 
 
 def main(argv: list[str]) -> int:
-    from wavewarp.evaluation import plan_svf_angle, score_path
+    from wavewarp.reference.evaluation import plan_svf_angle, score_path
     from wavewarp.experiments.accuracy import with_overrides
-    from wavewarp.geodesic import geodesic_field
+    from wavewarp.reference.geodesic import geodesic_field
     from wavewarp.planner import Planner
     from wavewarp.world.scenario import load_scenario
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from wavewarp.accuracy import wall_distance
+from wavewarp.reference.accuracy import wall_distance
 from wavewarp.world.arena import Arena
-from wavewarp.evaluation import angle_errors
-from wavewarp.geodesic import geodesic_field
+from wavewarp.reference.evaluation import angle_errors
+from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.world.map_arena import MapArena
 from wavewarp.world.maps import OccupancyGrid
 from wavewarp.outputs import arena_from_summary, write_outputs

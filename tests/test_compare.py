@@ -9,11 +9,11 @@ import pytest
 
 import wavewarp
 from wavewarp.world.arena_generators import scenario_text
-from wavewarp.generated_arenas import room_with_pillars
+from wavewarp.reference.generated_arenas import room_with_pillars
 from wavewarp.world.arena import Arena
 from wavewarp.cli import main
 from wavewarp.compare import METHODS, ROW_KEYS, SUMMARY_KEYS, Comparison
-from wavewarp.queries import Query, random_queries, scenario_queries
+from wavewarp.reference.queries import Query, random_queries, scenario_queries
 from wavewarp.world.scenario import load_scenario, parse_scenario
 from wavewarp.svf_path import SvfFollower
 
@@ -91,7 +91,7 @@ def test_scenario_queries_go_to_the_best_target():
     text = (DATA / "tiny.toml").read_text().replace(
         "[[starts]]", "[[targets]]\nposition = [0.85, 0.2]\nreward = 1.0\n\n[[starts]]")
     text = text.replace("position = [0.15, 0.7]", "position = [0.15, 0.7]\nreward = 1.0")
-    from wavewarp.geodesic import raster_graph
+    from wavewarp.reference.geodesic import raster_graph
 
     sc = parse_scenario(text, "two targets")
     graph = raster_graph(sc.arena, CELL)

@@ -14,7 +14,7 @@ from wavewarp.world.cost import CostMap, CostRegion, SpeedTable
 from wavewarp.cost_calibration import SURVIVAL, measure, speed_table
 from wavewarp.planner import Planner
 from wavewarp.errors import PlanningError
-from wavewarp.geodesic import geodesic_field
+from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.outputs import summary_dict
 from wavewarp.model.params import CostParameters, ModelParameters
 from wavewarp.model.ranges import ranges_of

@@ -34,7 +34,7 @@ def explored():
 def test_every_cell_took_part(explored):
     """Every cell fired and has partners, all within explore.partner_reach: the m strongest
     where the reach's disc lies in free space, fewer at walls (a corner keeps about a quarter)."""
-    from wavewarp.accuracy import wall_distance
+    from wavewarp.reference.accuracy import wall_distance
 
     planner, ex = explored
     m = planner.params.synapse.inputs_per_cell

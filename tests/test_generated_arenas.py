@@ -5,11 +5,11 @@ built-in mazes."""
 import numpy as np
 import pytest
 
-from wavewarp.accuracy import plan_accuracy
+from wavewarp.reference.accuracy import plan_accuracy
 from wavewarp.world.arena_generators import scenario_text
-from wavewarp.generated_arenas import corridor_maze, room_with_pillars, square_spiral
-from wavewarp.evaluation import score_path
-from wavewarp.geodesic import geodesic_field
+from wavewarp.reference.generated_arenas import corridor_maze, room_with_pillars, square_spiral
+from wavewarp.reference.evaluation import score_path
+from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import parse_scenario
 
@@ -29,7 +29,7 @@ def run(request):
 
 
 def test_wave_and_svf_follow_the_geodesic(run):
-    from wavewarp.evaluation import score_wave
+    from wavewarp.reference.evaluation import score_wave
 
     scenario, planner, result = run
     field = geodesic_field(scenario.arena, scenario.target_positions)

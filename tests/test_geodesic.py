@@ -3,7 +3,7 @@
 import numpy as np
 
 from wavewarp.world.arena import Arena
-from wavewarp.geodesic import geodesic_field, raster_graph
+from wavewarp.reference.geodesic import geodesic_field, raster_graph
 
 
 def test_open_square_gives_euclidean_distance():
@@ -87,7 +87,7 @@ def test_a_dear_region_is_gone_around_when_the_detour_is_cheaper():
 def test_polygon_visibility_geodesic_is_exact():
     """Round the corner of an L and past a pillar, and through overlapping free polygons whose
     inner corner lies where their edges cross (no vertex there)."""
-    from wavewarp.polygon_reference import PolygonGeodesic
+    from wavewarp.reference.polygon_reference import PolygonGeodesic
 
     def length(points):
         return float(np.sum(np.linalg.norm(np.diff(np.array(points, float), axis=0), axis=1)))

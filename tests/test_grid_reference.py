@@ -6,8 +6,8 @@ import pytest
 import warp as wp
 
 from wavewarp import kernels as K
-from wavewarp.geodesic import geodesic_field
-from wavewarp.grid_reference import GridGeodesic, distance_outside, segments_free
+from wavewarp.reference.geodesic import geodesic_field
+from wavewarp.reference.grid_reference import GridGeodesic, distance_outside, segments_free
 from wavewarp.world.map_arena import MapArena
 from wavewarp.world.maps import OccupancyGrid
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import wavewarp
-from wavewarp.accuracy import Reference, first_spike_r, reference
-from wavewarp.grid_reference import GridGeodesic, distance_outside
+from wavewarp.reference.accuracy import Reference, first_spike_r, reference
+from wavewarp.reference.grid_reference import GridGeodesic, distance_outside
 from wavewarp.world.scenario import builtin_folder, parse_scenario
 
 TARGETS = 5

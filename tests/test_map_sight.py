@@ -5,7 +5,7 @@ the wall when the way round between its cells is much longer than the straight l
 import numpy as np
 import pytest
 
-from wavewarp.grid_reference import GridGeodesic, segments_free
+from wavewarp.reference.grid_reference import GridGeodesic, segments_free
 from wavewarp.world.maps import write_movingai
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import load_scenario

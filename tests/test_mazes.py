@@ -5,9 +5,9 @@ reference."""
 import numpy as np
 import pytest
 
-from wavewarp.accuracy import plan_accuracy
-from wavewarp.evaluation import score_path, score_wave
-from wavewarp.geodesic import geodesic_field
+from wavewarp.reference.accuracy import plan_accuracy
+from wavewarp.reference.evaluation import score_path, score_wave
+from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import load_scenario
 

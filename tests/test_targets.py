@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from wavewarp.basins import label_basins, reward_delays
-from wavewarp.evaluation import expected_basins, score_path
-from wavewarp.geodesic import geodesic_field
+from wavewarp.reference.evaluation import expected_basins, score_path
+from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import load_scenario
 from wavewarp.wave import WaveResult

@@ -4,8 +4,8 @@ and what the other environment's synapses change. One network, explored once for
 import numpy as np
 import pytest
 
-from wavewarp.evaluation import plan_svf_angle, score_path
-from wavewarp.geodesic import geodesic_field
+from wavewarp.reference.evaluation import plan_svf_angle, score_path
+from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import load_scenario
 

@@ -136,7 +136,7 @@ def dijkstra_seconds(positions: np.ndarray, pre: np.ndarray, sources: np.ndarray
     between centres); the time of the call alone."""
     from scipy.sparse.csgraph import dijkstra
 
-    from .synapse_graph import synapse_graph
+    from .reference.synapse_graph import synapse_graph
 
     graph = synapse_graph(positions, pre)
     t = time.perf_counter()

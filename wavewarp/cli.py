@@ -369,7 +369,7 @@ def cmd_compare(args) -> int:
     from .compare import compared_network, run_compare, table
     from .errors import PlanningError
     from .progress import Progress
-    from .queries import QueryError
+    from .reference.queries import QueryError
 
     if not _made(args.out):
         return EXIT_BAD_INPUT

@@ -1,5 +1,5 @@
 """`wavewarp compare`: path length and planning time of wavewarp beside classical planners,
-on one arena and one list of queries (wavewarp/queries.py).
+on one arena and one list of queries (wavewarp/reference/queries.py).
 
 Methods, in the order they are reported:
 
@@ -8,10 +8,10 @@ Methods, in the order they are reported:
   svf-readout       a path that follows the same wave's synaptic vector field without spikes
                     (wavewarp/svf_path.py): a readout of the learned field, not the agent.
                     Time per plan: the wave and the readout.
-  synapse-dijkstra  Dijkstra on the learned synapse graph (wavewarp/synapse_graph.py). Time per
+  synapse-dijkstra  Dijkstra on the learned synapse graph (wavewarp/reference/synapse_graph.py). Time per
                     plan: the search from the target's cell and the path walked back.
   geodesic          the any-angle shortest path in free space, by Dijkstra on a fine raster
-                    with 96 move directions (wavewarp/geodesic.py), independent of the
+                    with 96 move directions (wavewarp/reference/geodesic.py), independent of the
                     network; every ratio is a length over this one. Time per plan: the search
                     from the target and the path.
 
@@ -33,10 +33,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .api import PlanningNetwork
-from .geodesic import geodesic_field, raster_graph
-from .queries import Query, random_queries, scenario_queries
+from .reference.geodesic import geodesic_field, raster_graph
+from .reference.queries import Query, random_queries, scenario_queries
 from .svf_path import SvfFollower
-from .synapse_graph import graph_path, synapse_graph
+from .reference.synapse_graph import graph_path, synapse_graph
 
 METHODS = ("wavewarp", "svf-readout", "synapse-dijkstra", "geodesic")
 

@@ -39,7 +39,7 @@ from scipy.spatial import cKDTree
 
 from .world.arena import Arena
 from .world.cells import PlaceCells
-from .geodesic import RasterGraph, geodesic_field, raster_graph
+from .reference.geodesic import RasterGraph, geodesic_field, raster_graph
 from .wave import WaveResult
 
 RADIUS = 2.0

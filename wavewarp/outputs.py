@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .accuracy import plan_accuracy
+from .reference.accuracy import plan_accuracy
 from .results import PlanResult
 from .provenance import versions
 

@@ -24,7 +24,7 @@ WALL_BINS = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 10.0)
 
 def load_scenario(name: str):
     """A built-in or file scenario, or one of the generated arenas by its name."""
-    from ..generated_arenas import GENERATED, generated_scenario_text
+    from ..reference.generated_arenas import GENERATED, generated_scenario_text
     from ..world.scenario import ScenarioError, load_scenario as load, parse_scenario
 
     if name in GENERATED:
@@ -67,7 +67,7 @@ def with_overrides(scenario, overrides: dict):
 
 def arena_row(study: Study) -> dict:
     """One plan on the study's network, measured."""
-    from ..accuracy import WALL_BAND, measure_plan, svf_angles
+    from ..reference.accuracy import WALL_BAND, measure_plan, svf_angles
 
     result = study.planner.plan()
     acc = measure_plan(result)

@@ -96,8 +96,8 @@ def scenario_of(study: Study, cells: int, k: int, knn: bool):
 
 def score_plan(plan) -> dict:
     """One environment's wave and trials: SVF angle error, coherences, crosstalk, success."""
-    from ..evaluation import score_path, score_wave
-    from ..geodesic import geodesic_field
+    from ..reference.evaluation import score_path, score_wave
+    from ..reference.geodesic import geodesic_field
 
     sc = plan.scenario
     field = geodesic_field(sc.arena, sc.target_positions)

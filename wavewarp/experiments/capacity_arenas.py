@@ -11,7 +11,7 @@ import numpy as np
 
 from ..world.arena import Arena
 from ..world.arena_generators import corridors, place_pillars, rect, spanning_tree
-from ..generated_arenas import target_and_starts
+from ..reference.generated_arenas import target_and_starts
 
 STARTS = 3
 """Starts of each environment."""

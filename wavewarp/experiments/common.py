@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..evaluation import score_path, score_wave
-from ..geodesic import GeodesicField, geodesic_field
+from ..reference.evaluation import score_path, score_wave
+from ..reference.geodesic import GeodesicField, geodesic_field
 from ..planner import Planner
 from ..progress import Progress
 from ..world.scenario import Scenario

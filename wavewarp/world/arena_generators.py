@@ -2,7 +2,7 @@
 rectangles, pillars placed at random in a room, corridors along a random spanning tree; and
 `scenario_text`, which writes an arena with its target and starts as a scenario. The generated
 arenas themselves, with a target and starts placed by geodesic distance, are in
-wavewarp/generated_arenas.py."""
+wavewarp/reference/generated_arenas.py."""
 
 from __future__ import annotations
 

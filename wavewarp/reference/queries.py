@@ -16,7 +16,7 @@ import numpy as np
 from scipy import ndimage
 
 from .geodesic import RasterGraph, geodesic_field
-from .world.scenario import Scenario
+from ..world.scenario import Scenario
 
 
 class QueryError(ValueError):

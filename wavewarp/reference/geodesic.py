@@ -20,7 +20,7 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .world.arena import Arena, Raster
+from ..world.arena import Arena, Raster
 
 
 def _moves(radius: int = 5) -> list[tuple[int, int]]:

@@ -1,6 +1,6 @@
 """How close a plan comes to what the geometry allows: summary.json's `accuracy`.
 
-Each number compares the network's output with the geodesic reference (`wavewarp.geodesic`),
+Each number compares the network's output with the geodesic reference (`wavewarp.reference.geodesic`),
 which knows nothing of the network: the correlation of first-spike time with geodesic
 distance, the SVF's angle error against the geodesic direction (over the sheet and along the
 walls), and each trial's path length over the geodesic from its start.
@@ -98,7 +98,7 @@ def first_spike_r(ref: Reference, positions: np.ndarray, first_spike_ms: np.ndar
 
 def exact_geodesic(arena):
     """The exact shortest-path reference of the arena: visibility among reflex corners, of the
-    polygons (`wavewarp.polygon_reference`) or of a map's cells (`wavewarp.grid_reference`)."""
+    polygons (`wavewarp.reference.polygon_reference`) or of a map's cells (`wavewarp.reference.grid_reference`)."""
     if hasattr(arena, "mask"):
         from .grid_reference import GridGeodesic
 

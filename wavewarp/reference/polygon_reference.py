@@ -5,7 +5,7 @@ A shortest path among polygons is a chain of straight segments that bends only a
 corners of free space (where more than half of a small circle around the corner is free). Those
 lie at polygon vertices and, where free polygons overlap, at crossings of their edges. Each
 corner is nudged a hair into free space. A segment is free when every piece between its crossings
-with the polygons' edges has a free midpoint. Maps have their own exact reference, `wavewarp.grid_reference`.
+with the polygons' edges has a free midpoint. Maps have their own exact reference, `wavewarp.reference.grid_reference`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .world.arena import Arena
+from ..world.arena import Arena
 
 PROBES = 32
 """Points on a small circle around a candidate corner that tell a reflex corner from others."""

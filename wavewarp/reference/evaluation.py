@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .world.arena import Arena
+from ..world.arena import Arena
 from .geodesic import GeodesicField, geodesic_field
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .world.map_arena import MapArena
+from ..world.map_arena import MapArena
 
 EPS = 1e-9
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .world.arena import Arena
-from .world.arena_generators import corridors, place_pillars, rect, scenario_text, spanning_tree
+from ..world.arena import Arena
+from ..world.arena_generators import corridors, place_pillars, rect, scenario_text, spanning_tree
 from .geodesic import geodesic_field
 
 
