@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from wavewarp.reference.evaluation import expected_basins, score_path, score_wave
-from wavewarp.explore import knn_connectivity
+from wavewarp.phases.explore import knn_connectivity
 from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import load_scenario

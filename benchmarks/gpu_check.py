@@ -69,7 +69,7 @@ def same_fraction(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def compare(log: Log, name: str, cuda: str) -> dict:
-    from wavewarp.navigate import Navigator
+    from wavewarp.phases.navigate import Navigator
     from wavewarp.planner import Planner
     from wavewarp.world.scenario import load_scenario
 

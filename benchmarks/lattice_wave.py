@@ -24,7 +24,7 @@ from wavewarp.world.cells import PlaceCells  # noqa: E402
 from wavewarp.model.device import init_warp  # noqa: E402
 from wavewarp.model.sheet import Sheet  # noqa: E402
 from wavewarp.model.params import ModelParameters  # noqa: E402
-from wavewarp.wave import run_wave  # noqa: E402
+from wavewarp.phases.wave import run_wave  # noqa: E402
 
 
 def lattice(side: int) -> tuple[np.ndarray, np.ndarray]:

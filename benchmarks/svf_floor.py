@@ -47,7 +47,7 @@ def main(argv=None) -> int:
     from wavewarp.experiments.accuracy import load_scenario, with_overrides
     from wavewarp.planner import Planner
     from wavewarp.world.scenario_tables import parse_set
-    from wavewarp.svf import synaptic_vector_field
+    from wavewarp.phases.svf import synaptic_vector_field
 
     try:
         scenario = with_overrides(load_scenario(args.scenario), parse_set(args.set))

@@ -2,7 +2,7 @@
 
 For each cell i, r_i = sum_j w_ji (x_j - x_i) / sum_j w_ji over the cells j it projects to.
 With `use_change` the weights are the wave's change w(after) - w(before), normalised by
-sum_j |change| (see wavewarp/svf.py). Sums are fixed point in units of the cell spacing, so they
+sum_j |change| (see wavewarp/phases/svf.py). Sums are fixed point in units of the cell spacing, so they
 do not depend on thread order.
 """
 

@@ -8,11 +8,11 @@ import pytest
 
 from wavewarp.world.arena import Arena
 from wavewarp.world.cells import place_cells
-from wavewarp.explore import knn_connectivity
-from wavewarp.navigate import Navigator
+from wavewarp.phases.explore import knn_connectivity
+from wavewarp.phases.navigate import Navigator
 from wavewarp.model.params import ModelParameters
 from wavewarp.model.sheet import Sheet
-from wavewarp.wave import run_wave
+from wavewarp.phases.wave import run_wave
 
 from conftest import DEVICES
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from sheet_helpers import SpikeRecorder, make_params, make_sheet, quiet_phase, random_trains, run_forced, schedule_from_trains
-from wavewarp.explore import new_pair_table, read_pairs
+from wavewarp.phases.explore import new_pair_table, read_pairs
 from wavewarp.model.sizes import pair_window_steps
 from wavewarp.model.stepper import Coactivity
 

@@ -15,7 +15,7 @@ from wavewarp.cli import main
 from wavewarp.compare import METHODS, ROW_KEYS, SUMMARY_KEYS, Comparison
 from wavewarp.reference.queries import Query, random_queries, scenario_queries
 from wavewarp.world.scenario import load_scenario, parse_scenario
-from wavewarp.svf_path import SvfFollower
+from wavewarp.phases.svf_path import SvfFollower
 
 DATA = Path(__file__).parent / "data"
 README = Path(__file__).parents[1] / "README.md"

@@ -11,7 +11,7 @@ import pytest
 import wavewarp
 from wavewarp.world.arena import points_in_polygon
 from wavewarp.world.cost import CostMap, CostRegion, SpeedTable
-from wavewarp.cost_calibration import SURVIVAL, measure, speed_table
+from wavewarp.phases.cost_calibration import SURVIVAL, measure, speed_table
 from wavewarp.planner import Planner
 from wavewarp.errors import PlanningError
 from wavewarp.reference.geodesic import geodesic_field

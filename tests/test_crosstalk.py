@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wavewarp.crosstalk import crosstalk_spikes
+from wavewarp.phases.crosstalk import crosstalk_spikes
 
 
 def brute_force(positions, cell, ms, spacing, radius=5.0, window=2.0):

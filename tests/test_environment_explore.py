@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wavewarp.explore_environments import choose_partners
+from wavewarp.phases.explore_environments import choose_partners
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import parse_scenario
 

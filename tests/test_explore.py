@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from wavewarp.world.cells import cell_spacing
-from wavewarp.explore import knn_connectivity, strongest_partners
+from wavewarp.phases.explore import knn_connectivity, strongest_partners
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import parse_scenario
 from wavewarp.model.sizes import EXPLORE_CHUNK_MS, exploration_span
@@ -90,7 +90,7 @@ def test_strongest_partners_ranks_symmetric_potentials():
 
 
 def test_partner_reach_leaves_out_far_pairs():
-    from wavewarp.explore import within_reach
+    from wavewarp.phases.explore import within_reach
 
     pos = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0], [0.0, 2.5]])
     a, b, v = np.array([0, 0, 0, 1]), np.array([1, 2, 3, 2]), np.array([1.0, 9.0, 4.0, 2.0])
@@ -99,7 +99,7 @@ def test_partner_reach_leaves_out_far_pairs():
 
 
 def test_explored_weights_equal_or_by_potential():
-    from wavewarp.explore import explored_weights
+    from wavewarp.phases.explore import explored_weights
 
     pre = np.array([[1, 2, -1], [0, 2, 3]])
     potential = np.array([[1.0, 3.0, 0.0], [2.0, 2.0, 8.0]])

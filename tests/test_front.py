@@ -1,17 +1,17 @@
-"""Front diagnostics (wavewarp/front.py): extra sources and extinct cells, on spike sets built
+"""Front diagnostics (wavewarp/phases/front.py): extra sources and extinct cells, on spike sets built
 here with a known answer, then on real T-maze waves without and with strong noise."""
 
 import numpy as np
 import pytest
 
 from wavewarp.world.arena import Arena
-from wavewarp.basins import front_speed
+from wavewarp.phases.basins import front_speed
 from wavewarp.world.cells import PlaceCells, place_cells
-from wavewarp.explore import knn_connectivity
-from wavewarp.front import CLEARANCE, front_diagnostics, wave_front
+from wavewarp.phases.explore import knn_connectivity
+from wavewarp.phases.front import CLEARANCE, front_diagnostics, wave_front
 from wavewarp.world.scenario import load_scenario
 from wavewarp.model.sheet import Sheet
-from wavewarp.wave import run_wave
+from wavewarp.phases.wave import run_wave
 
 from sheet_helpers import SpikeRecorder
 

@@ -8,7 +8,7 @@ from wavewarp.model.device import init_warp
 from wavewarp.errors import NumericalError
 from wavewarp.model.sheet import Sheet
 from wavewarp.model.params import ModelParameters
-from wavewarp.wave import run_wave
+from wavewarp.phases.wave import run_wave
 
 
 def chain_sheet(params: ModelParameters) -> tuple[Sheet, PlaceCells]:

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from wavewarp.world.cells import place_cells
-from wavewarp.explore import knn_connectivity
+from wavewarp.phases.explore import knn_connectivity
 from wavewarp.world.scenario import load_scenario
 from wavewarp.model.sheet import Sheet
-from wavewarp.wave import run_wave
+from wavewarp.phases.wave import run_wave
 
 from conftest import DEVICES
 

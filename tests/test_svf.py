@@ -6,11 +6,11 @@ import pytest
 
 from wavewarp.world.arena import Arena
 from wavewarp.world.cells import place_cells
-from wavewarp.explore import knn_connectivity
+from wavewarp.phases.explore import knn_connectivity
 from wavewarp.model.params import ModelParameters
 from wavewarp.model.sheet import Sheet
-from wavewarp.svf import synaptic_vector_field
-from wavewarp.wave import run_wave
+from wavewarp.phases.svf import synaptic_vector_field
+from wavewarp.phases.wave import run_wave
 
 from conftest import DEVICES
 

@@ -4,12 +4,12 @@ and rewards move the basins' boundaries."""
 import numpy as np
 import pytest
 
-from wavewarp.basins import label_basins, reward_delays
+from wavewarp.phases.basins import label_basins, reward_delays
 from wavewarp.reference.evaluation import expected_basins, score_path
 from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import load_scenario
-from wavewarp.wave import WaveResult
+from wavewarp.phases.wave import WaveResult
 
 
 @pytest.fixture(scope="module", params=["three-targets", "rewards"])

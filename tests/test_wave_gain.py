@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from wavewarp.world.cells import place_cells
-from wavewarp.explore import knn_connectivity
+from wavewarp.phases.explore import knn_connectivity
 from wavewarp.world.scenario import load_scenario
 from wavewarp.model.sheet import Sheet
-from wavewarp.wave import run_wave
+from wavewarp.phases.wave import run_wave
 
 
 def _wave(params, sc, cells, pre):
@@ -62,7 +62,7 @@ def test_a_stronger_wave_crosses_sooner_with_one_spike_a_cell(waves):
 
 def test_navigation_keeps_its_own_gain_and_jump(t_maze):
     """The wave's settings stay in the wave: the navigation phase takes navigate's."""
-    from wavewarp.navigate import Navigator
+    from wavewarp.phases.navigate import Navigator
 
     sc, params, cells, pre = t_maze
     strong = params.replace(wave={"synaptic_gain": 2.0, "adaptation_scale": 2.5})

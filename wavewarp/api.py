@@ -24,12 +24,12 @@ import numpy as np
 from .world.cells import PlaceCells
 from .world.cost import CostMap
 from .world.cost_image import cost_raster
-from .explore import Exploration
+from .phases.explore import Exploration
 from .world.map_arena import MapArena
 from .world.maps import OccupancyGrid
 from .model.params import EXPLORATION_GROUPS
 from .planner import Planner
-from .results import PlanResult
+from .phases.results import PlanResult
 from .world.scenario import Scenario, Target, load_scenario, parse_costs, parse_scenario
 from .model.spikes import SpikeCollector, SpikeMonitor
 

@@ -23,11 +23,11 @@ import warp as wp
 from .world.arena import Arena
 from .world.cells import PlaceCells, place_cells
 from .model.device import init_warp, resolve_device
-from .explore import knn_connectivity
-from .navigate import Navigator
+from .phases.explore import knn_connectivity
+from .phases.navigate import Navigator
 from .model.params import ModelParameters
 from .model.sheet import Sheet
-from .wave import run_wave
+from .phases.wave import run_wave
 
 TARGET = np.array([[0.02, 0.02]])
 NAV_STARTS = np.array([[0.9, 0.9], [0.5, 0.9], [0.9, 0.5], [0.5, 0.5]])

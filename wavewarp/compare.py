@@ -6,7 +6,7 @@ Methods, in the order they are reported:
   wavewarp          the agent's trajectory: a wave from the target, then navigation by spikes
                     (Eq. 10-11). Time per plan: the wave and the navigation.
   svf-readout       a path that follows the same wave's synaptic vector field without spikes
-                    (wavewarp/svf_path.py): a readout of the learned field, not the agent.
+                    (wavewarp/phases/svf_path.py): a readout of the learned field, not the agent.
                     Time per plan: the wave and the readout.
   synapse-dijkstra  Dijkstra on the learned synapse graph (wavewarp/reference/synapse_graph.py). Time per
                     plan: the search from the target's cell and the path walked back.
@@ -35,7 +35,7 @@ from scipy.spatial import cKDTree
 from .api import PlanningNetwork
 from .reference.geodesic import geodesic_field, raster_graph
 from .reference.queries import Query, random_queries, scenario_queries
-from .svf_path import SvfFollower
+from .phases.svf_path import SvfFollower
 from .reference.synapse_graph import graph_path, synapse_graph
 
 METHODS = ("wavewarp", "svf-readout", "synapse-dijkstra", "geodesic")

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .reference.accuracy import plan_accuracy
-from .results import PlanResult
+from .phases.results import PlanResult
 from .provenance import versions
 
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz")
@@ -86,7 +86,7 @@ def cost_dicts(plan: PlanResult) -> list[dict]:
             for d in sc.costs.as_dict()]
 def environment_dict(plan: PlanResult, accuracy: dict) -> dict:
     """One entry of summary.json's `environments`: the wave in that environment, how much of it
-    leaked into the others (wavewarp/crosstalk.py), and its `accuracy` (as the top level's)."""
+    leaked into the others (wavewarp/phases/crosstalk.py), and its `accuracy` (as the top level's)."""
     sc = plan.scenario
     return {
         "name": plan.environment,

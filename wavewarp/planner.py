@@ -15,28 +15,28 @@ import time
 import numpy as np
 
 from .world.cells import PlaceCells, environment_cells
-from .crosstalk import crosstalk_spikes, local_coherence
+from .phases.crosstalk import crosstalk_spikes, local_coherence
 from .model.device import init_warp, resolve_device
-from .basins import front_speed, label_basins, reward_delays
+from .phases.basins import front_speed, label_basins, reward_delays
 from .world.cost import CostMap, costed_weights
-from .cost_calibration import speed_table
-from .explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
-from .explore_environments import Site, explore_environments, knn_environments
-from .front import FrontDiagnostics, front_raster, wave_front
-from .navigate import Trial, navigate
+from .phases.cost_calibration import speed_table
+from .phases.explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
+from .phases.explore_environments import Site, explore_environments, knn_environments
+from .phases.front import FrontDiagnostics, front_raster, wave_front
+from .phases.navigate import Trial, navigate
 from . import interrupt
 from .errors import PlanningError
 from .model.sheet import Sheet
 from .progress import Progress
 from .recorder import NullRecorder
-from .results import PlanResult, TrialOutcome
+from .phases.results import PlanResult, TrialOutcome
 from .model.params import GROUPS, ModelParameters
 from .provenance import versions
 from .world.scenario import SINGLE_ENVIRONMENT, Environment, Scenario
 from .model.sizes import synapse_slots
 from .model.spikes import SpikeCollector, SpikeFanout
-from .svf import device_svf, synaptic_vector_field
-from .wave import WaveResult, run_wave
+from .phases.svf import device_svf, synaptic_vector_field
+from .phases.wave import WaveResult, run_wave
 
 
 FIXED_ONCE_BUILT = (("neuron", "dt"), ("synapse", "inputs_per_cell"), ("synapse", "tau_syn"),

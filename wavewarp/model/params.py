@@ -381,7 +381,7 @@ match."""
 FRONT_SPEED = ((1.0, 1.0), (0.9, 0.891), (0.8, 0.777), (0.7, 0.658), (0.6, 0.552), (0.55, 0.488), (0.5, 0.436),
                (0.45, 0.381))
 """(weight scale s, front speed v(s) / v(1)): the synapses onto the cells of a band 15 spacings
-wide scaled by s, at the default parameters. [measured: `wavewarp.cost_calibration.measure`, the
+wide scaled by s, at the default parameters. [measured: `wavewarp.phases.cost_calibration.measure`, the
 mean of seeds 1-3 on a 1000-cell room (spread +-0.03); with the whole room at s = 0.4 a front
 without noise missed 3-5 % of the cells, at 0.35 it died at its start]"""
 
@@ -396,4 +396,4 @@ class CostParameters:
     """Cost per unit length relative to free ground. [choice: >= 1, ground no cheaper than free
     space; the top is 1 / the slowest speed of front_speed, rounded down]"""
     front_speed: tuple[tuple[float, float], ...] = FRONT_SPEED
-    """The calibration the factor is mapped by, from `wavewarp.cost_calibration.measure`."""
+    """The calibration the factor is mapped by, from `wavewarp.phases.cost_calibration.measure`."""

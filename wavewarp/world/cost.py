@@ -6,7 +6,7 @@ the weights of the synapses onto the place cells inside it by s(c), chosen so th
 there runs at 1 / c of its speed on free ground: the first spike then comes at the cost-weighted
 geodesic distance divided by the free-ground speed, and the SVF, still made by STDP from the
 front's spikes, points along the cheapest path. s(c) inverts a measured table of front speed
-against weight scale (`CostParameters.front_speed`, `wavewarp.cost_calibration`). A synapse is
+against weight scale (`CostParameters.front_speed`, `wavewarp.phases.cost_calibration`). A synapse is
 scaled by its target's factor, because a front enters a cell through the synapses onto it.
 
 Costs are applied to the weights exploration made, never to exploration itself, so a network

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .world.arena import Raster
+from ..world.arena import Raster
 
 
 @dataclass

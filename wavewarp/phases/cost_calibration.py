@@ -24,9 +24,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from .world.cost import SpeedTable
-from .errors import PlanningError
-from .model.params import CostParameters, ModelParameters
+from ..world.cost import SpeedTable
+from ..errors import PlanningError
+from ..model.params import CostParameters, ModelParameters
 
 SCALES = (1.0, 0.9, 0.8, 0.7, 0.6, 0.55, 0.5, 0.45, 0.4, 0.35, 0.3)
 """Weight scales tried, strongest first."""
@@ -100,7 +100,7 @@ def measure(params: ModelParameters, scales=SCALES, seeds=SEEDS, device: str = "
     seed; scales after the first at which some front died are not tried. `make_planner(scenario,
     device=, seed=)` makes the planner of a seed (`wavewarp.planner.Planner`): its `explore()`,
     `wave()`, `set_parameters()`, `cells` and `sheet` are what is used."""
-    from .world.scenario import parse_scenario
+    from ..world.scenario import parse_scenario
 
     sc = dataclasses.replace(parse_scenario(ROOM, "<front-speed calibration>"),
                              params=params.replace(cells={"cell_count": CELLS, "per_map_cell": 0.0}))

@@ -8,12 +8,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .world.cells import PlaceCells
-from .world.cost import SpeedTable
+from ..world.cells import PlaceCells
+from ..world.cost import SpeedTable
 from .explore import Exploration
 from .front import FrontDiagnostics
 from .navigate import Trial
-from .world.scenario import SINGLE_ENVIRONMENT, Scenario
+from ..world.scenario import SINGLE_ENVIRONMENT, Scenario
 from .wave import WaveResult
 
 
@@ -46,7 +46,7 @@ class PlanResult:
     """Speed measured by the probe wave that set the reward delays (None: equal rewards)."""
     probe_spikes: int = 0
     front: FrontDiagnostics | None = None
-    """Extra sources and extinct cells of the wave (wavewarp/front.py)."""
+    """Extra sources and extinct cells of the wave (wavewarp/phases/front.py)."""
     environment: str = SINGLE_ENVIRONMENT
     """The environment the wave ran in; `scenario` has it active."""
     positions_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
@@ -54,7 +54,7 @@ class PlanResult:
     svf_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
     """[N, 2] this wave's Δw SVF (Eq. 9) drawn at each environment's centres, by name."""
     svf_coherence: dict[str, float] = field(default_factory=dict)
-    """Local coherence (wavewarp/crosstalk.py) of each of those fields."""
+    """Local coherence (wavewarp/phases/crosstalk.py) of each of those fields."""
     svf_own_synapses: dict[str, np.ndarray] = field(default_factory=dict)
     """[N, 2] the same Δw SVF over only the synapses learnt in each environment, at its centres:
     without the long-range synapses of the others, whose net Δw adds a pull towards the arena's
@@ -62,12 +62,12 @@ class PlanResult:
     svf_coherence_own_synapses: dict[str, float] = field(default_factory=dict)
     """Local coherence of each of those fields."""
     crosstalk_spikes: int = 0
-    """Spikes of the wave away from every other spike (wavewarp/crosstalk.py)."""
+    """Spikes of the wave away from every other spike (wavewarp/phases/crosstalk.py)."""
     environment_plans: list["PlanResult"] = field(default_factory=list)
     """A plan in every environment (`Planner.plan()` of several); this result is the first, its
     `trials` those of all of them in order. Empty: this plan alone."""
     speed_table: SpeedTable | None = None
-    """The front-speed table the costs' factors were mapped by (wavewarp/cost_calibration.py;
+    """The front-speed table the costs' factors were mapped by (wavewarp/phases/cost_calibration.py;
     None: no costs)."""
 
     @property

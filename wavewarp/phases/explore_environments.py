@@ -19,13 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .world.arena import Arena
-from .world.cells import PlaceCells
+from ..world.arena import Arena
+from ..world.cells import PlaceCells
 from .explore import (Exploration, knn_connectivity, new_pair_table, read_pairs, strongest_partners, walk,
                       within_partner_reach)
-from .model.params import ModelParameters
-from .model.sheet import Sheet
-from .model.sizes import exploration_span, synapse_slots
+from ..model.params import ModelParameters
+from ..model.sheet import Sheet
+from ..model.sizes import exploration_span, synapse_slots
 
 
 @dataclass(frozen=True)

@@ -17,14 +17,14 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from . import kernels as K
-from .world.arena import Arena
-from .world.cells import PlaceCells
-from .model.kernel_params import PhaseSettings
-from .model.params import ModelParameters
-from .model.sheet import Sheet
-from .model.state import SheetState
-from .model.stepper import StopRule, Stepper
+from .. import kernels as K
+from ..world.arena import Arena
+from ..world.cells import PlaceCells
+from ..model.kernel_params import PhaseSettings
+from ..model.params import ModelParameters
+from ..model.sheet import Sheet
+from ..model.state import SheetState
+from ..model.stepper import StopRule, Stepper
 
 
 @dataclass

@@ -50,7 +50,7 @@ def device_svf(network, weights_before, mode: str = "change") -> np.ndarray:
     wave (used with mode "change")."""
     import warp as wp
 
-    from . import kernels as K
+    from .. import kernels as K
 
     if mode not in MODES:
         raise ValueError(f"unknown SVF mode {mode!r}; expected one of {MODES}")

@@ -21,15 +21,15 @@ import numpy as np
 import warp as wp
 from scipy.spatial import cKDTree
 
-from . import kernels as K
-from .world.arena import Arena
-from .world.cells import PlaceCells
-from .errors import PlanningError
-from .model.kernel_params import PhaseSettings
-from .model.sheet import Sheet
-from .model.sizes import EXPLORE_CHUNK_MS, exploration_span, knn_candidates, pair_table_capacity, pair_window_steps
-from .model.stepper import Coactivity
-from .model.params import ModelParameters
+from .. import kernels as K
+from ..world.arena import Arena
+from ..world.cells import PlaceCells
+from ..errors import PlanningError
+from ..model.kernel_params import PhaseSettings
+from ..model.sheet import Sheet
+from ..model.sizes import EXPLORE_CHUNK_MS, exploration_span, knn_candidates, pair_table_capacity, pair_window_steps
+from ..model.stepper import Coactivity
+from ..model.params import ModelParameters
 from .wander import Walker
 
 
@@ -48,7 +48,7 @@ class Exploration:
     """Cells that never fired while exploring (they get no synapses)."""
     environment: np.ndarray | None = None
     """[N, slots] int8 environment each input was learnt in (-1: empty slot); None: one
-    environment (wavewarp/explore_environments.py)."""
+    environment (wavewarp/phases/explore_environments.py)."""
 
     def inputs_in(self, k: int) -> np.ndarray:
         """[N, slots] the inputs learnt in environment k, the others -1."""

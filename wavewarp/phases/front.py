@@ -37,9 +37,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.spatial import cKDTree
 
-from .world.arena import Arena
-from .world.cells import PlaceCells
-from .reference.geodesic import RasterGraph, geodesic_field, raster_graph
+from ..world.arena import Arena
+from ..world.cells import PlaceCells
+from ..reference.geodesic import RasterGraph, geodesic_field, raster_graph
 from .wave import WaveResult
 
 RADIUS = 2.0

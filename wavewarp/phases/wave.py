@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .world.cells import PlaceCells
-from .model.kernel_params import PhaseSettings
-from .model.params import ModelParameters
-from .model.sheet import Sheet
-from .model.spikes import SpikeCollector, SpikeFanout
-from .model.stepper import StopRule
+from ..world.cells import PlaceCells
+from ..model.kernel_params import PhaseSettings
+from ..model.params import ModelParameters
+from ..model.sheet import Sheet
+from ..model.spikes import SpikeCollector, SpikeFanout
+from ..model.stepper import StopRule
 from .svf import device_svf
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from .world.arena import Arena
+from ..world.arena import Arena
 
 
 def wall_normals(arena: Arena) -> np.ndarray:

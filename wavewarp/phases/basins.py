@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .world.cells import PlaceCells
-from .errors import PlanningError
+from ..world.cells import PlaceCells
+from ..errors import PlanningError
 from .wave import WaveResult
 
 
