@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from wavewarp.planner import Planner
-from wavewarp.recorder import NullRecorder, RerunRecorder
+from wavewarp.outputs.recorder import NullRecorder, RerunRecorder
 from wavewarp.world.scenario import load_scenario
 
 

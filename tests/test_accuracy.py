@@ -14,7 +14,7 @@ from wavewarp.reference.evaluation import angle_errors
 from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.world.map_arena import MapArena
 from wavewarp.world.maps import OccupancyGrid
-from wavewarp.outputs import arena_from_summary, write_outputs
+from wavewarp.outputs.run_dir import arena_from_summary, write_outputs
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import parse_scenario
 

@@ -115,7 +115,7 @@ def test_progress_is_silent_when_not_a_terminal(tmp_path):
 def test_progress_on_a_terminal_shows_the_phase_total_and_an_eta():
     import io
 
-    from wavewarp.progress import Progress
+    from wavewarp.outputs.progress import Progress
 
     out = io.StringIO()
     p = Progress(enabled=True, stream=out)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import wavewarp
-from wavewarp import figures
+from wavewarp.outputs import figures
 from wavewarp.cli import main
-from wavewarp.outputs import SCHEMA_VERSION
+from wavewarp.outputs.run_dir import SCHEMA_VERSION
 from wavewarp.world.scenario import load_scenario
 
 TINY = Path(__file__).parent / "data" / "tiny.toml"

@@ -15,7 +15,7 @@ from wavewarp.phases.cost_calibration import SURVIVAL, measure, speed_table
 from wavewarp.planner import Planner
 from wavewarp.errors import PlanningError
 from wavewarp.reference.geodesic import geodesic_field
-from wavewarp.outputs import summary_dict
+from wavewarp.outputs.run_dir import summary_dict
 from wavewarp.model.params import CostParameters, ModelParameters
 from wavewarp.model.ranges import ranges_of
 from wavewarp.world.scenario import ScenarioError, load_scenario, parse_scenario
@@ -206,7 +206,7 @@ def test_a_run_records_and_draws_its_costs(tmp_path):
 
 
 def test_figures_hatch_the_costly_regions():
-    from wavewarp.drawing import draw_costs, pyplot
+    from wavewarp.outputs.drawing import draw_costs, pyplot
 
     plt = pyplot()
     fig, ax = plt.subplots()

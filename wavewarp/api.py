@@ -180,7 +180,7 @@ class PlanningNetwork:
 
     def save(self, path: str | Path) -> None:
         """Write the explored network to a .npz file (written whole, then renamed)."""
-        from .outputs import atomic_write_bytes
+        from .outputs.run_dir import atomic_write_bytes
 
         ex = self._planner.exploration
         buf = io.BytesIO()
@@ -232,7 +232,7 @@ def _saved_scenario(z, path) -> Scenario:
 
 def check_network(path: str | Path, scenario: Scenario, seed: int) -> None:
     """Raise NetworkMismatch unless the network in `path` was explored as `scenario` would be."""
-    from .outputs import same_arena
+    from .outputs.run_dir import same_arena
 
     with np.load(path) as z:
         saved = _saved_scenario(z, path)

@@ -266,7 +266,7 @@ def cmd_explore(args) -> int:
     from .api import PlanningNetwork
     from .errors import PlanningError
     from .planner import Planner
-    from .progress import Progress
+    from .outputs.progress import Progress
 
     if scenario.cell_note and not args.quiet:
         print(f"{scenario.name}: {scenario.cell_note}")
@@ -368,7 +368,7 @@ def cmd_compare(args) -> int:
         return EXIT_BAD_INPUT
     from .compare import compared_network, run_compare, table
     from .errors import PlanningError
-    from .progress import Progress
+    from .outputs.progress import Progress
     from .reference.queries import QueryError
 
     if not _made(args.out):
@@ -469,10 +469,10 @@ def cmd_figures(args) -> int:
         return status
     import tempfile
 
-    from .figures import render_run
-    from .outputs import write_outputs
+    from .outputs.figures import render_run
+    from .outputs.run_dir import write_outputs
     from .planner import Planner
-    from .progress import Progress
+    from .outputs.progress import Progress
 
     out = args.out if args.out is not None else Path("runs") / scenario.name / "figures"
     from .errors import PlanningError
@@ -498,8 +498,8 @@ def figures_of_run(args) -> int:
     """Figures of an existing run directory, drawn from its own files alone."""
     import json
 
-    from .figures import render_run
-    from .outputs import arena_from_summary, same_arena
+    from .outputs.figures import render_run
+    from .outputs.run_dir import arena_from_summary, same_arena
     from .world.scenario import ScenarioError, load_scenario
 
     run = args.run
@@ -578,10 +578,10 @@ def cmd_run(args) -> int:
         if scenario.cell_note:
             print(f"{scenario.name}: {scenario.cell_note}")
 
-    from .outputs import clear_outputs, write_outputs
+    from .outputs.run_dir import clear_outputs, write_outputs
     from .planner import Planner
-    from .progress import Progress
-    from .recorder import NullRecorder, RerunRecorder
+    from .outputs.progress import Progress
+    from .outputs.recorder import NullRecorder, RerunRecorder
 
     from . import interrupt
     from .errors import PlanningError
@@ -640,11 +640,11 @@ def cmd_run(args) -> int:
         raise
     write_outputs(out, result)
     if planner.spikes is not None:
-        from .outputs import write_spikes
+        from .outputs.run_dir import write_spikes
 
         write_spikes(out, planner.spikes.arrays(), planner.cells.count, options.rate_bin_ms)
     if args.figures:
-        from .figures import render_run
+        from .outputs.figures import render_run
 
         render_run(scenario.arena, out, out / "figures", sources=result.wave.source_cells)
     reached = sum(t.outcome == "reached" for t in result.trials)

@@ -165,8 +165,8 @@ def run_compare(net: PlanningNetwork, explore_seconds: float | None, out: Path, 
                 geodesic_cell: float | None = None, echo=print) -> dict:
     """Every query (the scenario's, then `pairs` random ones) by every method; writes
     out/compare.json and out/compare.png and returns what the JSON holds."""
-    from .compare_figure import compare_figure
-    from .outputs import atomic_write_bytes
+    from .outputs.compare_figure import compare_figure
+    from .outputs.run_dir import atomic_write_bytes
 
     sc = net.scenario
     comparison = Comparison(net, explore_seconds, geodesic_cell)
@@ -200,7 +200,7 @@ def compared_network(scenario, device: str, seed: int | None, network: Path | No
     match the scenario's arena, seed and exploration parameters (else NetworkMismatch)."""
     from .api import check_network, load
     from .planner import Planner
-    from .progress import Progress
+    from .outputs.progress import Progress
 
     if network is not None:
         check_network(network, scenario, scenario.seed if seed is None else seed)

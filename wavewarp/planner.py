@@ -27,11 +27,11 @@ from .phases.navigate import Trial, navigate
 from . import interrupt
 from .errors import PlanningError
 from .model.sheet import Sheet
-from .progress import Progress
-from .recorder import NullRecorder
+from .outputs.progress import Progress
+from .outputs.recorder import NullRecorder
 from .phases.results import PlanResult, TrialOutcome
 from .model.params import GROUPS, ModelParameters
-from .provenance import versions
+from .outputs.provenance import versions
 from .world.scenario import SINGLE_ENVIRONMENT, Environment, Scenario
 from .model.sizes import synapse_slots
 from .model.spikes import SpikeCollector, SpikeFanout

@@ -12,7 +12,7 @@ import numpy as np
 from . import api
 from .world.map_arena import MapArena
 from .world.maps import read_map
-from .outputs import atomic_write_bytes
+from .outputs.run_dir import atomic_write_bytes
 from .world.scen import ScenLine, cell_centre, check_lines, find_map, read_scen, scenario_for
 
 

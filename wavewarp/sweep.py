@@ -90,7 +90,7 @@ def run_point(spec: SweepSpec, point: Point, cache_dir: str) -> dict:
     row.update(device=spec.device, version=__version__)
     try:
         from .api import PlanningNetwork, load
-        from .outputs import summary_dict
+        from .outputs.run_dir import summary_dict
         from .planner import Planner
         from .sweep_spec import metric_value
 

@@ -128,8 +128,8 @@ def summary(result: dict) -> str:
 def figure(result: dict, path: Path) -> None:
     """Per arena, the SVF angle error of each cell as a map, and the median error against the
     distance to the nearest wall (all arenas on one axis)."""
-    from ..drawing import draw_arena, pyplot, save
-    from ..outputs import arena_from_summary
+    from ..outputs.drawing import draw_arena, pyplot, save
+    from ..outputs.run_dir import arena_from_summary
 
     plt = pyplot()
     arenas = result["arenas"]

@@ -122,7 +122,7 @@ def score_plan(plan) -> dict:
 
 def run(study: Study, args) -> dict:
     from ..planner import Planner
-    from ..progress import Progress
+    from ..outputs.progress import Progress
 
     rows = []
     for cells in args.cell_values:
@@ -177,7 +177,7 @@ def summary(result: dict) -> str:
 
 def figure(result: dict, path: Path) -> None:
     """Navigation success against the number of environments, one line per cell count."""
-    from ..drawing import pyplot, save
+    from ..outputs.drawing import pyplot, save
 
     plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)

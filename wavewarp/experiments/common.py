@@ -13,7 +13,7 @@ import numpy as np
 from ..reference.evaluation import score_path, score_wave
 from ..reference.geodesic import GeodesicField, geodesic_field
 from ..planner import Planner
-from ..progress import Progress
+from ..outputs.progress import Progress
 from ..world.scenario import Scenario
 
 

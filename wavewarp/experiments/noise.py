@@ -123,7 +123,7 @@ def summary(result: dict) -> str:
 
 def figure(result: dict, path: Path) -> None:
     """Success and extra sources against the noise level, one panel per noise model."""
-    from ..drawing import pyplot, save
+    from ..outputs.drawing import pyplot, save
 
     plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(8, 5.5), sharex="col")

@@ -68,7 +68,7 @@ def run(study: Study, args) -> dict:
 
 def figure(result: dict, path: Path) -> None:
     """Overlaid rate profiles, without (blue) and with (red) the oscillation, as in Fig. 6."""
-    from ..drawing import pyplot, save
+    from ..outputs.drawing import pyplot, save
 
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7, 4.2), sharex=True)

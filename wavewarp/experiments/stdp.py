@@ -52,7 +52,7 @@ def summary(result: dict) -> str:
 
 
 def figure(result: dict, path: Path) -> None:
-    from ..drawing import pyplot, save
+    from ..outputs.drawing import pyplot, save
 
     plt = pyplot()
     rows = result["rows"]

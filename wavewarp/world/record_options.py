@@ -1,6 +1,6 @@
 """What a recording holds: the options a scenario declares in its [record] table (or
 `--record KEY=VALUE` sets). They belong to the scenario, which checks them with the ranges
-declared here; the recorder (wavewarp/recorder.py) reads them."""
+declared here; the recorder (wavewarp/outputs/recorder.py) reads them."""
 
 from __future__ import annotations
 

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .reference.accuracy import plan_accuracy
-from .phases.results import PlanResult
+from ..reference.accuracy import plan_accuracy
+from ..phases.results import PlanResult
 from .provenance import versions
 
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz")
@@ -53,11 +53,11 @@ def arena_dict(arena) -> dict:
 
 def arena_from_summary(summary: dict):
     """The arena a run was made in, from its summary.json (None for a summary without one)."""
-    from .world.arena import Arena
+    from ..world.arena import Arena
 
     a = summary.get("arena")
     if a is not None and "map" in a:
-        from .world.map_arena import MapArena
+        from ..world.map_arena import MapArena
 
         return MapArena.from_dict(a["map"])
     return None if a is None else Arena.from_lists(a["free"], a["obstacles"])
@@ -183,7 +183,7 @@ def summary_dict(result: PlanResult) -> dict:
 def write_spikes(out_dir: Path, arrays: dict, cell_count: int, rate_bin_ms: float = 1.0) -> None:
     """spikes.npz: every spike's `cell`, `time_ms`, `phase` (into `phase_names`) and `trial`, and
     the population rate `rate_t_ms` / `rate_hz` (mean per cell, bins of `rate_bin_ms`)."""
-    from .model.spikes import population_rate
+    from ..model.spikes import population_rate
 
     t, hz = population_rate(arrays["time_ms"], cell_count, rate_bin_ms)
     buf = io.BytesIO()

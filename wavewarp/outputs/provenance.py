@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import platform
 
-from .version import __version__
+from ..version import __version__
 
 DISTRIBUTIONS = ("wavewarp", "warp-lang", "numpy", "scipy", "rerun-sdk", "matplotlib")
 

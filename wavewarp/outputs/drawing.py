@@ -1,7 +1,7 @@
 """What every figure draws with: the colours, matplotlib without a display, the arena's free
 space and walls, costly regions, a scale bar, a legend below the axes, a panel of trajectories,
-and saving under a temporary name. The figures of a run (wavewarp/figures.py, of several
-environments wavewarp/figures_environments.py), of a comparison and of the experiments draw
+and saving under a temporary name. The figures of a run (wavewarp/outputs/figures.py, of several
+environments wavewarp/outputs/figures_environments.py), of a comparison and of the experiments draw
 with these."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .world.arena import Arena
+from ..world.arena import Arena
 
 FREE = "#eeeeee"
 WALL = "#555555"

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .world.record_options import RecordOptions
+from ..world.record_options import RecordOptions
 
 PHASES = ("explore", "wave", "navigate")
 """Class ids of the phases in the recording's annotation context (spikes carry the id)."""

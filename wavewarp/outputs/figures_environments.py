@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .drawing import SOURCE, SPIKE, draw_arena, pyplot, save, scale_bar, trajectory_axes
-from .outputs import arena_from_summary
+from .run_dir import arena_from_summary
 
 ACTIVITY_AT = 0.3
 """Fig. 7A's moment: this fraction of the way from the wave's start to its last first spike."""

@@ -11,7 +11,7 @@ default, pdf or svg on request. Axes are in arena units, with a scale bar in cel
 Costly regions (summary.json's arena.costs) are drawn hatched in first_spike, trajectories and
 overview.
   fig7, fig8    with several environments: each wave and its SVF in every environment's
-                coordinates, and each environment's trajectories (wavewarp/figures_environments.py);
+                coordinates, and each environment's trajectories (wavewarp/outputs/figures_environments.py);
                 the figures above then show the first environment and its trials
 """
 
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .world.arena import Arena
+from ..world.arena import Arena
 from .drawing import (BASIN_COLORS, SOURCE, SPIKE, draw_arena, draw_costs, legend_below, pyplot, save, scale_bar,
                       trajectory_axes)
 from .figures_environments import render_environments
