@@ -123,7 +123,7 @@ def test_no_module_imports_itself_through_others(graph):
 
 def test_every_module_has_a_wing_and_every_folder_is_named(graph):
     assert all(wing_of(m) in NAMES for m in graph)
-    prefixes = {p for _, ps, _ in WINGS for p in ps}
+    prefixes = {p for _, ps in WINGS for p in ps}
     folders = {"wavewarp." + p.name for p in (ROOT / "wavewarp").iterdir() if (p / "__init__.py").is_file()}
     assert folders and folders <= prefixes
 
@@ -133,9 +133,10 @@ def test_a_wrong_way_import_is_named_with_its_module_and_line(graph):
     and an import of a module that does not exist."""
     fake = "import numpy\n\n\ndef f():\n    from ..phases.wave import run_wave\n    from .nowhere import x\n"
     found = wrong_way(import_graph(module_files(), {"wavewarp.model.fake": fake}))
-    assert [f for f in found if f.startswith("wavewarp.model.fake ")] == ["wavewarp.model.fake (line 5) imports wavewarp.phases.wave: the model wing may not import "
-                     "from phases, which is above it",
-                     "wavewarp.model.fake (line 6) imports wavewarp.model.nowhere, which is no module of wavewarp"]
+    assert [f for f in found if f.startswith("wavewarp.model.fake ")] == [
+        "wavewarp.model.fake (line 5) imports wavewarp.phases.wave: the model wing may not import from phases, "
+        "which is above it",
+        "wavewarp.model.fake (line 6) imports wavewarp.model.nowhere, which is no module of wavewarp"]
 
 
 def test_a_circle_is_found_through_a_third_module():

@@ -1,4 +1,4 @@
-"""The package's wings, lowest first: what each holds and what it may import.
+"""The package's wings, lowest first, and what each may import.
 
 A module may import from its own wing and from any wing below it, never from one above, and no
 module may import itself through others (no circle). `tests/test_layout.py` reads every
@@ -8,38 +8,26 @@ Layout section shows it. A module belongs to the wing of the longest prefix of i
 
 from __future__ import annotations
 
-WINGS: tuple[tuple[str, tuple[str, ...], str], ...] = (
-    ("kernels", ("wavewarp.kernels",),
-     "Warp kernels only (the top-level kernels/ folder): neuron, synapse, STDP, inhibition, navigation, SVF"),
-    ("base", ("wavewarp.errors", "wavewarp.version", "wavewarp.layers"),
-     "the errors a run reports, the version, this table"),
-    ("model", ("wavewarp.model",),
-     "parameters and their ranges, network (fixed) and state (changing), the stepper and sheet, the spikes it "
-     "hands out, sizes, device"),
-    ("world", ("wavewarp.world",),
-     "arenas, maps and their generators, place-cell positions, costly regions, scenarios and their checks, the "
-     "record options a scenario declares, .scen files"),
-    ("reference", ("wavewarp.reference",),
-     "the independent references: geodesics (polygon and grid), accuracy and evaluation, queries, the synapse "
-     "graph, generated arenas"),
-    ("phases", ("wavewarp.phases",),
-     "explore, wave, navigate and what is read from the wave (basins, front, SVF, crosstalk, cost calibration), "
-     "the plan's result"),
-    ("outputs", ("wavewarp.outputs",),
-     "the run directory (summary.json, svf.npz, spikes.npz), the Rerun recorder, figures, progress, provenance"),
-    ("top", ("wavewarp.experiments", "wavewarp"),
-     "the planner, the API, the CLI and its commands (compare, sweep, bench, scen runs), experiments, and the "
-     "public re-exports wavewarp.params and wavewarp.scenario"),
+WINGS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("kernels", ("wavewarp.kernels",)),  # the top-level kernels/ folder: Warp code only
+    ("base", ("wavewarp.errors", "wavewarp.version", "wavewarp.layers")),
+    ("model", ("wavewarp.model",)),
+    ("world", ("wavewarp.world",)),
+    ("reference", ("wavewarp.reference",)),
+    ("phases", ("wavewarp.phases",)),
+    ("outputs", ("wavewarp.outputs",)),
+    ("top", ("wavewarp.experiments", "wavewarp")),  # wavewarp/*.py and the experiments
 )
-"""(name, module prefixes, what it holds), lowest first."""
+"""(name, module prefixes), lowest first. What each wing holds is in its package's docstring
+(wavewarp/model/__init__.py, ...) and in the README's Layout table."""
 
-NAMES = tuple(name for name, _, _ in WINGS)
+NAMES = tuple(name for name, _ in WINGS)
 
 
 def wing_of(module: str) -> str | None:
     """The wing of a module by its dotted name (None: not part of wavewarp)."""
     best, length = None, -1
-    for name, prefixes, _ in WINGS:
+    for name, prefixes in WINGS:
         for p in prefixes:
             if (module == p or module.startswith(p + ".")) and len(p) > length:
                 best, length = name, len(p)

@@ -387,6 +387,7 @@ class Planner:
             svf=self.svf,
             trials=trials,
             phase_seconds=dict(self.phase_seconds),
+            speed_table=self.speed_table,
             synapse_count=int((self.exploration.pre >= 0).sum()),
             basin=self.basin,
             wave_speed=self.wave_speed,
@@ -400,5 +401,4 @@ class Planner:
             svf_own_synapses=self.svf_own_synapses,
             svf_coherence_own_synapses=self.svf_coherence_own_synapses,
             crosstalk_spikes=self.crosstalk_spikes,
-            speed_table=self.speed_table,
         )
