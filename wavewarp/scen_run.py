@@ -1,6 +1,6 @@
 """A Moving AI scenario file (.scen) run whole: one network per map, one plan per line, each
 path judged against the line's optimal length (the file is read by wavewarp/world/scen.py).
-`wavewarp scen` writes the rows to scen.json and scen.csv."""
+`wavewarp run --scen FILE.scen` writes the rows to scen.json and scen.csv."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from . import api
+from .outputs.run_dir import atomic_write_bytes
 from .world.map_arena import MapArena
 from .world.maps import read_map
-from .outputs.run_dir import atomic_write_bytes
 from .world.scen import ScenLine, cell_centre, check_lines, find_map, read_scen, scenario_for
 
 

@@ -10,10 +10,10 @@ import numpy as np
 
 from ..world.cells import PlaceCells
 from ..world.cost import SpeedTable
+from ..world.scenario import SINGLE_ENVIRONMENT, Scenario
 from .explore import Exploration
 from .front import FrontDiagnostics
 from .navigate import Trial
-from ..world.scenario import SINGLE_ENVIRONMENT, Scenario
 from .wave import WaveResult
 
 
