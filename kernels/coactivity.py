@@ -46,21 +46,19 @@ def pair_table_add(t: PairTable, key: wp.int64, amount: wp.int64):
     wp.atomic_add(t.overflow, 0, 1)
 
 
-@wp.kernel
-def accumulate_coactivity(
-    clock: wp.array(dtype=wp.int32),
+@wp.func
+def coactivity_share(
+    step: int,
     log: SpikeLog,
     table: PairTable,
     window_steps: int,
     amount_by_lag: wp.array(dtype=wp.int64),
     since: int,
-    live: wp.array(dtype=wp.int32),
+    tid: int,
     threads: int,
 ):
-    if live[0] == 0:
-        return  # the run ended earlier in this captured block
-    tid = wp.tid()
-    step = clock[0]
+    """Thread `tid`'s share of step `step`'s spikes, out of `threads`: each pairs with the
+    window's earlier spikes."""
     first, count = step_event_range(log, step, step)
     oldest = wp.max(step - window_steps, since)  # spikes of this phase only
     window_first = log.step_start[oldest % log.ring_steps]
@@ -77,3 +75,20 @@ def accumulate_coactivity(
                 key = wp.int64(lo) * wp.int64(table.cell_count) + wp.int64(hi)
                 pair_table_add(table, key, amount_by_lag[lag])
             e += wp.int64(1)
+
+
+@wp.kernel
+def accumulate_coactivity(
+    clock: wp.array(dtype=wp.int32),
+    log: SpikeLog,
+    table: PairTable,
+    window_steps: int,
+    amount_by_lag: wp.array(dtype=wp.int64),
+    since: int,
+    live: wp.array(dtype=wp.int32),
+    threads: int,
+):
+    """One step's pairs as its own launch."""
+    if live[0] == 0:
+        return  # the run ended earlier in this captured block
+    coactivity_share(clock[0], log, table, window_steps, amount_by_lag, since, wp.tid(), threads)

@@ -104,33 +104,23 @@ def catch_up(p: NeuronParams, cells: CellState, c: int, k: int):
     cells.stdp_trace[c] = cells.stdp_trace[c] * wp.pow(p.stdp_decay, ks)
 
 
-@wp.kernel
-def integrate_cells(
+@wp.func
+def integrate_share(
     p: NeuronParams,
     drive: Drive,
     cells: CellState,
     trials: Trials,
     act: ActiveSet,
-    clock: wp.array(dtype=wp.int32),
+    step: int,
     cell_position: wp.array(dtype=wp.vec2),
     log: SpikeLog,
     health: wp.array(dtype=wp.int32),
-    running: wp.array(dtype=wp.int32),
-    live: wp.array(dtype=wp.int32),
+    tid: int,
     threads: int,
 ):
-    # The loop body is written out here rather than in a function: on the CPU a function call
-    # copies its struct arguments, which cost more than the update itself.
-    # `running` is the block's loop condition; the rest of this step reads `live`, its copy, since
-    # end_step clears `running` while its own threads still run
-    tid = wp.tid()
-    if running[0] == 0:
-        if tid == 0:
-            live[0] = 0
-        return  # the run ended earlier in this captured block
-    if tid == 0:
-        live[0] = 1
-    step = clock[0]
+    """Step `step` of thread `tid`'s share of the slots (dense) or of the active set (lazy), out
+    of `threads`: the whole of a step's integration, whether one launch or one phase of
+    `run_steps` runs it. The loop over cells is inside, so the structs are passed once."""
     n = cells.cell_count
     inv_n = wp.float64(1.0) / wp.float64(n)
     lazy = act.enabled != 0
@@ -266,6 +256,34 @@ def integrate_cells(
                     list_slot(act, c, nxt)
                 else:
                     act.flag[c] = 0
+
+
+@wp.kernel
+def integrate_cells(
+    p: NeuronParams,
+    drive: Drive,
+    cells: CellState,
+    trials: Trials,
+    act: ActiveSet,
+    clock: wp.array(dtype=wp.int32),
+    cell_position: wp.array(dtype=wp.vec2),
+    log: SpikeLog,
+    health: wp.array(dtype=wp.int32),
+    running: wp.array(dtype=wp.int32),
+    live: wp.array(dtype=wp.int32),
+    threads: int,
+):
+    """One step's integration as its own launch (a captured loop replays it). `running` is the
+    block's loop condition; the rest of this step reads `live`, its copy, since end_step clears
+    `running` while its own threads still run."""
+    tid = wp.tid()
+    if running[0] == 0:
+        if tid == 0:
+            live[0] = 0
+        return  # the run ended earlier in this captured block
+    if tid == 0:
+        live[0] = 1
+    integrate_share(p, drive, cells, trials, act, clock[0], cell_position, log, health, tid, threads)
 
 
 @wp.kernel

@@ -53,6 +53,59 @@ def stop_condition(ctl: Control, trials: Trials, step: int, trial_step: int):
     return done
 
 
+@wp.func
+def end_share(
+    step: int,
+    clock: wp.array(dtype=wp.int32),
+    log: SpikeLog,
+    trials: Trials,
+    inh: Inhibition,
+    agent: Agent,
+    space: FreeSpace,
+    ctl: Control,
+    tid: int,
+    threads: int,
+):
+    """The end of step `step`: thread `tid` takes every `threads`-th trial, and thread 0 (which
+    has trial 0) also advances the clock, the log's step ring and the stop condition. The trials
+    of a batch start together and count every step (finished or not), so their step counts
+    agree and give the parity."""
+    trial_step0 = int(0)
+    fresh = int(0)
+    for b in range(tid, trials.count, threads):
+        trial_step = trials.steps[b]
+        if trials.done[b] == 0:
+            update_inhibition(inh, trials, b, trials.spikes[b])
+            if agent.enabled != 0:
+                if move_agent(agent, space, trials, b, trial_step):
+                    trials.done[b] = 1
+                    wp.atomic_add(ctl.finished, trial_step % 2, 1)
+        trials.steps[b] = trial_step + 1
+        trials.spikes[b] = 0
+        if b == 0:
+            trial_step0 = trial_step
+            fresh = trials.first_spikes[0]
+        trials.first_spikes[b] = 0
+    if tid == 0:
+        head = log.head[0]
+        if head > log.step_start[step % log.ring_steps]:
+            ctl.last_activity[0] = step
+        if fresh > 0:  # the front (of a single-trial phase, the wave) moved on
+            ctl.last_front[0] = step
+        # the slot of step + 1 - ring_steps is reused now: every event still needed must fit
+        if head - log.step_start[(step + 2) % log.ring_steps] > wp.int64(log.capacity):
+            log.overflow[0] = 1
+        log.step_start[(step + 1) % log.ring_steps] = head
+        if stop_condition(ctl, trials, step, trial_step0):
+            ctl.done[0] = 1
+            ctl.running[0] = 0
+        left = ctl.block_left[0] - 1
+        ctl.block_left[0] = left
+        if left <= 0:
+            ctl.running[0] = 0
+        clock[0] = step + 1
+
+
 @wp.kernel
 def end_step(
     clock: wp.array(dtype=wp.int32),
@@ -63,40 +116,7 @@ def end_step(
     space: FreeSpace,
     ctl: Control,
 ):
-    # Only thread 0 reads or advances the global clock. The trials of a batch start together and
-    # count every step (finished or not), so their step counts agree and give the parity.
+    """The end of a step as its own launch, one thread per trial."""
     if ctl.live[0] == 0:
         return  # the run ended earlier in this captured block
-    b = wp.tid()
-    trial_step = trials.steps[b]
-    if trials.done[b] == 0:
-        update_inhibition(inh, trials, b, trials.spikes[b])
-        if agent.enabled != 0:
-            if move_agent(agent, space, trials, b, trial_step):
-                trials.done[b] = 1
-                wp.atomic_add(ctl.finished, trial_step % 2, 1)
-    trials.steps[b] = trial_step + 1
-    trials.spikes[b] = 0
-    fresh = trials.first_spikes[b]
-    trials.first_spikes[b] = 0
-    if b != 0:
-        return
-
-    step = clock[0]
-    head = log.head[0]
-    if head > log.step_start[step % log.ring_steps]:
-        ctl.last_activity[0] = step
-    if fresh > 0:  # the front (of a single-trial phase, the wave) moved on
-        ctl.last_front[0] = step
-    # the slot of step + 1 - ring_steps is reused now: every event still needed must fit
-    if head - log.step_start[(step + 2) % log.ring_steps] > wp.int64(log.capacity):
-        log.overflow[0] = 1
-    log.step_start[(step + 1) % log.ring_steps] = head
-    if stop_condition(ctl, trials, step, trial_step):
-        ctl.done[0] = 1
-        ctl.running[0] = 0
-    left = ctl.block_left[0] - 1
-    ctl.block_left[0] = left
-    if left <= 0:
-        ctl.running[0] = 0
-    clock[0] = step + 1
+    end_share(clock[0], clock, log, trials, inh, agent, space, ctl, wp.tid(), trials.count)

@@ -53,9 +53,9 @@ def decayed(x: float, last_update: int, step: int, decay: float, lazy: int):
     return x
 
 
-@wp.kernel
-def propagate_spikes(
-    clock: wp.array(dtype=wp.int32),
+@wp.func
+def propagate_share(
+    step: int,
     log: SpikeLog,
     syn: Synapses,
     cells: CellState,
@@ -65,19 +65,16 @@ def propagate_spikes(
     ctl: Control,
     exciter_on: wp.array(dtype=wp.int32),
     exciter_off: wp.array(dtype=wp.int32),
+    tid: int,
     threads: int,
     lanes: int,
 ):
-    """`lanes` threads share each spike, one synapse each; groups of lanes stride over the
-    spikes. On the CPU a single thread (one lane) walks them all. The bodies are written out
-    here: on the CPU a function call copies its struct arguments."""
-    if ctl.live[0] == 0:
-        return  # the run ended earlier in this captured block
-    tid = wp.tid()
+    """Thread `tid`'s share of step `step`'s synapse work, out of `threads`: `lanes` threads share
+    each spike, one synapse each; groups of lanes stride over the spikes. On the CPU a single
+    thread (one lane) walks them all."""
     lane = tid % lanes
     group = tid / lanes
     groups = threads / lanes
-    step = clock[0]
     n = cells.cell_count
     inv_n = wp.float64(1.0) / wp.float64(n)
     m = syn.inputs_per_cell
@@ -155,31 +152,53 @@ def propagate_spikes(
                     wp.atomic_add(cells.active_inputs, base + syn.out_synapse[start + slot] / m, -1)
 
 
-@wp.kernel
-def decay_weights(
-    clock: wp.array(dtype=wp.int32),
-    syn: Synapses,
-    cells: CellState,
-    sp: StdpParams,
-):
+@wp.func
+def decay_share(step: int, syn: Synapses, cells: CellState, sp: StdpParams, tid: int, threads: int):
     """The activity-independent term a of Eq. 7, every synapse every step (only when a != 0): a
     weight relaxes at the constant rate |a| towards the one exploration made, never past it, so
-    forgetting undoes a wave's changes instead of erasing the explored graph."""
-    s = wp.tid()
-    pre = syn.pre[s]
-    if pre >= 0:
-        step = clock[0]
-        i_pre = cells.syn_trace[pre] * sp.syn_decay
-        if cells.last_spike_step[pre] == step:
-            i_pre += 1.0
-        post = s // syn.inputs_per_cell
-        old = syn.w[s]
-        rest = syn.w_explored[s]
-        new = old
-        if old > rest:
-            new = wp.max(old + sp.decay_per_step, rest)
-        elif old < rest:
-            new = wp.min(old - sp.decay_per_step, rest)
-        syn.w[s] = new
-        if i_pre > 0.0:
-            wp.atomic_add(cells.syn_arrival, post, to_fixed((new - old) * i_pre))
+    forgetting undoes a wave's changes instead of erasing the explored graph. Thread `tid` takes
+    every `threads`-th synapse."""
+    for s in range(tid, syn.pre.shape[0], threads):
+        pre = syn.pre[s]
+        if pre >= 0:
+            i_pre = cells.syn_trace[pre] * sp.syn_decay
+            if cells.last_spike_step[pre] == step:
+                i_pre += 1.0
+            post = s // syn.inputs_per_cell
+            old = syn.w[s]
+            rest = syn.w_explored[s]
+            new = old
+            if old > rest:
+                new = wp.max(old + sp.decay_per_step, rest)
+            elif old < rest:
+                new = wp.min(old - sp.decay_per_step, rest)
+            syn.w[s] = new
+            if i_pre > 0.0:
+                wp.atomic_add(cells.syn_arrival, post, to_fixed((new - old) * i_pre))
+
+
+@wp.kernel
+def propagate_spikes(
+    clock: wp.array(dtype=wp.int32),
+    log: SpikeLog,
+    syn: Synapses,
+    cells: CellState,
+    act: ActiveSet,
+    sp: StdpParams,
+    tr: Transmission,
+    ctl: Control,
+    exciter_on: wp.array(dtype=wp.int32),
+    exciter_off: wp.array(dtype=wp.int32),
+    threads: int,
+    lanes: int,
+):
+    """One step's synapse work as its own launch."""
+    if ctl.live[0] == 0:
+        return  # the run ended earlier in this captured block
+    propagate_share(clock[0], log, syn, cells, act, sp, tr, ctl, exciter_on, exciter_off, wp.tid(), threads, lanes)
+
+
+@wp.kernel
+def decay_weights(clock: wp.array(dtype=wp.int32), syn: Synapses, cells: CellState, sp: StdpParams):
+    """Eq. 7's decay term as its own launch, one thread per synapse."""
+    decay_share(clock[0], syn, cells, sp, wp.tid(), syn.pre.shape[0])

@@ -10,10 +10,14 @@ One step, in order (the schedule every phase shares):
                            the log's step ring, the active set and the stop condition
 Every kernel reads this step's spike count from the device, so no step needs the host.
 
-Two drivers, the same launches and bit-identical results:
-- captured (default on the CPU and on CUDA): a block of steps runs as one `wp.capture_while`
-  replay that stops on the device when the phase's stop condition holds or the block is used;
-  the host reads two integers per block;
+Three drivers, the same step and bit-identical results:
+- fused (default on CUDA): a block of steps runs inside one launch of `run_steps`, the three
+  launches' bodies as phases of one persistent kernel with a barrier between them (one thread
+  block for a small sheet, a grid of resident blocks for a large one); the host reads two
+  integers per block;
+- captured (default on the CPU): a block of steps runs as one `wp.capture_while` replay of the
+  three launches that stops on the device when the phase's stop condition holds or the block is
+  used;
 - eager (`graph_mode = False`): the launches one step at a time, bit-identical to captured;
   `step()` steps once and brings every quiet cell up to date so the state can be read (in the
   lazy path, equal to a run to rounding of the closed-form decays).
@@ -29,6 +33,7 @@ import warp as wp
 
 from . import kernels as K
 from .kernels.fixed_point import FIXED_SCALE
+from .kernels.run_steps import make_run_steps
 from .errors import NumericalError, PlanningError
 from .kernel_params import (
     PhaseSettings,
@@ -52,8 +57,15 @@ CUDA_LISTS = 64
 """Sub-lists of the active set on CUDA, so that pushes contend for 64 counters, not one."""
 CUDA_LANES = 32
 """Threads that share one spike's synapses on CUDA (a warp)."""
-"""Threads of a grid-stride launch over a step's events or active cells on CUDA (one on the CPU,
-where a launch is a serial loop anyway)."""
+FUSED_BLOCK_DIM = 256
+"""Threads of a block of `run_steps` on CUDA."""
+FUSED_BLOCKS_PER_SM = 2
+"""Blocks of `run_steps` that its launch bounds guarantee to fit on one multiprocessor at once:
+the grid barrier needs every block resident."""
+FUSED_SLOTS_PER_BLOCK = 16384
+"""Cell slots per block of `run_steps` on CUDA: a sheet of up to this many runs in one block,
+whose barrier costs next to nothing; a larger one spreads over more blocks, up to every
+multiprocessor's share."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +101,16 @@ class Coactivity:
         return cls(table, window_steps, wp.array(amounts, dtype=wp.int64, device=device))
 
 
+_FUSED_KERNELS: dict[int, wp.Kernel] = {}
+
+
+def fused_kernel(block_dim: int) -> wp.Kernel:
+    """The `run_steps` variant for blocks of `block_dim` threads (one module each, made once)."""
+    if block_dim not in _FUSED_KERNELS:
+        _FUSED_KERNELS[block_dim] = make_run_steps(block_dim, FUSED_BLOCKS_PER_SM if block_dim <= 512 else 1)
+    return _FUSED_KERNELS[block_dim]
+
+
 class Stepper:
     """Launches of one phase at a time over (network, state)."""
 
@@ -102,6 +124,13 @@ class Stepper:
         self.graph_mode = True
         """Replay captured blocks of steps (default) instead of launching step by step."""
         cuda = self.device.is_cuda
+        self.fused = cuda
+        """Run a block of steps inside one `run_steps` launch (default on CUDA) rather than as a
+        captured loop of three launches; `graph_mode` False overrides it."""
+        self.fused_block_dim = FUSED_BLOCK_DIM if cuda else 1
+        """Threads of a `run_steps` block (on the CPU more than one needs wp.config.enable_cpu_blocks)."""
+        self.fused_blocks: int | None = None
+        """Blocks of a `run_steps` launch (None: by the sheet's size); on the CPU always one."""
         self.steps_per_iteration = CUDA_UNROLL if cuda else 1
         """Steps in one iteration of the captured loop; steps after the stop are no-ops."""
         self.threads = CUDA_EVENT_THREADS if cuda else 1
@@ -145,6 +174,8 @@ class Stepper:
             self._no_center = wp.zeros(1, dtype=wp.vec2)
             self._no_agent, self._no_space = self._disabled_agent()
         self._end_inputs: list | None = None
+        self._fused_inputs: list | None = None
+        self._barrier = wp.zeros(1, dtype=wp.int32, device=self.device)
 
     # ---- phases ------------------------------------------------------------------------------
     def begin_phase(self, phase: PhaseSettings, *, center: wp.array | None = None,
@@ -212,7 +243,16 @@ class Stepper:
                         coactivity.amount_by_lag, self.step_index, ctl.live, threads],
                 device=d, record_cmd=True))
         agent_struct, space = agent if agent is not None else (self._no_agent, self._no_space)
-        self._end_inputs = [st.clock, st.log, st.trials, inhibition_params(p, phase), agent_struct, space]
+        inh = inhibition_params(p, phase)
+        self._end_inputs = [st.clock, st.log, st.trials, inh, agent_struct, space]
+        pairs = coactivity if coactivity is not None else self._no_coactivity()
+        self._fused_inputs = [
+            nprm, drive, st.cells, st.trials, st.active, st.clock, net.cell_position, st.log, st.health, None,
+            syn if transmit else self._no_synapses(), stdp_params(p, phase),
+            transmission_params(p, phase, self._deliver_since if transmit else 0), st.exciter_on, st.exciter_off,
+            1 if transmit else 0, 1 if transmit and p.stdp.decay != 0.0 else 0, self.lanes,
+            pairs.table, pairs.window_steps, pairs.amount_by_lag, self.step_index, 1 if coactivity is not None else 0,
+            inh, agent_struct, space, self._barrier]
         self._launches = launches
         self._end = None
         self._graph = None
@@ -340,7 +380,9 @@ class Stepper:
             steps = min(block, max_steps - (self.step_index - first))
             ctl.block_left.fill_(steps)
             ctl.running.fill_(1)
-            if self.graph_mode:
+            if self.graph_mode and self.fused:
+                self._launch_fused()
+            elif self.graph_mode:
                 if self._graph is None:
                     self._capture()
                 wp.capture_launch(self._graph)
@@ -357,6 +399,53 @@ class Stepper:
         if self.lazy:
             self._catch_up.launch()
         return self.step_index - first
+
+    def blocks_for_fused(self) -> int:
+        """Blocks of a `run_steps` launch: one on the CPU (blocks run one after another there, so
+        a grid barrier could never be passed); on CUDA by the sheet's size, at most as many as
+        are resident at once."""
+        if not self.device.is_cuda:
+            return 1
+        if self.fused_blocks is not None:
+            return int(self.fused_blocks)
+        resident = FUSED_BLOCKS_PER_SM * max(1, self.device.sm_count)
+        return int(min(resident, max(1, -(-self.state.slot_count // FUSED_SLOTS_PER_BLOCK))))
+
+    def _launch_fused(self) -> None:
+        blocks = self.blocks_for_fused()
+        if self.device.is_cuda and blocks > FUSED_BLOCKS_PER_SM * max(1, self.device.sm_count):
+            raise ValueError(f"{blocks} blocks of run_steps cannot all be resident: the grid barrier would hang")
+        inputs = list(self._fused_inputs)
+        inputs[9] = self.ctl
+        self._barrier.zero_()
+        wp.launch_tiled(fused_kernel(self.fused_block_dim), dim=[blocks], inputs=inputs + [blocks],
+                        block_dim=self.fused_block_dim, device=self.device)
+
+    def _no_coactivity(self) -> Coactivity:
+        if getattr(self, "_empty_pairs", None) is None:
+            d = self.device
+            t = K.PairTable()
+            t.keys = wp.full(1, -1, dtype=wp.int64, device=d)
+            t.values = wp.zeros(1, dtype=wp.int64, device=d)
+            t.mask = 0
+            t.cell_count = self.network.cell_count
+            t.overflow = wp.zeros(1, dtype=wp.int32, device=d)
+            self._empty_pairs = Coactivity(t, 0, wp.zeros(1, dtype=wp.int64, device=d))
+        return self._empty_pairs
+
+    def _no_synapses(self) -> K.Synapses:
+        if getattr(self, "_empty_synapses", None) is None:
+            d = self.device
+            s = K.Synapses()
+            s.pre = wp.zeros(0, dtype=wp.int32, device=d)
+            s.w = wp.zeros(0, dtype=float, device=d)
+            s.w_explored = wp.zeros(0, dtype=float, device=d)
+            s.inputs_per_cell = 1
+            s.out_start = wp.zeros(1, dtype=wp.int32, device=d)
+            s.out_synapse = wp.zeros(0, dtype=wp.int32, device=d)
+            s.max_out_degree = 0
+            self._empty_synapses = s
+        return self._empty_synapses
 
     def _read_head(self) -> int:
         if self._head_view is not None:
