@@ -57,6 +57,9 @@ CUDA_LISTS = 64
 """Sub-lists of the active set on CUDA, so that pushes contend for 64 counters, not one."""
 CUDA_LANES = 32
 """Threads that share one spike's synapses on CUDA (a warp)."""
+FUSED_BY_DEFAULT = {"cpu": False, "cuda": True}
+"""Whether a new stepper runs blocks of steps fused (`run_steps`) or as a captured loop, by
+device kind; both give the same spikes."""
 FUSED_BLOCK_DIM = 256
 """Threads of a block of `run_steps` on CUDA."""
 FUSED_BLOCKS_PER_SM = 2
@@ -124,9 +127,9 @@ class Stepper:
         self.graph_mode = True
         """Replay captured blocks of steps (default) instead of launching step by step."""
         cuda = self.device.is_cuda
-        self.fused = cuda
-        """Run a block of steps inside one `run_steps` launch (default on CUDA) rather than as a
-        captured loop of three launches; `graph_mode` False overrides it."""
+        self.fused = FUSED_BY_DEFAULT["cuda" if cuda else "cpu"]
+        """Run a block of steps inside one `run_steps` launch rather than as a captured loop of
+        three launches (default: `FUSED_BY_DEFAULT`); `graph_mode` False overrides it."""
         self.fused_block_dim = FUSED_BLOCK_DIM if cuda else 1
         """Threads of a `run_steps` block (on the CPU more than one needs wp.config.enable_cpu_blocks)."""
         self.fused_blocks: int | None = None
@@ -197,8 +200,13 @@ class Stepper:
             self._deliver_since = self.step_index
         if phase.polarity != 0.0 and st.batch != 1:
             raise ValueError("plasticity needs a single trial: trials of a batch share the weights")
-        if self.threads % self.lanes or (self.active_threads >= st.active.lists and self.active_threads % st.active.lists):
+        lists = st.active.lists
+        if self.threads % self.lanes or (self.active_threads >= lists and self.active_threads % lists):
             raise ValueError("threads must be a multiple of lanes, and active_threads of the active set's sub-lists")
+        fused_threads = self.blocks_for_fused() * self.fused_block_dim
+        if self.fused and (fused_threads % self.lanes or (fused_threads >= lists and fused_threads % lists)):
+            raise ValueError(f"the fused loop's {fused_threads} threads must be a multiple of lanes ({self.lanes}) "
+                             f"and of the active set's {lists} sub-lists")
         self.lazy = allows_lazy(phase, p)
         st.active.enabled = 1 if self.lazy else 0
         if self.lazy:  # outside a lazy run every cell is up to date
