@@ -89,3 +89,47 @@ def test_inputs_expire_when_the_active_window_is_longer_than_512_steps():
     assert res.fired_fraction == 1.0
     sheet.run(active_steps(params) + 10, rule=StopRule())  # every input's window closes
     assert int(sheet.active_inputs.numpy().max()) == 0
+
+
+def _fire_twice(lazy: bool, device: str):
+    """A wave from the centre of a square, a quiet spell longer than any input stays active (the
+    lazy path then skips every cell), and the centre's cells excited once more: they fire a
+    second time, reading their own traces after the closed-form catch-up."""
+    from wavewarp.arena import Arena
+    from wavewarp.kernel_params import PhaseSettings
+    from wavewarp.params import ModelParameters
+
+    square = Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]])
+    params = ModelParameters().replace(cells={"cell_count": 400})
+    cells = place_cells(square, params.cells, np.random.default_rng(3))
+    sheet = Sheet(cells.positions, params, device, 3, cells.spacing)
+    pre = knn_connectivity(square, cells, params.synapse.inputs_per_cell).pre
+    sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
+    centre = np.linalg.norm(cells.positions - 0.5, axis=1) < 2.5 * cells.spacing
+    sheet.reset()
+    s = sheet.step_index
+    sheet.set_exciters(np.where(centre, 10.0, 0.0), np.full(cells.count, s + 1), np.full(cells.count, s + 11))
+    sheet.begin_phase(PhaseSettings("wave", polarity=-1.0, lazy=lazy))
+    sheet.run(1000)
+    quiet = int(sheet.state.active.count.numpy().sum()) == 0
+    s = sheet.step_index
+    sheet.set_exciters(np.where(centre, 1000.0, 0.0), np.full(cells.count, s + 1), np.full(cells.count, s + 4))
+    sheet.run(200)
+    c = sheet.state.cells
+    state = {k: getattr(c, k).numpy() for k in ("u", "ca", "syn_sum", "syn_trace", "stdp_trace", "spike_total",
+                                                 "last_spike_step")}
+    return state, sheet.weights(), centre, quiet, sheet.stepper.lazy
+
+
+@pytest.mark.parametrize("device", DEVICES)
+def test_a_cell_fires_again_after_its_quiet_catch_up(device):
+    (dense, w_dense, centre, _, lazy_ran_dense), (lazy, w_lazy, _, quiet, lazy_ran) = (
+        _fire_twice(False, device), _fire_twice(True, device))
+    assert lazy_ran and not lazy_ran_dense and quiet  # guard: the lazy path skipped every cell meanwhile
+    assert (dense["spike_total"] >= 1).all() and (dense["spike_total"][centre] == 2).all()
+    np.testing.assert_array_equal(dense["spike_total"], lazy["spike_total"])
+    np.testing.assert_array_equal(dense["last_spike_step"], lazy["last_spike_step"])
+    for k in ("u", "ca", "syn_sum", "syn_trace", "stdp_trace"):
+        np.testing.assert_allclose(lazy[k], dense[k], rtol=1e-4, atol=1e-7, err_msg=k)
+    assert dense["stdp_trace"][centre].min() > 0.1  # guard: the first spike's trace still counts
+    np.testing.assert_allclose(w_lazy, w_dense, rtol=0, atol=1e-6)
