@@ -28,16 +28,11 @@ def same_plans(name: str, device: str) -> dict:
     sc = load_scenario(str(ROOT / name) if name.endswith(".toml") else name)
     out = {}
     for fused in (False, True):
-        orig = S.Stepper.__init__
-
-        def init(self, *a, _f=fused, **k):
-            orig(self, *a, **k)
-            self.fused = _f
-        S.Stepper.__init__ = init
+        S.FUSED_BY_DEFAULT["cuda"] = S.FUSED_BY_DEFAULT["cpu"] = fused
         t = time.perf_counter()
         r = Planner(sc, device=device).run()
         out[fused] = (r, time.perf_counter() - t)
-        S.Stepper.__init__ = orig
+    S.FUSED_BY_DEFAULT.update(cpu=False, cuda=True)
     (a, ta), (b, tb) = out[False], out[True]
     res = {
         "scenario": name,

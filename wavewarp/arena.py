@@ -172,6 +172,17 @@ class Arena(RasterQueries):
         return Raster(mask.reshape(ny, nx), origin, cell)
 
     @cached_property
+    def is_convex(self) -> bool:
+        """One convex free polygon and no obstacles: every segment between two free points is
+        then free, so line-of-sight tests can be skipped."""
+        if len(self.free) != 1 or self.obstacles:
+            return False
+        p = self.free[0]
+        edges = np.roll(p, -1, axis=0) - p
+        turns = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        return bool(np.all(turns >= -1e-12) or np.all(turns <= 1e-12))
+
+    @cached_property
     def fine_raster(self) -> Raster:
         """About 600 cells along the longest side: area, regions and bounces."""
         return self.raster(self.size / 600.0)

@@ -247,11 +247,17 @@ def knn_connectivity(arena: Arena, cells: PlaceCells, m: int, chunk: int = 1 << 
     """Shortcut: each cell's m nearest neighbours with a straight line of sight in free space.
 
     Candidates come from a k-d tree; each candidate segment is sampled every half raster cell
-    (vectorised in chunks of cells) and dropped if a sample is not free (`Arena.free_at`)."""
+    (vectorised in chunks of cells) and dropped if a sample is not free (`Arena.free_at`). In a
+    convex arena every segment is free: the m nearest are the inputs, with no test."""
     n = cells.count
     pos = cells.positions.astype(np.float64)
+    if getattr(arena, "is_convex", False):
+        _, idx = cKDTree(pos).query(pos, k=min(n, m + 1), workers=-1)
+        pre = np.full((n, m), -1, dtype=np.int32)
+        pre[:, :idx.shape[1] - 1] = idx[:, 1:]
+        return Exploration(pre, (pre >= 0).astype(np.float64), None, 0, 0, 0.0)
     k = min(n, knn_candidates(m))
-    _, idx = cKDTree(pos).query(pos, k=k)
+    _, idx = cKDTree(pos).query(pos, k=k, workers=-1)
     idx = idx[:, 1:]
     raster = arena.fine_raster
     pre = np.full((n, m), -1, dtype=np.int32)
