@@ -1,16 +1,22 @@
-"""CUDA correctness and GPU timings in one go, written to OUT as a log and one JSON.
+"""CUDA correctness and GPU timings in one go, written to OUT as a log and one JSON per card.
 
-1. the CUDA tests: tests/test_cuda.py and every test case with a CUDA id (kernel tests, the
-   lazy, captured and batched paths);
-2. CPU vs CUDA on tiny, t-maze and three-targets with noise off in every phase: exploration's
-   agreement on its own, then the wave and navigation on identical connectivity (CUDA gets the
-   CPU's explored synapses), CUDA run-to-run identity, batched navigation against single trials;
-3. the full `wavewarp run t-maze --no-record` on each device, with phase times;
-4. wave scaling on CUDA (noise off), the floor (an empty captured step, one captured launch over
-   1M elements), peak device memory, and scipy Dijkstra over the same graphs on this CPU.
+Sections (`--sections`, in this order; each is skipped once `--budget` seconds have passed, and
+the JSON is rewritten after each, so a cut-off run keeps what it measured):
+  tests    the CUDA tests: every test case with a CUDA id (kernels, lazy, captured, fused, batched)
+  compare  CPU vs CUDA on tiny, t-maze and three-targets with noise off in every phase
+  fused    on CUDA, the fused step loop against the captured loop: the same spikes, and each
+           phase's time under both
+  runs     `wavewarp run t-maze --no-record` on CUDA twice (the second with a warm kernel cache)
+           and once on the CPU, with phase times
+  query    one planning query on an explored network (`wavewarp compare t-maze --device cuda`)
+  floor    an empty step (a quiet 1M-cell sheet) under each loop, one captured launch over 1M
+  blocks   the fused loop's block count on a 1024 x 1024 lattice wave, beside the captured loop
+  scaling  the bench's kNN sheets (noise off), with scipy Dijkstra over the same graphs on this
+           machine's CPU, and the captured loop at the largest of them for the ratio
+  big      the 10M-cell sheet: build (host seconds and peak memory), wave, peak device memory
 Runs on a CPU-only machine too (the CUDA parts are skipped), so it can be debugged there.
 
-  python benchmarks/gpu_check.py --out $OUT [--sizes 65536,262144,1048576] [--skip-tests]
+  python benchmarks/gpu_check.py --out $OUT [--sections tests,compare,...] [--sizes 65536,262144,1048576]
 """
 
 from __future__ import annotations
@@ -48,12 +54,16 @@ def noise_off(scenario):
     return dataclasses.replace(scenario, params=p)
 
 
-def run_tests(log: Log, cuda: bool) -> dict:
+def run_tests(log: Log, cuda: bool, timeout: float = 300.0) -> dict:
     if not cuda:
         return {"passed": 0, "failed": 0, "skipped": 0, "note": "no CUDA device"}
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", "cuda or test_cuda", "tests"]
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    text = proc.stdout + proc.stderr
+    try:
+        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+        text = proc.stdout + proc.stderr
+    except subprocess.TimeoutExpired as e:
+        text = (e.stdout or b"").decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
+        text += f"\nthe CUDA tests did not finish in {timeout} s"
     (Path(log.path).parent / "pytest.txt").write_text(text)
     counts = {k: int(v) for v, k in re.findall(r"(\d+) (passed|failed|skipped|errors?)", text.splitlines()[-1] if text else "")}
     res = {"passed": counts.get("passed", 0), "failed": counts.get("failed", 0) + counts.get("error", 0)
@@ -132,14 +142,39 @@ def full_run(log: Log, device: str, out: Path) -> dict:
     return res
 
 
-def floor(log: Log, device: str) -> dict:
-    """An empty captured step (a quiet 1M-cell sheet, lazy: three launches and the loop's own
-    cost) and one captured launch over 1M elements."""
+def quiet_sheet(device: str, fused: bool, blocks: int | None = None, n: int = 1 << 20):
+    """A 1M-cell sheet with no synapses and no drive: a step of it is the loop's own cost."""
+    from wavewarp.model.params import ModelParameters
+    from wavewarp.model.sheet import Sheet
+
+    side = int(np.sqrt(n))
+    pos = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2).astype(np.float32) / side
+    sheet = Sheet(pos, ModelParameters(), device, 1, 1.0 / side)
+    sheet.stepper.fused, sheet.stepper.fused_blocks = fused, blocks
+    m = sheet.inputs_per_cell
+    sheet.set_synapses(np.full((n, m), -1, np.int32), np.zeros((n, m), np.float32))
+    return sheet
+
+
+def empty_step_us(device: str, fused: bool, blocks: int | None = None) -> float:
     import warp as wp
 
     from wavewarp.model.kernel_params import PhaseSettings
-    from wavewarp.model.params import ModelParameters
-    from wavewarp.model.sheet import Sheet
+
+    sheet = quiet_sheet(device, fused, blocks)
+    sheet.begin_phase(PhaseSettings("empty"))
+    sheet.run(100)
+    wp.synchronize_device(device)
+    t = time.perf_counter()
+    steps = sheet.run(20000, block=20000)
+    wp.synchronize_device(device)
+    return (time.perf_counter() - t) / steps * 1e6
+
+
+def floor(log: Log, device: str) -> dict:
+    """An empty step (a quiet 1M-cell sheet, lazy) under the captured loop (three launches and
+    the loop's condition) and the fused one (its barriers), and one captured launch over 1M."""
+    import warp as wp
 
     from benchmarks.floor_kernels import touch
 
@@ -156,78 +191,203 @@ def floor(log: Log, device: str) -> dict:
         wp.capture_launch(cap.graph)
     wp.synchronize_device(device)
     launch_1m = (time.perf_counter() - t) / 1000 * 1e6
-    side = int(np.sqrt(n))
-    pos = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2).astype(np.float32) / side
-    sheet = Sheet(pos, ModelParameters(), device, 1, 1.0 / side)
-    m = sheet.inputs_per_cell
-    sheet.set_synapses(np.full((n, m), -1, np.int32), np.zeros((n, m), np.float32))
-    sheet.begin_phase(PhaseSettings("empty"))
-    sheet.run(100)
-    wp.synchronize_device(device)
-    t = time.perf_counter()
-    steps = sheet.run(20000, block=20000)
-    wp.synchronize_device(device)
-    empty = (time.perf_counter() - t) / steps * 1e6
-    res = {"empty_step": empty, "launch_1m": launch_1m}
+    res = {"empty_step": empty_step_us(device, True), "empty_step_captured": empty_step_us(device, False),
+           "empty_step_fused_one_block": empty_step_us(device, True, 1), "launch_1m": launch_1m}
     log("floor us:", res)
     return res
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--out", type=Path, default=Path(os.environ.get("OUT", "gpu-out")))
-    ap.add_argument("--sizes", default="65536,262144,1048576")
-    ap.add_argument("--cpu-sizes", default="4000,64000")
-    ap.add_argument("--compare", default="tests/data/tiny.toml,t-maze,three-targets")
-    ap.add_argument("--skip-tests", action="store_true")
-    ap.add_argument("--skip-compare", action="store_true")
-    ap.add_argument("--skip-runs", action="store_true")
-    ap.add_argument("--commit", default=None, help="the commit under test (where the copy has no git history)")
-    args = ap.parse_args()
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    log = Log(out)
+def fused_against_captured(log: Log, name: str, device: str) -> dict:
+    """The whole plan on CUDA under each loop: every spike (cell, step, phase, trial) the same."""
+    import wavewarp.model.stepper as S
+    from wavewarp.planner import Planner
+    from wavewarp.world.scenario import load_scenario
+
+    sc = noise_off(load_scenario(str(ROOT / name) if name.endswith(".toml") else name))
+    runs = {}
+    for fused in (False, True):
+        S.FUSED_BY_DEFAULT.update(cpu=fused, cuda=fused)
+        planner = Planner(sc, device=device, spikes=True)
+        result = planner.run()
+        runs[fused] = (result, planner.spikes.arrays())
+    S.FUSED_BY_DEFAULT.update(cpu=False, cuda=True)
+    (a, sa), (b, sb) = runs[False], runs[True]
+    res = {"scenario": name, "spikes": int(len(sa["cell"])),
+           "same_spikes": all(np.array_equal(sa[k], sb[k]) for k in ("cell", "time_ms", "phase", "trial")),
+           "same_connectivity": bool(np.array_equal(a.exploration.pre, b.exploration.pre)),
+           "same_trajectories": all(np.array_equal(x.trial.trajectory, y.trial.trajectory)
+                                    for x, y in zip(a.trials, b.trials)),
+           "outcomes": [t.outcome for t in b.trials],
+           "captured_phase_seconds": a.phase_seconds, "fused_phase_seconds": b.phase_seconds}
+    log("fused vs captured:", json.dumps(res))
+    return res
+
+
+def planning_query(log: Log, device: str, out: Path) -> dict:
+    """`wavewarp compare t-maze`: the wave and spiking navigation of one query, per plan."""
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "wavewarp", "compare", "t-maze", "--device", device, "--out",
+                           str(out / "compare-t-maze")], cwd=ROOT, capture_output=True, text=True)
+    res = {"device": device, "rc": proc.returncode, "wall_s": time.perf_counter() - t}
+    path = out / "compare-t-maze" / "compare.json"
+    if path.exists():
+        doc = json.loads(path.read_text())
+        res["summary"] = doc["summary"]
+        res["wavewarp_plan_seconds"] = [r["plan_seconds"] for r in doc["rows"] if r["method"] == "wavewarp"]
+    log("query:", json.dumps(res), proc.stderr[-400:] if proc.returncode else "")
+    return res
+
+
+def lattice_wave(device: str, side: int, fused: bool, blocks: int | None = None, repeats: int = 2) -> dict:
+    """A wave from a corner of a side x side lattice sheet (built in seconds), best of `repeats`."""
     import warp as wp
 
-    from wavewarp.bench import dijkstra_seconds, run_bench
-    from wavewarp.model.device import init_warp
+    from benchmarks.lattice_wave import lattice
+    from wavewarp.model.params import ModelParameters
+    from wavewarp.model.sheet import Sheet
+    from wavewarp.phases.wave import run_wave
+    from wavewarp.world.cells import PlaceCells
 
-    init_warp()
-    cuda = wp.is_cuda_available()
-    commit = args.commit or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                                           text=True).stdout.strip()
-    card = wp.get_device("cuda:0").name if cuda else "cpu"
-    result = {"card": card, "commit": commit, "warp": wp.config.version,
-              "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M")}
-    log("card", card, "commit", commit, "warp", wp.config.version)
-    if not args.skip_tests:
-        result["tests"] = run_tests(log, cuda)
-    dev = "cuda:0" if cuda else "cpu"
-    if cuda and not args.skip_compare:
-        result["compare"] = []
-        for name in args.compare.split(","):
-            try:
-                result["compare"].append(compare(log, name, dev))
-            except Exception as e:  # keep going: the timings below are still worth having
-                log("compare failed:", name, repr(e))
-    if not args.skip_runs:
-        result["t_maze_runs"] = [full_run(log, d, out) for d in ([dev, "cpu"] if cuda else ["cpu"])]
-    result["floor_us"] = floor(log, dev)
-    sizes = [int(s) for s in (args.sizes if cuda else args.cpu_sizes).split(",")]
+    params = ModelParameters().replace(wave={"max_duration": 10.0 * side, "noise": False})
+    pos, pre = lattice(side)
+    sheet = Sheet(pos, params, device, 1, 1.0, inputs_per_cell=pre.shape[1])
+    sheet.stepper.fused, sheet.stepper.fused_blocks = fused, blocks
+    sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
+    explored = sheet.weights()
+    best, res = float("inf"), None
+    for _ in range(repeats):
+        sheet.set_weights(explored)
+        wp.synchronize_device(device)
+        t = time.perf_counter()
+        res = run_wave(sheet, PlaceCells(pos, 1.0), np.array([[0.0, 0.0]]), params, keep_weights=False, block=1 << 20)
+        wp.synchronize_device(device)
+        best = min(best, time.perf_counter() - t)
+    return {"cells": side * side, "loop": "fused" if fused else "captured",
+            "blocks": sheet.stepper.blocks_for_fused() if fused else None, "steps": res.steps, "wave_s": best,
+            "us_per_step": 1e6 * best / res.steps, "fired_fraction": res.fired_fraction, "_first": res.first_spike_ms}
+
+
+def block_sweep(log: Log, device: str, blocks: list[int], side: int = 1024) -> list[dict]:
+    rows = [lattice_wave(device, side, False)]
+    for b in [None] + blocks:
+        rows.append(lattice_wave(device, side, True, b, repeats=1 if b is not None else 2))
+    reference = rows[0]["_first"]
+    for r in rows:
+        r["same_first_spikes_as_captured"] = bool(np.array_equal(r.pop("_first"), reference, equal_nan=True))
+    log("blocks:", json.dumps(rows))
+    return rows
+
+
+def loop_name(device: str) -> str:
+    """The step loop a new stepper on `device` runs by default."""
+    import wavewarp.model.stepper as S
+
+    return "fused" if S.FUSED_BY_DEFAULT["cuda" if device.startswith("cuda") else "cpu"] else "captured"
+
+
+def scaling(log: Log, device: str, sizes: list[int]) -> list[dict]:
+    """The bench's rows under the default loop, Dijkstra beside each, and the captured loop at the
+    largest size (same machine, same run) for the ratio."""
+    import wavewarp.model.stepper as S
+    from wavewarp.bench import bench_size, dijkstra_seconds, run_bench
+
     holder: dict = {}
-
-    def keep(row, data):
-        holder[row.cells] = data
-
-    rows = run_bench(dev, sizes, navigate=True, echo=log, on_row=keep)
+    rows = run_bench(device, sizes, navigate=True, echo=log, on_row=lambda row, data: holder.update({row.cells: data}))
+    out = []
     for r in rows:
         d = holder[r.cells]
         r.dijkstra_s = min(dijkstra_seconds(d["positions"], d["pre"], d["exciters"]) for _ in range(3))
         log(f"dijkstra {r.cells}: {r.dijkstra_s:.3f} s on this CPU; wave {r.wave_s:.4f} s "
             f"({r.dijkstra_s / r.wave_s:.1f}x faster than Dijkstra)")
-    result["results"] = [dataclasses.asdict(r) for r in rows]
-    (out / "results.json").write_text(json.dumps(result, indent=1))
-    log("done")
+        out.append({**dataclasses.asdict(r), "loop": loop_name(device)})
+    S.FUSED_BY_DEFAULT["cuda"] = False
+    try:
+        row, _ = bench_size(max(sizes), device, navigate=False, repeats=2)
+        out.append({**dataclasses.asdict(row), "loop": "captured"})
+        log(f"captured loop at {row.cells}: wave {row.wave_s:.4f} s, {row.us_per_step:.1f} us a step")
+    finally:
+        S.FUSED_BY_DEFAULT["cuda"] = True
+    return out
+
+
+def big(log: Log, device: str, n: int) -> dict:
+    """One wave on an n-cell kNN sheet (the bench's), with the build's host time and memory."""
+    import resource
+
+    from wavewarp.bench import bench_size
+
+    row, _ = bench_size(n, device, navigate=False, repeats=1)
+    res = {**dataclasses.asdict(row), "loop": loop_name(device),
+           "peak_host_mb_after": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+    log("big:", json.dumps(res))
+    return res
+
+
+SECTIONS = ("tests", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", type=Path, default=Path(os.environ.get("OUT", "gpu-out")))
+    ap.add_argument("--sections", default=",".join(SECTIONS))
+    ap.add_argument("--sizes", default="65536,262144,1048576")
+    ap.add_argument("--big", type=int, default=10_000_000, help="cells of the big sheet")
+    ap.add_argument("--blocks", default="1,8,33,66,132,264")
+    ap.add_argument("--compare", default="tests/data/tiny.toml,t-maze,three-targets")
+    ap.add_argument("--budget", type=float, default=540.0, help="seconds after which no new section starts")
+    ap.add_argument("--commit", default=None, help="the commit under test (where the copy has no git history)")
+    ap.add_argument("--name", default=None, help="the JSON's file name (default YYYYMMDD-HHMM-<card>.json)")
+    args = ap.parse_args()
+    began = time.perf_counter()
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    log = Log(out)
+    import warp as wp
+
+    from wavewarp.model.device import init_warp
+
+    init_warp()
+    cuda = wp.is_cuda_available()
+    dev = "cuda:0" if cuda else "cpu"
+    commit = args.commit or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                                           text=True).stdout.strip()
+    card = wp.get_device(dev).name if cuda else "cpu"
+    stamp = datetime.now(timezone.utc)
+    short = re.sub(r"[^a-z0-9]+", "-", card.lower().replace("nvidia", "")).strip("-").split("-")[0] or "cpu"
+    path = out / (args.name or f"{stamp:%Y%m%d-%H%M}-{short}.json")
+    result = {"card": card, "commit": commit, "warp": wp.config.version, "date": f"{stamp:%Y-%m-%d %H:%M}",
+              "sm_count": getattr(wp.get_device(dev), "sm_count", 0)}
+    log("card", card, "commit", commit, "warp", wp.config.version, "->", path.name)
+    sizes = [int(x) for x in args.sizes.split(",")]
+    work = {
+        "tests": lambda: run_tests(log, cuda),
+        "compare": lambda: [compare(log, name, dev) for name in args.compare.split(",")] if cuda else [],
+        "fused": lambda: [fused_against_captured(log, name, dev) for name in args.compare.split(",")],
+        "runs": lambda: [full_run(log, d, out) for d in ([dev, dev, "cpu"] if cuda else ["cpu"])],
+        "query": lambda: planning_query(log, dev, out),
+        "floor": lambda: floor(log, dev),
+        "blocks": lambda: block_sweep(log, dev, [int(b) for b in args.blocks.split(",")]),
+        "scaling": lambda: scaling(log, dev, sizes),
+        "big": lambda: big(log, dev, args.big),
+    }
+    keys = {"tests": "tests", "compare": "compare", "fused": "fused_vs_captured", "runs": "t_maze_runs",
+            "query": "query", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big"}
+    for section in args.sections.split(","):
+        if time.perf_counter() - began > args.budget:
+            log(f"{section}: skipped, the budget of {args.budget:.0f} s is spent")
+            continue
+        t = time.perf_counter()
+        try:
+            result[keys[section]] = work[section]()
+        except Exception as e:  # keep going: the other sections are still worth having
+            log(f"{section} failed:", repr(e))
+            result.setdefault("failed", {})[section] = repr(e)
+        result.setdefault("section_seconds", {})[section] = time.perf_counter() - t
+        path.write_text(json.dumps(result, indent=1, default=str))
+    if "big" in result and "results" in result:
+        result["results"].append(result["big"])
+    path.write_text(json.dumps(result, indent=1, default=str))
+    log("done in", f"{time.perf_counter() - began:.0f} s")
 
 
 if __name__ == "__main__":
