@@ -146,6 +146,7 @@ def integrate_share(
     inhibition = float(0.0)
     key = wp.uint64(0)
     done = int(0)
+    centre = wp.vec2(0.0, 0.0)  # the trial's sensory bump, read once per trial
     for j in range(j_first, lists, j_step):
         r = cur * lists + j
         total = trials.count * n
@@ -163,6 +164,11 @@ def integrate_share(
                 inhibition = trials.inhibition_current[b]
                 if p.noise_std > 0.0 or p.injected_spike_probability > 0.0:
                     key = trial_noise_key(p.seed, trials.key[b], trial_step)
+                if drive.amplitude != 0.0:
+                    on = b
+                    if drive.center_on_path != 0:
+                        on = trial_step % drive.center.shape[0]
+                    centre = drive.center[on]
             if done != 0:
                 continue
             i = c - b * n
@@ -195,13 +201,10 @@ def integrate_share(
                 cells.stdp_trace[c] = z * p.stdp_decay
 
             if drive.amplitude != 0.0:
-                j = b
-                if drive.center_on_path != 0:
-                    j = trial_step % drive.center.shape[0]
-                bump = bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2,
-                                    cell_position[i] - drive.center[j])
+                x = cell_position[i]
+                bump = bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2, x - centre)
                 if bump != 0.0 and drive.sight_gate != 0:  # a field does not reach through a wall
-                    if not in_sight(drive.sight, cell_position[i], drive.center[j]):
+                    if not in_sight(drive.sight, x, centre):
                         bump = 0.0
                 current += bump
             if exciters_on:
