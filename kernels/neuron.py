@@ -104,33 +104,23 @@ def catch_up(p: NeuronParams, cells: CellState, c: int, k: int):
     cells.stdp_trace[c] = cells.stdp_trace[c] * wp.pow(p.stdp_decay, ks)
 
 
-@wp.kernel
-def integrate_cells(
+@wp.func
+def integrate_share(
     p: NeuronParams,
     drive: Drive,
     cells: CellState,
     trials: Trials,
     act: ActiveSet,
-    clock: wp.array(dtype=wp.int32),
+    step: int,
     cell_position: wp.array(dtype=wp.vec2),
     log: SpikeLog,
     health: wp.array(dtype=wp.int32),
-    running: wp.array(dtype=wp.int32),
-    live: wp.array(dtype=wp.int32),
+    tid: int,
     threads: int,
 ):
-    # The loop body is written out here rather than in a function: on the CPU a function call
-    # copies its struct arguments, which cost more than the update itself.
-    # `running` is the block's loop condition; the rest of this step reads `live`, its copy, since
-    # end_step clears `running` while its own threads still run
-    tid = wp.tid()
-    if running[0] == 0:
-        if tid == 0:
-            live[0] = 0
-        return  # the run ended earlier in this captured block
-    if tid == 0:
-        live[0] = 1
-    step = clock[0]
+    """Step `step` of thread `tid`'s share of the slots (dense) or of the active set (lazy), out
+    of `threads`: the whole of a step's integration, whether one launch or one phase of
+    `run_steps` runs it. The loop over cells is inside, so the structs are passed once."""
     n = cells.cell_count
     inv_n = wp.float64(1.0) / wp.float64(n)
     lazy = act.enabled != 0
@@ -156,6 +146,7 @@ def integrate_cells(
     inhibition = float(0.0)
     key = wp.uint64(0)
     done = int(0)
+    centre = wp.vec2(0.0, 0.0)  # the trial's sensory bump, read once per trial
     for j in range(j_first, lists, j_step):
         r = cur * lists + j
         total = trials.count * n
@@ -173,6 +164,11 @@ def integrate_cells(
                 inhibition = trials.inhibition_current[b]
                 if p.noise_std > 0.0 or p.injected_spike_probability > 0.0:
                     key = trial_noise_key(p.seed, trials.key[b], trial_step)
+                if drive.amplitude != 0.0:
+                    on = b
+                    if drive.center_on_path != 0:
+                        on = trial_step % drive.center.shape[0]
+                    centre = drive.center[on]
             if done != 0:
                 continue
             i = c - b * n
@@ -205,13 +201,10 @@ def integrate_cells(
                 cells.stdp_trace[c] = z * p.stdp_decay
 
             if drive.amplitude != 0.0:
-                j = b
-                if drive.center_on_path != 0:
-                    j = trial_step % drive.center.shape[0]
-                bump = bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2,
-                                    cell_position[i] - drive.center[j])
+                x = cell_position[i]
+                bump = bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2, x - centre)
                 if bump != 0.0 and drive.sight_gate != 0:  # a field does not reach through a wall
-                    if not in_sight(drive.sight, cell_position[i], drive.center[j]):
+                    if not in_sight(drive.sight, x, centre):
                         bump = 0.0
                 current += bump
             if exciters_on:
@@ -266,6 +259,34 @@ def integrate_cells(
                     list_slot(act, c, nxt)
                 else:
                     act.flag[c] = 0
+
+
+@wp.kernel
+def integrate_cells(
+    p: NeuronParams,
+    drive: Drive,
+    cells: CellState,
+    trials: Trials,
+    act: ActiveSet,
+    clock: wp.array(dtype=wp.int32),
+    cell_position: wp.array(dtype=wp.vec2),
+    log: SpikeLog,
+    health: wp.array(dtype=wp.int32),
+    running: wp.array(dtype=wp.int32),
+    live: wp.array(dtype=wp.int32),
+    threads: int,
+):
+    """One step's integration as its own launch (a captured loop replays it). `running` is the
+    block's loop condition; the rest of this step reads `live`, its copy, since end_step clears
+    `running` while its own threads still run."""
+    tid = wp.tid()
+    if running[0] == 0:
+        if tid == 0:
+            live[0] = 0
+        return  # the run ended earlier in this captured block
+    if tid == 0:
+        live[0] = 1
+    integrate_share(p, drive, cells, trials, act, clock[0], cell_position, log, health, tid, threads)
 
 
 @wp.kernel
