@@ -210,7 +210,7 @@ def fused_against_captured(log: Log, name: str, device: str) -> dict:
         planner = Planner(sc, device=device, spikes=True)
         result = planner.run()
         runs[fused] = (result, planner.spikes.arrays())
-    S.FUSED_BY_DEFAULT.update(cpu=False, cuda=True)
+    S.FUSED_BY_DEFAULT.update(cpu=True, cuda=True)
     (a, sa), (b, sb) = runs[False], runs[True]
     res = {"scenario": name, "spikes": int(len(sa["cell"])),
            "same_spikes": all(np.array_equal(sa[k], sb[k]) for k in ("cell", "time_ms", "phase", "trial")),

@@ -1,4 +1,4 @@
-"""Captured blocks of steps (a `wp.capture_while` replay, the default) give exactly the results
+"""Captured blocks of steps (a `wp.capture_while` replay of the three launches) give exactly the results
 of eager stepping, launch by launch, on each device."""
 
 import numpy as np
@@ -24,6 +24,7 @@ def build(graph: bool, params: ModelParameters, arena=ARENA, device="cpu"):
     cells = place_cells(arena, params.cells, np.random.default_rng(4))
     sheet = Sheet(cells.positions, params, device, 4, cells.spacing)
     sheet.graph_mode = graph
+    sheet.stepper.fused = False  # the captured loop (tests/test_fused.py has the fused one)
     pre = knn_connectivity(arena, cells, params.synapse.inputs_per_cell).pre
     sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
     return cells, sheet
@@ -86,6 +87,7 @@ def test_the_cuda_layout_emulated_on_the_cpu():
         init_warp()
         cells = place_cells(ARENA, params.cells, np.random.default_rng(4))
         sheet = Sheet(cells.positions, params, "cpu", 4, cells.spacing, active_lists=8 if emulate else None)
+        sheet.stepper.fused = False
         if emulate:
             st = sheet.stepper
             st.threads, st.active_threads, st.lanes, st.steps_per_iteration = 64, 32, 4, 3

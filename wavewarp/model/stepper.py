@@ -11,11 +11,11 @@ One step, in order (the schedule every phase shares):
 Every kernel reads this step's spike count from the device, so no step needs the host.
 
 Three drivers, the same step and bit-identical results:
-- fused (default on CUDA): a block of steps runs inside one launch of `run_steps`, the three
+- fused (the default): a block of steps runs inside one launch of `run_steps`, the three
   launches' bodies as phases of one persistent kernel with a barrier between them (one thread
-  block for a small sheet, a grid of resident blocks for a large one); the host reads two
-  integers per block;
-- captured (default on the CPU): a block of steps runs as one `wp.capture_while` replay of the
+  block for a small sheet, a grid of resident blocks for a large one, one thread on the CPU);
+  the host reads two integers per block;
+- captured (`fused = False`): a block of steps runs as one `wp.capture_while` replay of the
   three launches that stops on the device when the phase's stop condition holds or the block is
   used;
 - eager (`graph_mode = False`): the launches one step at a time, bit-identical to captured;
@@ -57,9 +57,10 @@ CUDA_LISTS = 64
 """Sub-lists of the active set on CUDA, so that pushes contend for 64 counters, not one."""
 CUDA_LANES = 32
 """Threads that share one spike's synapses on CUDA (a warp)."""
-FUSED_BY_DEFAULT = {"cpu": False, "cuda": True}
+FUSED_BY_DEFAULT = {"cpu": True, "cuda": True}
 """Whether a new stepper runs blocks of steps fused (`run_steps`) or as a captured loop, by
-device kind; both give the same spikes."""
+device kind; both give the same spikes. Fused on the CPU too: no launch per phase, so on the
+T-maze exploration took ~14 % and navigation ~30 % less time there (benchmarks/RESULTS.md)."""
 FUSED_BLOCK_DIM = 256
 """Threads of a block of `run_steps` on CUDA."""
 FUSED_BLOCKS_PER_SM = 2
