@@ -35,7 +35,9 @@ from .model.spikes import SpikeCollector, SpikeMonitor
 
 FORMAT = 1
 """Version of the .npz layout that `save` writes (a network of several environments adds
-`layout_positions`, `layout_spacing` and `environment`; one environment is written as before)."""
+`layout_positions`, `layout_spacing` and `environment`; one environment is written as before;
+a map's network holds `map_free`, `map_resolution`, `map_origin`, `map_source` and `map_units`,
+the last added later: a file without it reads as a map of unnamed units)."""
 
 
 @dataclass
@@ -188,7 +190,8 @@ class PlanningNetwork:
         grid = {}
         if isinstance(arena, MapArena):  # the map travels with the network, and its cost image
             grid = dict(map_free=arena.grid.free, map_resolution=np.float64(arena.resolution),
-                        map_origin=np.array(arena.grid.origin, float), map_source=np.array(arena.source))
+                        map_origin=np.array(arena.grid.origin, float), map_source=np.array(arena.source),
+                        map_units=np.array(arena.units or ""))
             if self.scenario.costs.image is not None:
                 grid["cost_factors"] = self.scenario.costs.image.mask[::-1]
         layouts = self._planner.layouts
@@ -223,8 +226,9 @@ def _saved_scenario(z, path) -> Scenario:
         raise ValueError(f"{path}: network file format {int(z['format'])}, this version reads {FORMAT}")
     arena = image = None
     if "map_free" in z:
+        units = (str(z["map_units"]) or None) if "map_units" in z else None  # older files: unnamed
         arena = MapArena(OccupancyGrid(z["map_free"].astype(bool), float(z["map_resolution"]),
-                                       tuple(float(v) for v in z["map_origin"])), str(z["map_source"]))
+                                       tuple(float(v) for v in z["map_origin"]), units), str(z["map_source"]))
     if "cost_factors" in z:
         image = cost_raster(z["cost_factors"], arena)
     return parse_scenario(str(z["scenario"]), f"<network {path}>", arena=arena, cost_image=image)

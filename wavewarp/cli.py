@@ -1,5 +1,5 @@
-"""Command line: `wavewarp run`, `explore`, `check`, `list`, `show`, `figures`, `bench`, `sweep`,
-`experiment`, `compare`.
+"""Command line: `wavewarp run`, `explore`, `check`, `init`, `list`, `show`, `figures`, `bench`,
+`sweep`, `experiment`, `compare`.
 
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
 says so), 2 for bad input (scenario, options) with a one-line message, 4 when the run cannot go
@@ -60,7 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     exp.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--record", action="append", default=[], metavar="KEY=VALUE",
-                     help="recording option, e.g. adaptation_every_ms=2 or explore_spikes=false (repeatable)")
+                     help="recording option, e.g. adaptation_every_ms=2, explore_spikes=false or network=false "
+                          "(no network.npz) (repeatable)")
     fig = sub.add_parser("figures", help="figures in the paper's style (png, pdf or svg)")
     fig.add_argument("scenario", nargs="?", default=None,
                      help="a .toml file or a built-in name (default: t-maze; with --run, only checked against it)")
@@ -87,6 +88,12 @@ def build_parser() -> argparse.ArgumentParser:
                             "is --sizes")
     check = sub.add_parser("check", help="validate a scenario without running it")
     check.add_argument("scenario", help="a .toml file or a built-in name")
+    init = sub.add_parser("init", help="write a scenario for a map, with a target and a start to move")
+    init.add_argument("--map", type=Path, required=True, metavar="FILE",
+                      help="a ROS map_server .yaml or a Moving AI .map")
+    init.add_argument("--out", type=Path, default=None, metavar="SCENARIO.toml",
+                      help="the scenario to write (default: the map's name with .toml, in this folder)")
+    init.add_argument("--force", action="store_true", help="replace --out if it exists")
     sw = sub.add_parser("sweep", help="a parameter study: every point of a spec as a task, locally or on Ray")
     sw.add_argument("spec", type=Path, help="the sweep's TOML spec")
     sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="results.csv and figures go here")
@@ -129,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_bench(args)
         if args.command == "check":
             return cmd_check(args)
+        if args.command == "init":
+            return cmd_init(args)
         if args.command == "show":
             return cmd_show(args)
         if args.command == "explore":
@@ -420,9 +429,50 @@ def cmd_check(args) -> int:
     for w in sc.warnings():
         print(f"wavewarp: warning: {sc.source}: {w}", file=sys.stderr)
     print(f"{sc.source}: ok: '{sc.name}', free area {sc.arena.area:.4g}, {len(sc.targets)} target(s), "
-          f"{len(sc.starts)} start(s), ~{sc.params.cells.cell_count} cells")
+          f"{len(sc.starts)} start(s), {sc.placed_cell_count} place cells")
     if sc.cell_note:
         print(f"{sc.name}: {sc.cell_note}")
+    for line in point_lines(sc):
+        print(f"  {line}")
+    return EXIT_OK
+
+
+def point_lines(sc) -> list[str]:
+    """Each target and start of a scenario, on a map as a position and as a pixel."""
+    several = len(sc.environments) > 1
+    lines = []
+    for k, e in enumerate(sc.environments):
+        where = f"{e.name}: " if several else ""
+        describe = getattr(e.arena, "place_text", lambda p: f"position {[float(v) for v in p]}")
+        lines += [f"{where}target {i}: {describe(t.position)}" for i, t in enumerate(e.targets)]
+        lines += [f"{where}start {i}: {describe(s)}" for i, s in enumerate(e.starts)]
+    return lines
+
+
+def cmd_init(args) -> int:
+    """`wavewarp init --map FILE [--out SCENARIO.toml]`: a scenario to start from on a map."""
+    from .template import write_template
+    from .world.scenario import ScenarioError
+
+    out = args.out if args.out is not None else Path(f"{args.map.stem}.toml")
+    if out.exists() and not args.force:
+        print(f"wavewarp: init: {out} exists; name another --out, or --force to replace it", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        sc = write_template(args.map, out)
+    except ScenarioError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ValueError as e:
+        print(f"wavewarp: init: {args.map}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as e:
+        print(f"wavewarp: init: cannot write {out}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"{out}: a scenario for {args.map}, {sc.placed_cell_count} place cells")
+    for line in point_lines(sc):
+        print(f"  {line}")
+    print(f"next: move the points in {out}, then `wavewarp run {out}`")
     return EXIT_OK
 
 
@@ -605,7 +655,7 @@ def cmd_run(args) -> int:
     out = args.out if args.out is not None else Path("runs") / scenario.name
     if not _made(out):
         return EXIT_BAD_INPUT
-    clear_outputs(out)
+    clear_outputs(out, keep=(args.network,) if args.network is not None else ())
     recorder = NullRecorder() if args.no_record else RerunRecorder(out / "recording.rrd", options=options,
                                                                    spawn=args.spawn)
     progress = Progress(enabled=False if args.quiet else None)
@@ -638,7 +688,17 @@ def cmd_run(args) -> int:
     except BaseException:
         recorder.abort()
         raise
-    write_outputs(out, result)
+    network = None
+    if options.network:
+        from .api import PlanningNetwork
+        from .outputs.run_dir import NETWORK_NAME
+
+        try:
+            PlanningNetwork(planner).save(out / NETWORK_NAME)
+            network = NETWORK_NAME
+        except ValueError as e:  # a network that cannot be saved yet: the run stands without it
+            print(f"wavewarp: warning: no {NETWORK_NAME}: {e}", file=sys.stderr)
+    write_outputs(out, result, network)
     if planner.spikes is not None:
         from .outputs.run_dir import write_spikes
 

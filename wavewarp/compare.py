@@ -69,7 +69,7 @@ class Comparison:
         here); `geodesic_cell`: the reference raster's cell (default: 1/400 of the arena)."""
         self.net = net
         sc = net.scenario
-        self.goal_radius = sc.params.navigate.goal_radius * net.spacing
+        self.goal_radius = sc.params.navigate.goal_reach(net.spacing)
         self.max_length = sc.arena.area / net.spacing  # a strip one spacing wide over all free space
         self.prepare_seconds: dict[str, float | None] = {"wavewarp": explore_seconds, "svf-readout": explore_seconds}
         t = time.perf_counter()

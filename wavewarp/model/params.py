@@ -334,7 +334,12 @@ class NavigateParameters:
     damping: float = param(0.03, non_negative(1e3, "per ms"))
     """c / M, per ms. [tuned with force_gain: the agent averages the pull of the spikes of ~33 ms]"""
     goal_radius: float = param(3.0, positive(1e3, "cell spacings"))
-    """A trial has reached a target within this many spacings of it. [choice]"""
+    """A trial has reached a target within this many spacings of it, unless goal_distance is
+    set. [choice]"""
+    goal_distance: float = param(0.0, non_negative(1e6, "arena units; 0 uses goal_radius"))
+    """A trial has reached a target within this distance of it, in the arena's own units
+    (metres on a ROS map, map cells on a Moving AI map); above 0 it wins over goal_radius.
+    [choice: 0, so that the default is set in spacings and fits an arena of any size]"""
     time_limit: float = param(12000.0, positive(600_000.0, "ms: ten minutes of model time"))
     """Longest trial, ms of model time; then the trial is a timeout. [choice: the agent's speed
     is set in cell spacings, so a denser sheet makes trials longer; at 4000 cells one spiral
@@ -349,6 +354,11 @@ class NavigateParameters:
     """Background noise during navigation. [paper]"""
     inhibition: bool = True
     """Global inhibition gate a_inh. [paper: weak inhibition on]"""
+
+    def goal_reach(self, spacing: float) -> float:
+        """The distance within which a trial has reached a target, arena units: goal_distance,
+        or goal_radius spacings h where goal_distance is 0."""
+        return self.goal_distance if self.goal_distance > 0 else self.goal_radius * spacing
 
 
 @dataclass(frozen=True, kw_only=True)

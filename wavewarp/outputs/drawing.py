@@ -54,8 +54,14 @@ def draw_arena(ax, arena: Arena) -> None:
     ax.set_ylim(by0 - pad, by1 + pad)
     ax.set_aspect("equal")
     ax.tick_params(labelsize=7)
-    ax.set_xlabel("x (arena units)", fontsize=7)
-    ax.set_ylabel("y (arena units)", fontsize=7)
+    unit = unit_label(getattr(arena, "units", None))
+    ax.set_xlabel(f"x ({unit})", fontsize=7)
+    ax.set_ylabel(f"y ({unit})", fontsize=7)
+
+
+def unit_label(units: str | None) -> str:
+    """An axis's unit: "m" on a ROS map, "map cells" on a Moving AI map, else "arena units"."""
+    return {"m": "m", "cells": "map cells"}.get(units or "", "arena units")
 
 
 def draw_costs(ax, costs) -> None:

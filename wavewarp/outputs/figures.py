@@ -1,5 +1,6 @@
 """Figures in the style of the paper, from a run's outputs (summary.json, svf.npz); png by
-default, pdf or svg on request. Axes are in arena units, with a scale bar in cell spacings.
+default, pdf or svg on request. Axes are in the arena's units (summary.json's `arena.units`: metres
+on a ROS map, map cells on a Moving AI map), with a scale bar in cell spacings.
 
   wavefront     spikes within 1 ms of four moments of the wave (Fig. 2A-B)
   first_spike   the wave as a map: each cell's first-spike time (Fig. 3 style)

@@ -1,7 +1,9 @@
-"""The run directory: summary.json, svf.npz (and recording.rrd from the recorder).
+"""The run directory: summary.json, svf.npz, spikes.npz, network.npz (and recording.rrd from the
+recorder).
 
 Files are written under a temporary name and renamed when complete. Other tools read these
-names and shapes (see shared/tools/check_run.py): keep them.
+names and shapes (see shared/tools/check_run.py): keep them, and add rather than rename. Every
+key is defined in docs/output-contract.md.
 
 Several environments add to both without changing a key: the top-level keys are those of the
 first environment's wave (its `arena`, `targets`, `wave`, and in svf.npz `positions`, `vectors`,
@@ -27,9 +29,12 @@ from ..reference.accuracy import plan_accuracy
 from ..phases.results import PlanResult
 from .provenance import versions
 
-OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz")
-SCHEMA_VERSION = 2
-"""Raised whenever a key of summary.json or svf.npz changes meaning (1: before it was recorded)."""
+OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz", "network.npz")
+NETWORK_NAME = "network.npz"
+"""The explored network of a run (`wavewarp run`; `--record network=false` leaves it out)."""
+SCHEMA_VERSION = 3
+"""Raised whenever a key of summary.json or svf.npz changes meaning or is added (1: before it was
+recorded; 3 added `network`, `arena.units` and `wave.unlabelled_cells`)."""
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     tmp = path.with_name(path.name + ".partial")
     with open(tmp, "wb") as f:
@@ -39,11 +44,14 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
-def clear_outputs(out_dir: Path) -> None:
-    """Remove the outputs of an earlier run, so a directory never mixes two runs."""
+def clear_outputs(out_dir: Path, keep: tuple[Path, ...] = ()) -> None:
+    """Remove the outputs of an earlier run, so a directory never mixes two runs; a file in
+    `keep` stays (the network a run plans on, when it is the earlier run's network.npz)."""
+    kept = {p.resolve() for p in keep}
     for name in OUTPUT_NAMES:
         for p in (out_dir / name, out_dir / (name + ".partial")):
-            p.unlink(missing_ok=True)
+            if p.resolve() not in kept:
+                p.unlink(missing_ok=True)
 
 
 def arena_dict(arena) -> dict:
@@ -59,7 +67,7 @@ def arena_from_summary(summary: dict):
     if a is not None and "map" in a:
         from ..world.map_arena import MapArena
 
-        return MapArena.from_dict(a["map"])
+        return MapArena.from_dict(a["map"], a.get("units"))
     return None if a is None else Arena.from_lists(a["free"], a["obstacles"])
 
 
@@ -115,7 +123,9 @@ def _number(v: float) -> float | None:
     return None if v is None or not np.isfinite(v) else float(v)
 
 
-def summary_dict(result: PlanResult) -> dict:
+def summary_dict(result: PlanResult, network: str | None = None) -> dict:
+    """summary.json of a plan; `network` names the run's network file in the run directory
+    (None: none was written)."""
     accuracies = [plan_accuracy(p) for p in result.plans]  # each environment's wave, trials and geometry
     w = result.wave
     sc = result.scenario
@@ -167,11 +177,13 @@ def summary_dict(result: PlanResult) -> dict:
             "speed": result.wave_speed,
             "speed_cells_per_ms": result.wave_speed / result.cells.spacing,
             "basin_sizes": np.bincount(result.basin + 1, minlength=len(sc.targets) + 1)[1:].tolist(),
+            "unlabelled_cells": int(np.sum(result.basin < 0)),
             "never_reached": int(np.sum(result.basin < 0)),
             "extra_sources": result.front.extra_sources,
             "extinct_cells": result.front.extinct_cells,
         },
         "phase_seconds": result.phase_seconds,
+        "network": network,
         "trials": trials,
         "accuracy": accuracies[0],
         "environments": [environment_dict(p, a) for p, a in zip(result.plans, accuracies)],
@@ -192,9 +204,10 @@ def write_spikes(out_dir: Path, arrays: dict, cell_count: int, rate_bin_ms: floa
     atomic_write_bytes(out_dir / "spikes.npz", buf.getvalue())
 
 
-def write_outputs(out_dir: Path, result: PlanResult) -> None:
+def write_outputs(out_dir: Path, result: PlanResult, network: str | None = None) -> None:
+    """summary.json and svf.npz of a plan; `network` as for `summary_dict`."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    summary = summary_dict(result)
+    summary = summary_dict(result, network)
     atomic_write_bytes(out_dir / "summary.json", (json.dumps(summary, indent=1) + "\n").encode())
     buf = io.BytesIO()
     arrays = {

@@ -52,7 +52,7 @@ class Navigator:
         self.sample_steps = max(1, int(round(nav.sample_every / dt)))
         self.max_steps = int(nav.time_limit / dt)
         self.targets = np.asarray(targets, np.float32).reshape(-1, 2)
-        self.goal_radius = nav.goal_radius * cells.spacing
+        self.goal_radius = nav.goal_reach(cells.spacing)
         raster = arena.raster(cells.spacing / 4.0)
         with wp.ScopedDevice(sheet.device):
             space = K.FreeSpace()

@@ -134,6 +134,8 @@ class Arena(RasterQueries):
 
     free: tuple[np.ndarray, ...]
     obstacles: tuple[np.ndarray, ...] = field(default_factory=tuple)
+    units = None
+    """Polygons are in units of the scenario's choosing, unnamed (a map's are named)."""
 
     @staticmethod
     def from_lists(free: list, obstacles: list | None = None) -> "Arena":
@@ -198,4 +200,5 @@ class Arena(RasterQueries):
 
     def as_dict(self) -> dict:
         """The arena as summary.json holds it: its polygons."""
-        return {"free": [p.tolist() for p in self.free], "obstacles": [p.tolist() for p in self.obstacles]}
+        return {"free": [p.tolist() for p in self.free], "obstacles": [p.tolist() for p in self.obstacles],
+                "units": None}

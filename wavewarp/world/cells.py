@@ -114,12 +114,36 @@ def environment_cells(arenas: list[Arena], params: PlaceCellParameters, rng: np.
     return out
 
 
+def placed_count(arenas: list[Arena], params: PlaceCellParameters) -> int:
+    """How many place cells `environment_cells` places: in one arena the points of the grid of
+    spacing sqrt(area / cells.cell_count) that lie in free space (near cells.cell_count, rarely
+    equal to it), in each of several exactly cells.cell_count."""
+    if len(arenas) == 1:
+        return len(free_grid(arenas[0], cell_spacing(arenas[0].area, params.cell_count)))
+    return params.cell_count
+
+
 @dataclass(frozen=True)
 class MapDensity:
     """How many place cells an [arena] map gets, and why (the run prints `note`)."""
 
     cell_count: int
-    note: str
+    """cells.cell_count: the grid's spacing is sqrt(free area / cell_count)."""
+    why: str
+    free_cells: int
+    narrowest: int
+    """Width in map cells of the narrowest opening."""
+    spacing: float
+    """h, map cells."""
+
+    def note(self, placed: int | None = None) -> str:
+        """What the run prints: the cells `placed` (default: cell_count), per free map cell, the
+        spacing, how many lie across the narrowest opening, and why."""
+        n = self.cell_count if placed is None else placed
+        h = self.spacing
+        across = math.floor(self.narrowest / h + 1e-9) if h > 0 else 0
+        return (f"{n} place cells on {self.free_cells} free map cells ({n / max(self.free_cells, 1):.3g} per cell, "
+                f"spacing {h:.3g} map cells, {across} across the narrowest opening): {self.why}")
 
 
 def map_density(arena, per_map_cell: float, cell_count: int, count_given: bool) -> MapDensity:
@@ -140,7 +164,4 @@ def map_density(arena, per_map_cell: float, cell_count: int, count_given: bool) 
         why = f"at least 2 across the narrowest opening ({narrowest} map cell{'s' if narrowest != 1 else ''}) " \
               f"and at least {cell_count} in all"
     h = math.sqrt(arena.area / max(count, 1)) / arena.resolution
-    across = math.floor(narrowest / h + 1e-9) if h > 0 else 0
-    note = (f"{count} place cells on {free_cells} free map cells ({count / max(free_cells, 1):.3g} per cell, "
-            f"spacing {h:.3g} map cells, {across} across the narrowest opening): {why}")
-    return MapDensity(count, note)
+    return MapDensity(count, why, free_cells, narrowest, h)

@@ -49,6 +49,32 @@ class MapArena(RasterQueries):
     def origin(self) -> np.ndarray:
         return np.asarray(self.grid.origin, dtype=float)
 
+    @property
+    def units(self) -> str | None:
+        """What a world unit is: "m" (ROS), "cells" (Moving AI), None (unnamed)."""
+        return self.grid.units
+
+    def pixel_position(self, col: int, row: int) -> np.ndarray:
+        """World position of the centre of the pixel (map cell) in column `col` of row `row`,
+        row 0 at the top of the image: origin + ((col + 0.5) res, (H - 0.5 - row) res)."""
+        h = self.grid.free.shape[0]
+        return self.origin + np.array([col + 0.5, h - 0.5 - row]) * self.resolution
+
+    def world_text(self, point) -> str:
+        """A world point as messages write it: "[x, y] m" (or "map cells", or no unit)."""
+        x, y = (float(v) for v in np.asarray(point, float).reshape(2))
+        return f"[{x:.6g}, {y:.6g}]" + {"m": " m", "cells": " map cells"}.get(self.units or "", "")
+
+    def place_text(self, point) -> str:
+        """A world point in both forms: "position [x, y] m = pixel [column, row]"."""
+        col, row = self.pixel_of(point)
+        return f"position {self.world_text(point)} = pixel [{col}, {row}]"
+
+    def pixel_of(self, point) -> tuple[int, int]:
+        """[column, row] of the pixel (map cell) that holds a world point."""
+        row, col = self.cell_of(point)
+        return int(col[0]), int(row[0])
+
     @cached_property
     def mask(self) -> np.ndarray:
         """[H, W] free cells with row 0 at the bottom (y grows with the row index)."""
@@ -141,14 +167,16 @@ class MapArena(RasterQueries):
     def as_dict(self) -> dict:
         """The arena as summary.json holds it: the map's rows ('.' free, '@' blocked) and placing."""
         rows = ["".join(".@"[0 if f else 1] for f in row) for row in self.grid.free]
-        return {"free": [], "obstacles": [], "map": {"source": self.source, "resolution": self.resolution,
-                                                      "origin": [float(v) for v in self.grid.origin], "rows": rows}}
+        return {"free": [], "obstacles": [], "units": self.units,
+                "map": {"source": self.source, "resolution": self.resolution,
+                        "origin": [float(v) for v in self.grid.origin], "rows": rows}}
 
     @staticmethod
-    def from_dict(d: dict) -> "MapArena":
+    def from_dict(d: dict, units: str | None = None) -> "MapArena":
+        """The arena of summary.json's `arena.map` (`units`: its `arena.units`)."""
         rows = d["rows"]
         free = np.array([[c == "." for c in row] for row in rows], dtype=bool).reshape(len(rows), -1)
-        return MapArena(OccupancyGrid(free, float(d["resolution"]), tuple(d["origin"])), d.get("source", ""))
+        return MapArena(OccupancyGrid(free, float(d["resolution"]), tuple(d["origin"]), units), d.get("source", ""))
 
     def same_as(self, other) -> bool:
         g, h = self.grid, getattr(other, "grid", None)

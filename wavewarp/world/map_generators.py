@@ -116,6 +116,28 @@ def rooms(rows: int, cols: int, size: int, wall: int, door: int, pillars: int, s
     return free
 
 
+def office(width: int = 120, height: int = 80, wall: int = 2, door: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """([H, W] free, [H, W] unknown) pixels of an office as a ROS map shows it: two rooms off a
+    corridor along the bottom, a table in the left room, walls `wall` pixels thick, and unknown
+    space (never seen by the scanner) outside the outer walls. Not a built-in map: the tests
+    and benchmarks/map_profile.py write it as a ROS map (`write_ros`) at 0.05 m a pixel."""
+    free = np.zeros((height, width), dtype=bool)
+    unknown = np.ones((height, width), dtype=bool)
+    edge = 2  # unknown pixels round the outside
+    unknown[edge:height - edge, edge:width - edge] = False
+    top, left, bottom, right = edge + wall, edge + wall, height - edge - wall, width - edge - wall
+    corridor = (bottom - top) // 4
+    split = (left + right) // 2
+    free[top:bottom, left:right] = True
+    free[bottom - corridor - wall:bottom - corridor, left:right] = False  # rooms | corridor
+    free[top:bottom - corridor, split - wall // 2:split + wall - wall // 2] = False  # room | room
+    for x in (split - wall - door - 4, split + wall + 4):  # a door from each room, near the middle
+        free[bottom - corridor - wall:bottom - corridor, x:x + door] = True
+    ty, tx = top + (bottom - corridor - top) // 3, left + (split - left) // 4
+    free[ty:ty + 12, tx:tx + 16] = False  # a table
+    return free, unknown
+
+
 BUILT_IN = {
     "maze.map": lambda: maze(15, 15, corridor=16, wall=4, loops=0.08, seed=12),
     "rooms.map": lambda: rooms(4, 4, size=64, wall=4, door=20, pillars=3, seed=7),

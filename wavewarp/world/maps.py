@@ -17,6 +17,7 @@ Formats:
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 from dataclasses import dataclass
@@ -44,15 +45,30 @@ class OccupancyGrid:
     """World units per cell."""
     origin: tuple[float, float]
     """World position of the lower-left corner of the map (the last row's first cell)."""
+    units: str | None = None
+    """What a world unit is: "m" for a ROS map (map_server's resolution is metres per pixel),
+    "cells" for a Moving AI map at its own scale (its file has none), None when unnamed."""
+    unknown: np.ndarray | None = None
+    """[H, W] bool, True where a ROS map's pixel is neither free nor occupied (None: no such
+    pixels are told apart). Unknown cells are obstacles; this only names them in messages."""
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.free.shape
 
+    def state(self, row: int, col: int) -> str:
+        """"free", "blocked", "unknown" or "off the map", of the cell at (row in the file, column)."""
+        h, w = self.free.shape
+        if not (0 <= row < h and 0 <= col < w):
+            return "off the map"
+        if self.free[row, col]:
+            return "free"
+        return "unknown" if self.unknown is not None and self.unknown[row, col] else "blocked"
+
 
 def read_map(path: str | Path, resolution: float | None = None) -> OccupancyGrid:
     """The occupancy grid of a Moving AI `.map` or a ROS `.yaml`; `resolution` replaces the
-    file's own (1 for `.map`)."""
+    file's own (1 for `.map`; a Moving AI map at another scale has no named unit)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".map":
@@ -62,7 +78,8 @@ def read_map(path: str | Path, resolution: float | None = None) -> OccupancyGrid
     else:
         raise ScenarioError(str(path), "", "unknown map format: expected a Moving AI .map or a ROS .yaml")
     if resolution is not None:
-        grid = OccupancyGrid(grid.free, float(resolution), grid.origin)
+        units = None if grid.units == "cells" and float(resolution) != 1.0 else grid.units
+        grid = dataclasses.replace(grid, resolution=float(resolution), units=units)
     return grid
 
 
@@ -137,7 +154,7 @@ def read_movingai(path: Path) -> OccupancyGrid:
                                 f"{row.index(c)} (free: . G; blocked: @ O T S W)")
         codes = np.frombuffer(row.encode("ascii"), dtype=np.uint8)
         free[r] = (codes == ord(".")) | (codes == ord("G"))
-    return OccupancyGrid(free, 1.0, (0.0, 0.0))
+    return OccupancyGrid(free, 1.0, (0.0, 0.0), "cells")
 
 
 def write_movingai(path: Path, free: np.ndarray) -> None:
@@ -148,6 +165,8 @@ def write_movingai(path: Path, free: np.ndarray) -> None:
 
 
 # ---- ROS map_server ----------------------------------------------------------------------------
+ROS_GREY = {"free": 254, "occupied": 0, "unknown": 205}
+"""The grey values map_server's map_saver writes (trinary, negate 0)."""
 ROS_REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
 ROS_KEYS = (*ROS_REQUIRED, "mode")
 
@@ -192,7 +211,9 @@ def read_ros(path: Path) -> OccupancyGrid:
     grey = read_image(image_path)
     check_size(str(image_path), "", *grey.shape)
     occupancy = grey / 255.0 if negate else (255.0 - grey) / 255.0
-    return OccupancyGrid(occupancy < free_thresh, resolution, (float(origin[0]), float(origin[1])))
+    free = occupancy < free_thresh
+    return OccupancyGrid(free, resolution, (float(origin[0]), float(origin[1])), "m",
+                         unknown=~free & (occupancy <= occupied))
 
 
 def is_number(v) -> bool:
@@ -314,3 +335,17 @@ def read_pgm(path: Path) -> np.ndarray:
     if values.max(initial=0) > maxval:
         raise ScenarioError(source, "pixels", f"a pixel exceeds maxval {maxval}")
     return values.reshape(height, width) * (255.0 / maxval)
+
+
+def write_ros(path: Path, free: np.ndarray, resolution: float, origin=(0.0, 0.0), unknown: np.ndarray | None = None) -> None:
+    """Write a grid as a ROS map: `path` (.yaml) and its binary PGM beside it, with map_saver's
+    grey values (free 254, occupied 0, unknown 205 where `unknown` is True) and thresholds."""
+    path = Path(path)
+    h, w = free.shape
+    grey = np.where(free, ROS_GREY["free"], ROS_GREY["occupied"]).astype(np.uint8)
+    if unknown is not None:
+        grey[unknown & ~free] = ROS_GREY["unknown"]
+    image = path.with_suffix(".pgm")
+    image.write_bytes(f"P5\n{w} {h}\n255\n".encode("ascii") + grey.tobytes())
+    path.write_text(f"image: {image.name}\nresolution: {resolution}\norigin: [{origin[0]}, {origin[1]}, 0.0]\n"
+                    "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", encoding="utf-8")

@@ -17,6 +17,9 @@ class RecordOptions:
     """Log every spike."""
     spikes_npz: bool = True
     """Write every spike to spikes.npz in the run directory (`wavewarp run`)."""
+    network: bool = True
+    """Write the explored network to network.npz in the run directory (`wavewarp run`), to plan
+    on again without exploring (`wavewarp run --network`, `wavewarp.load`)."""
     explore_spikes: bool = True
     """Log the spikes of the exploration too (most of a run's spikes)."""
     adaptation_every_ms: float = param(5.0, non_negative(1e5, "ms; 0 never samples"))

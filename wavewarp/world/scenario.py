@@ -13,6 +13,8 @@ Keys (see README for a full example):
           cost = "IMAGE" (optional grey cost per map cell, wavewarp/world/cost_image.py), cost_max = F
   [[targets]] position = [x, y], reward = R (optional)
   [[starts]]  position = [x, y]
+     on a map, a target or start may give pixel = [column, row] instead of position (row 0 at
+     the top of the image): the centre of that pixel
   or, for several environments stored in one network (paper Fig. 7-8), instead of the three:
   [[environments]] name = "A", [environments.arena] ..., [[environments.targets]] ...,
                    [[environments.starts]] ...  (the same keys, per environment; no costs)
@@ -41,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .arena import Arena
-from .cells import map_density
+from .cells import MapDensity, map_density, placed_count
 from .cost import CostMap, CostRegion
 from .cost_image import parse_cost_image
 from .map_arena import MapArena
@@ -117,6 +119,12 @@ class Scenario:
     @property
     def environment_names(self) -> list[str]:
         return [e.name for e in self.environments]
+
+    @cached_property
+    def placed_cell_count(self) -> int:
+        """The place cells a run of this scenario places (cells.cell_count sets the grid's spacing;
+        in one environment its points in free space are the cells, near that count)."""
+        return placed_count([e.arena for e in self.environments] or [self.arena], self.params.cells)
 
     def environment_index(self, which: int | str | None) -> int:
         """The index of an environment given by name or index (None: the active one)."""
@@ -278,9 +286,10 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
 
     params, overrides = checked_parameters(ModelParameters(), {g: data[g] for g in GROUPS if g in data}, source)
     wheres = environment_keys(data, len(environments))
-    params, cell_note = count_cells(environments, wheres, params, overrides, source)
+    params, densities = count_cells(environments, wheres, params, overrides, source)
     for e, where in zip(environments, wheres):
         check_cells_fit(e.arena, params.cells.cell_count, source, where=where)
+    cell_note = cell_notes(densities, environments, params)
     record = RecordOptions()
     if "record" in data:
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
@@ -349,9 +358,9 @@ def parse_environment(table: dict, where: str, name: str, source: str, base: Pat
     if arena.area <= 0:
         raise ScenarioError(source, at(where, "arena"), "free space is empty (obstacles cover every free polygon, "
                                                         "or it is too thin to resolve)")
-    targets = [parse_target(t, i, source, where)
+    targets = [parse_target(t, i, source, where, arena)
                for i, t in enumerate(require_list(table, "targets", where, source, limit=TARGET_LIMIT))]
-    starts = [parse_start(s, i, source, where)
+    starts = [parse_start(s, i, source, where, arena)
               for i, s in enumerate(require_list(table, "starts", where, source, limit=START_LIMIT))]
     for label, pts in (("targets", [t.position for t in targets]), ("starts", starts)):
         inside = arena.contains(np.array(pts))
@@ -359,34 +368,43 @@ def parse_environment(table: dict, where: str, name: str, source: str, base: Pat
             if not ok:
                 place = ""
                 if isinstance(arena, MapArena):
-                    row, col = (int(v[0]) for v in arena.cell_of(pts[i]))
-                    place = f" (map row {row}, column {col}: {'blocked' if arena.on_map(row, col) else 'off the map'})"
+                    col, row = arena.pixel_of(pts[i])
+                    place = f" (map row {row}, column {col}: {arena.grid.state(row, col)})"
                 raise ScenarioError(source, at(where, f"{label}[{i}].position"),
                                     f"{pts[i].tolist()} is not in free space{place}")
     return Environment(name, arena, tuple(targets), tuple(starts))
 
 
 def count_cells(environments: list[Environment], wheres: list[str], params: ModelParameters, overrides: dict,
-                source: str) -> tuple[ModelParameters, str]:
+                source: str) -> tuple[ModelParameters, list[tuple[str, MapDensity]]]:
     """The shared cell count, and how it was chosen: a map's density rule (the largest count over
-    the environments on maps) or cells.cell_count."""
+    the environments on maps) or cells.cell_count; with each map environment's density."""
     given = "cell_count" in overrides.get("cells", {})
     if given and params.cells.per_map_cell > 0 and any(isinstance(e.arena, MapArena) for e in environments):
         raise ScenarioError(source, "cells.per_map_cell", "give cells.cell_count or cells.per_map_cell, not both")
-    counts, notes = [], []
+    densities = []
     for e, where in zip(environments, wheres):
         if not isinstance(e.arena, MapArena):
             continue
         density = map_density(e.arena, params.cells.per_map_cell, params.cells.cell_count, given)
         if not 2 <= density.cell_count <= CELL_LIMIT:
             raise ScenarioError(source, at(where, "arena.map"),
-                                f"{density.note}; at most {CELL_LIMIT} place cells fit the budget: use a coarser "
+                                f"{density.note()}; at most {CELL_LIMIT} place cells fit the budget: use a coarser "
                                 "map or set cells.per_map_cell lower")
-        counts.append(density.cell_count)
-        notes.append(density.note if len(environments) == 1 else f"{e.name}: {density.note}")
-    if not counts:
-        return params, ""
-    return params.replace(cells={"cell_count": max(counts)}), "; ".join(notes)
+        densities.append((e.name, density))
+    if not densities:
+        return params, []
+    return params.replace(cells={"cell_count": max(d.cell_count for _, d in densities)}), densities
+
+
+def cell_notes(densities: list[tuple[str, MapDensity]], environments: list[Environment],
+               params: ModelParameters) -> str:
+    """How the place cells of the maps were counted (empty without a map), with the count the
+    run places: one map's grid points in free space, or exactly the shared count in each of
+    several environments."""
+    if len(environments) == 1:
+        return densities[0][1].note(placed_count([environments[0].arena], params.cells)) if densities else ""
+    return "; ".join(f"{name}: {d.note()}" for name, d in densities)
 
 
 def parse_arena(table: dict, source: str, base: Path | None = None, given: MapArena | None = None,
@@ -427,12 +445,12 @@ def parse_map(table: dict, source: str, base: Path, given: MapArena | None, key:
     return MapArena(read_map(path, resolution), name)
 
 
-def parse_target(t, i: int, source: str, where: str = "") -> Target:
+def parse_target(t, i: int, source: str, where: str = "", arena=None) -> Target:
     key = at(where, f"targets[{i}]")
     if not isinstance(t, dict):
         raise ScenarioError(source, key, "must be a table with a position")
-    check_keys(t, ("position", "reward"), key, source)
-    pos = point(require(t, "position", list, source, key), f"{key}.position", source)
+    check_keys(t, ("position", "pixel", "reward"), key, source)
+    pos = parse_place(t, key, arena, source)
     reward = t.get("reward")
     if reward is not None:
         reward = finite_number(reward, f"{key}.reward", source, limit=1e6)
@@ -441,12 +459,41 @@ def parse_target(t, i: int, source: str, where: str = "") -> Target:
     return Target(pos, reward)
 
 
-def parse_start(s, i: int, source: str, where: str = "") -> np.ndarray:
+def parse_start(s, i: int, source: str, where: str = "", arena=None) -> np.ndarray:
     key = at(where, f"starts[{i}]")
     if not isinstance(s, dict):
         raise ScenarioError(source, key, "must be a table with a position")
-    check_keys(s, ("position",), key, source)
-    return point(require(s, "position", list, source, key), f"{key}.position", source)
+    check_keys(s, ("position", "pixel"), key, source)
+    return parse_place(s, key, arena, source)
+
+
+def parse_place(table: dict, key: str, arena, source: str) -> np.ndarray:
+    """The world position of a target or start: `position = [x, y]`, or on a map `pixel =
+    [column, row]` (row 0 at the top of the image, as image viewers count), the centre of that
+    pixel. A pixel must lie in the image and be free; the message names the pixel, its world
+    position and its map cell."""
+    if "pixel" in table and "position" in table:
+        raise ScenarioError(source, key, "give position or pixel, not both")
+    if "pixel" not in table:
+        if "position" not in table:
+            raise ScenarioError(source, f"{key}.position", "missing (or, on a map, pixel = [column, row])")
+        return point(table["position"], f"{key}.position", source)
+    if not isinstance(arena, MapArena):
+        raise ScenarioError(source, f"{key}.pixel", "a pixel needs an [arena] map; give position = [x, y]")
+    v = table["pixel"]
+    if not isinstance(v, list) or len(v) != 2 or not all(isinstance(c, int) and not isinstance(c, bool) for c in v):
+        raise ScenarioError(source, f"{key}.pixel", "must be [column, row], two whole numbers of pixels")
+    col, row = v
+    h, w = arena.grid.shape
+    if not (abs(col) <= 1 << 30 and abs(row) <= 1 << 30):
+        raise ScenarioError(source, f"{key}.pixel", f"{v} is outside the {w} x {h} image")
+    pos = arena.pixel_position(col, row)
+    state = arena.grid.state(row, col)
+    if state != "free":
+        where = f"outside the {w} x {h} image" if state == "off the map" else "not in free space"
+        raise ScenarioError(source, f"{key}.pixel", f"{v} is {where} (world {arena.world_text(pos)}, "
+                                                    f"map row {row}, column {col}: {state})")
+    return pos
 
 
 def parse_cost_map(data: dict, arena, source: str, base: Path, cost_image) -> CostMap:
