@@ -1,0 +1,243 @@
+"""One's own map, as a new user meets it: a ROS map made here gets a scenario from `wavewarp init`,
+its points move to pixels, the run reaches every start and keeps its network, which plans from
+a new pixel start in a tenth of the first run's time (each process's CPU time, see `cli`);
+pixels off the image or not free are one-line errors; lengths are in the map's units in
+summary.json and the figures; every key of summary.json is defined in docs/output-contract.md."""
+
+import json
+import re
+import resource
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wavewarp.cli import main
+from wavewarp.model.params import NavigateParameters
+from wavewarp.world.map_generators import office
+from wavewarp.world.maps import write_movingai, write_ros
+from wavewarp.world.scenario import ScenarioError, load_scenario
+
+ROOT = Path(__file__).parent.parent
+CONTRACT = ROOT / "docs" / "output-contract.md"
+RING = ["@@@@@@@@", "@......@", "@.@@@@.@", "@.@..@.@", "@......@", "@@@@@@@@"]
+CORRIDOR_START = (100, 64)
+"""A pixel in the office's corridor, far from both rooms' far corners: the replan's new start."""
+
+
+def cli(*args):
+    """The command in a fresh process, as a user runs it; (result, seconds). The seconds are the
+    process's CPU time, user and system: its wall time on an idle core (the kernels run on one
+    CPU thread), which the load of a shared machine does not blur as it blurs the wall clock."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    r = subprocess.run([sys.executable, "-m", "wavewarp", *args], capture_output=True, text=True, cwd=ROOT,
+                       timeout=900)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def office_map(folder: Path) -> Path:
+    free, unknown = office()
+    write_ros(folder / "office.yaml", free, 0.05, (-1.0, -0.5), unknown)
+    return folder / "office.yaml"
+
+
+def in_pixels(text: str, starts: list[tuple[int, int]] = ()) -> str:
+    """The template with each point given by its commented pixel instead of its position, and
+    more starts at `starts`."""
+    text = re.sub(r"^position = .*\n", "", text, flags=re.M)
+    text = re.sub(r"^# (pixel = \[\d+, \d+\]).*$", r"\1", text, flags=re.M)
+    return text + "".join(f"\n[[starts]]\npixel = [{c}, {r}]\n" for c, r in starts)
+
+
+@pytest.fixture(scope="module")
+def office_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("office")
+    yaml = office_map(folder)
+    r, _ = cli("init", "--map", str(yaml), "--out", str(folder / "office.toml"))
+    assert r.returncode == 0, r.stderr
+    template = (folder / "office.toml").read_text()
+    # the template's own density, 3951 cells: the issue's map as a user runs it (about a minute of
+    # CPU); fewer cells explore faster than the replan's fixed costs shrink, and the ratio holds
+    # less clearly (3000 cells: 0.10 of 24 s)
+    text = in_pixels(template, [(20, 64)])
+    (folder / "mine.toml").write_text(text)
+    out = folder / "run"
+    run, run_s = cli("run", str(folder / "mine.toml"), "--out", str(out), "--quiet", "--no-record")
+    return dict(folder=folder, template=template, run=run, run_s=run_s, out=out,
+                summary=json.loads((out / "summary.json").read_text()) if run.returncode == 0 else None)
+
+
+def test_a_template_moved_to_pixels_reaches_every_start_and_replans_fast(office_run):
+    folder, out, summary = office_run["folder"], office_run["out"], office_run["summary"]
+    template = office_run["template"]
+    assert template.count("\nposition = [") == 2 and "metres" in template and 'map = "office.yaml"' in template
+    assert office_run["run"].returncode == 0, office_run["run"].stderr
+    assert [t["outcome"] for t in summary["trials"]] == ["reached", "reached"]
+    assert summary["network"] == "network.npz" and (out / "network.npz").is_file()
+    # a new pixel start on the kept network, in a fresh process
+    replan = re.sub(r"\[\[starts\]\]\npixel = .*\n", "", (folder / "mine.toml").read_text())
+    (folder / "again.toml").write_text(replan + f"\n[[starts]]\npixel = [{CORRIDOR_START[0]}, {CORRIDOR_START[1]}]\n")
+    r, replan_s = cli("run", str(folder / "again.toml"), "--network", str(out / "network.npz"),
+                      "--out", str(folder / "again"), "--quiet", "--no-record")
+    assert r.returncode == 0, r.stderr
+    again = json.loads((folder / "again" / "summary.json").read_text())
+    assert [t["outcome"] for t in again["trials"]] == ["reached"] and "explore" not in again["phase_seconds"]
+    assert replan_s <= 0.1 * office_run["run_s"], (replan_s, office_run["run_s"])
+
+
+def test_check_prints_both_forms_and_the_cells_the_run_places(office_run, capsys):
+    assert main(["check", str(office_run["folder"] / "mine.toml")]) == 0
+    printed = capsys.readouterr().out
+    assert f"{office_run['summary']['cell_count']} place cells" in printed
+    start = office_run["summary"]["trials"][1]["start"]
+    assert f"start 1: position [{start[0]:.6g}, {start[1]:.6g}] m = pixel [20, 64]" in printed
+
+
+def test_the_python_api_replans_on_the_network_of_a_run(office_run):
+    import wavewarp
+
+    net = wavewarp.load(office_run["out"] / "network.npz")
+    assert net.scenario.arena.units == "m"
+    plan = net.plan(starts=[net.scenario.arena.pixel_position(*CORRIDOR_START)])
+    assert plan.outcomes == ["reached"]
+
+
+def test_a_ros_run_is_in_metres_in_its_summary_and_figures(office_run, monkeypatch, tmp_path):
+    import wavewarp.outputs.figures as figures
+    from wavewarp.outputs.run_dir import arena_from_summary
+
+    summary = office_run["summary"]
+    assert summary["arena"]["units"] == "m" and summary["environments"][0]["arena"]["units"] == "m"
+    labels = []
+    keep = figures.save
+
+    def save(fig, path):
+        labels.extend(label for ax in fig.axes for label in (ax.get_xlabel(), ax.get_ylabel()) if label)
+        keep(fig, path)
+
+    monkeypatch.setattr(figures, "save", save)
+    written = figures.render_run(arena_from_summary(summary), office_run["out"], tmp_path)
+    assert len(written) >= 5 and labels
+    assert {"x (m)", "y (m)"} <= set(labels) and all(label in ("x (m)", "y (m)") for label in labels
+                                                       if label[:2] in ("x ", "y ")), labels
+
+
+def summary_paths(d: dict, prefix: str = "") -> set[str]:
+    """Dotted paths of a summary's keys (a list of tables as `key[]`), each environment's arena
+    and accuracy as the top level's, a table keyed by environment as its own key."""
+    out = set()
+    for key, value in d.items():
+        path = prefix + key
+        out.add(path)
+        if key in ("parameters", "svf_coherence", "svf_coherence_own_synapses"):
+            continue
+        if isinstance(value, dict):
+            out |= summary_paths(value, path + ".")
+        elif isinstance(value, list) and value and isinstance(value[0], dict):
+            out |= summary_paths(value[0], path + "[].")
+    return {re.sub(r"^environments\[\]\.(arena|accuracy)", r"\1", p) for p in out}
+
+
+def test_every_key_of_the_summary_is_defined_in_the_docs(office_run):
+    doc = CONTRACT.read_text()
+    defined = set(re.findall(r"`([a-z0-9_\[\].-]+)`", doc))
+
+    def named(path: str) -> bool:  # in its own row, or by its own name in its parent's
+        parent, _, leaf = path.rpartition(".")
+        return path in defined or (parent.rstrip("[]") in defined and leaf in defined)
+
+    missing = [p for p in sorted(summary_paths(office_run["summary"])) if not named(p)]
+    assert not missing, missing
+    wave = office_run["summary"]["wave"]
+    assert wave["unlabelled_cells"] == wave["never_reached"] >= round((1 - wave["fired_fraction"]) *
+                                                                       office_run["summary"]["cell_count"])
+
+
+# ---- pixels: errors ----------------------------------------------------------------------------
+def pixel_scenario(folder: Path, target: str, start: str = "pixel = [100, 64]", extra: str = "") -> Path:
+    office_map(folder)
+    p = folder / "s.toml"
+    p.write_text(f'name = "o"\nseed = 1\n[arena]\nmap = "office.yaml"\n{extra}\n[[targets]]\n{target}\n'
+                 f"[[starts]]\n{start}\n")
+    return p
+
+
+@pytest.mark.parametrize("target, words", [
+    ("pixel = [130, 20]", ["targets[0].pixel", "[130, 20]", "outside the 120 x 80 image", "world [5.525, 2.475] m",
+                           "map row 20, column 130: off the map"]),
+    ("pixel = [60, 20]", ["targets[0].pixel", "[60, 20]", "not in free space", "world [2.025, 2.475] m",
+                          "map row 20, column 60: blocked"]),
+    ("pixel = [1, 1]", ["targets[0].pixel", "[1, 1]", "world [-0.925, 3.425] m", "map row 1, column 1: unknown"]),
+    ("pixel = [20, -1]", ["targets[0].pixel", "[20, -1]", "outside the 120 x 80 image", "off the map"]),
+    ("pixel = [20.5, 10]", ["targets[0].pixel", "two whole numbers"]),
+    ("pixel = [45, 16]\nposition = [1.275, 2.675]", ["targets[0]", "give position or pixel, not both"]),
+])
+def test_a_bad_pixel_is_one_line_exit_2(tmp_path, capsys, target, words):
+    path = pixel_scenario(tmp_path, target)
+    assert main(["check", str(path)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and all(w in lines[0] for w in words), lines
+
+
+def test_pixels_and_positions_name_the_same_point(tmp_path):
+    by_pixel = load_scenario(pixel_scenario(tmp_path, "pixel = [45, 16]"))
+    assert np.allclose(by_pixel.targets[0].position, [-1.0 + 45.5 * 0.05, -0.5 + (80 - 16.5) * 0.05])
+    assert by_pixel.arena.pixel_of(by_pixel.targets[0].position) == (45, 16)
+    by_position = load_scenario(pixel_scenario(tmp_path, "position = [1.275, 2.675]"))
+    assert np.allclose(by_position.targets[0].position, by_pixel.targets[0].position)
+
+
+def test_a_pixel_needs_a_map(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('name = "p"\nseed = 1\n[arena]\nfree = [[[0, 0], [1, 0], [1, 1], [0, 1]]]\n'
+                 "[[targets]]\npixel = [1, 1]\n[[starts]]\nposition = [0.5, 0.5]\n")
+    with pytest.raises(ScenarioError, match=r"targets\[0\]\.pixel: a pixel needs an \[arena\] map"):
+        load_scenario(p)
+
+
+def test_init_keeps_an_existing_scenario_and_refuses_a_bad_map(tmp_path, capsys):
+    yaml = office_map(tmp_path)
+    out = tmp_path / "office.toml"
+    out.write_text("mine")
+    assert main(["init", "--map", str(yaml), "--out", str(out)]) == 2
+    assert out.read_text() == "mine" and "--force" in capsys.readouterr().err
+    assert main(["init", "--map", str(tmp_path / "nowhere.yaml"), "--out", str(tmp_path / "n.toml")]) == 2
+    assert "no such map file" in capsys.readouterr().err and not (tmp_path / "n.toml").exists()
+
+
+# ---- Moving AI: cells as the unit; the network can be left out ---------------------------------
+@pytest.fixture
+def ring(tmp_path) -> Path:
+    write_movingai(tmp_path / "ring.map", np.array([[c == "." for c in row] for row in RING]))
+    return tmp_path / "ring.map"
+
+
+def test_a_moving_ai_run_is_in_map_cells_and_can_leave_its_network_out(ring, tmp_path, capsys):
+    out = tmp_path / "ring.toml"
+    assert main(["init", "--map", str(ring), "--out", str(out)]) == 0
+    assert "map cells" in out.read_text()
+    out.write_text(out.read_text() + '\n[cells]\ncell_count = 300\n[explore]\nconnectivity = "knn"\n')
+    sc = load_scenario(out)
+    assert all(sc.arena.contains(np.array([sc.targets[0].position, sc.starts[0]])))
+    assert main(["run", str(out), "--out", str(tmp_path / "run"), "--quiet", "--no-record",
+                 "--record", "network=false"]) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["arena"]["units"] == "cells" and summary["network"] is None
+    assert not (tmp_path / "run" / "network.npz").exists()
+    # a run into its own folder plans on the network it wrote there
+    assert main(["run", str(out), "--out", str(tmp_path / "run"), "--quiet", "--no-record"]) == 0
+    assert main(["run", str(out), "--network", str(tmp_path / "run" / "network.npz"), "--out",
+                 str(tmp_path / "run"), "--quiet", "--no-record"]) == 0
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["network"] == "network.npz"
+
+
+def test_goal_distance_in_arena_units_wins_over_goal_radius(tmp_path):
+    assert NavigateParameters().goal_reach(0.1) == pytest.approx(0.3)
+    assert NavigateParameters(goal_distance=0.2).goal_reach(0.1) == 0.2
+    path = pixel_scenario(tmp_path, "pixel = [45, 16]", extra="")
+    path.write_text(path.read_text() + "[navigate]\ngoal_distance = -0.2\n")
+    with pytest.raises(ScenarioError, match=r"navigate\.goal_distance: must not be negative"):
+        load_scenario(path)
