@@ -714,6 +714,8 @@ def cmd_run(args) -> int:
         for k, t in enumerate(result.trials):
             where = f" ({t.environment})" if several else ""
             print(f"  start {k}{where}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
+        if network is not None and args.network is None:
+            print(f"plan again without exploring: wavewarp run SCENARIO --network {out / network}")
     return EXIT_OK if reached else EXIT_NOT_REACHED
 
 

@@ -101,12 +101,17 @@ def template_text(map_path: Path, out: Path) -> str:
                 f"{lines[1]:<{width}}# the same point in pixels, instead of position")
 
     title = map_path.stem.strip() or "map"
-    return f'''# A scenario for {map_path.name}: {w} x {h} pixels, {grid.resolution:g}{short} a pixel, origin [{x0:g}, {y0:g}]{short}.
+    if grid.units == "cells":  # a Moving AI map: a pixel is a map cell, the unit of length
+        size, image = f"{w} x {h} map cells, a map cell the unit of length", "map (the file's first row)"
+    else:
+        size = f"{w} x {h} pixels, {grid.resolution:g}{short} a pixel, origin [{x0:g}, {y0:g}]{short}"
+        image = "image, as an image viewer counts them"
+    return f'''# A scenario for {map_path.name}: {size}.
 # Move the target and the start where you want them, then:
 #   wavewarp check {out.name}     (prints every point as a position and as a pixel)
 #   wavewarp run {out.name} --out runs/{title}
 # A point is position = [x, y] in {unit}, or pixel = [column, row] with row 0 at the top of the
-# image, as an image viewer counts them: one of the two, not both. Add [[starts]] for more starts.
+# {image}: one of the two, not both. Add [[starts]] for more starts.
 name = {json.dumps(title)}
 description = {json.dumps(map_path.name + ", from wavewarp init")}
 seed = 1
