@@ -103,10 +103,6 @@ class MapArena(RasterQueries):
         g = np.floor((pts - self.origin) / self.resolution).astype(np.int64)
         return self.mask.shape[0] - 1 - g[:, 1], g[:, 0]
 
-    def on_map(self, row: int, col: int) -> bool:
-        h, w = self.mask.shape
-        return 0 <= row < h and 0 <= col < w
-
     def contains(self, points) -> np.ndarray:
         row, col = self.cell_of(points)
         h, w = self.mask.shape
