@@ -24,7 +24,6 @@ start to the target. A path that did not reach the target has no length and no r
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -166,7 +165,7 @@ def run_compare(net: PlanningNetwork, explore_seconds: float | None, out: Path, 
     """Every query (the scenario's, then `pairs` random ones) by every method; writes
     out/compare.json and out/compare.png and returns what the JSON holds."""
     from .outputs.compare_figure import compare_figure
-    from .outputs.run_dir import atomic_write_bytes
+    from .outputs.run_dir import atomic_write_bytes, json_bytes
 
     sc = net.scenario
     comparison = Comparison(net, explore_seconds, geodesic_cell)
@@ -187,7 +186,7 @@ def run_compare(net: PlanningNetwork, explore_seconds: float | None, out: Path, 
         "summary": summarize(rows, comparison.prepare_seconds), "rows": rows,
     }
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(out / "compare.json", (json.dumps(doc, indent=2) + "\n").encode())
+    atomic_write_bytes(out / "compare.json", json_bytes(doc, indent=2))
     compare_figure(sc.arena, [r for r in results if r.query.kind == "scenario"], rows, out / "compare.png",
                    title=sc.name)
     return doc

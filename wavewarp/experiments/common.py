@@ -3,7 +3,6 @@ scores each experiment reports (wave diagnostics, navigation success, SVF error,
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,6 +13,7 @@ from ..reference.evaluation import score_path, score_wave
 from ..reference.geodesic import GeodesicField, geodesic_field
 from ..planner import Planner
 from ..outputs.progress import Progress
+from ..outputs.run_dir import json_bytes
 from ..world.scenario import Scenario
 
 
@@ -109,6 +109,6 @@ def write_json(out: Path, name: str, payload: dict) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     path = out / name
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(payload, indent=2, allow_nan=True) + "\n")
+    tmp.write_bytes(json_bytes(payload, indent=2))
     tmp.replace(path)
     return path

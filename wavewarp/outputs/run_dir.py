@@ -35,6 +35,25 @@ NETWORK_NAME = "network.npz"
 SCHEMA_VERSION = 3
 """Raised whenever a key of summary.json or svf.npz changes meaning or is added (1: before it was
 recorded; 3 added `network`, `arena.units` and `wave.unlabelled_cells`)."""
+def finite_or_null(value):
+    """`value` with every NaN or infinite float (and numpy scalar) made None, recursively: JSON
+    has no NaN, so a quantity that could not be measured is written as null."""
+    if isinstance(value, dict):
+        return {k: finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_null(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def json_bytes(doc, indent: int = 1) -> bytes:
+    """A JSON file's bytes, strict: not-a-number values become null (see `finite_or_null`)."""
+    return (json.dumps(finite_or_null(doc), indent=indent, allow_nan=False) + "\n").encode()
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     tmp = path.with_name(path.name + ".partial")
     with open(tmp, "wb") as f:
@@ -208,7 +227,7 @@ def write_outputs(out_dir: Path, result: PlanResult, network: str | None = None)
     """summary.json and svf.npz of a plan; `network` as for `summary_dict`."""
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = summary_dict(result, network)
-    atomic_write_bytes(out_dir / "summary.json", (json.dumps(summary, indent=1) + "\n").encode())
+    atomic_write_bytes(out_dir / "summary.json", json_bytes(summary))
     buf = io.BytesIO()
     arrays = {
         "positions": result.cells.positions.astype(np.float64),
