@@ -4,7 +4,10 @@
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
 says so), 2 for bad input (scenario, options) with a one-line message, 4 when the run cannot go
 on (a numerical blow-up, whose message names the phase, the step and the likely cause, or a
-limit of the sheet such as a front too small to measure), 130 when interrupted.
+limit of the sheet such as a front too small to measure), 130 when interrupted by Ctrl-C (SIGINT)
+and 143 by SIGTERM. On either signal `run`, `explore`, `sweep`, `compare` and `experiment` stop
+at the next step boundary, write what is complete and name it on stderr; a second signal stops
+at once.
 """
 
 from __future__ import annotations
@@ -118,31 +121,56 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+STOPPABLE = ("run", "explore", "sweep", "compare", "experiment")
+"""The commands that stop at the next step boundary on SIGINT or SIGTERM (wavewarp.interrupt)."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    from . import interrupt
+
+    if args.command not in STOPPABLE:
+        try:
+            return _command(args)
+        except KeyboardInterrupt:
+            print("wavewarp: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
     try:
-        if args.command == "list":
-            return cmd_list()
-        if args.command == "figures":
-            return cmd_figures(args)
-        if args.command == "bench":
-            return cmd_bench(args)
-        if args.command == "check":
-            return cmd_check(args)
-        if args.command == "show":
-            return cmd_show(args)
-        if args.command == "explore":
-            return cmd_explore(args)
-        if args.command == "sweep":
-            return cmd_sweep(args)
-        if args.command == "experiment":
-            return cmd_experiment(args)
-        if args.command == "compare":
-            return cmd_compare(args)
-        return cmd_run(args)
-    except KeyboardInterrupt:
-        print("wavewarp: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        with interrupt.handling():
+            status = _command(args)
+    except interrupt.Interrupted:  # explore, compare, experiment: their files are written when they end
+        print(f"\nwavewarp: {args.command} interrupted ({interrupt.signal_name()}); nothing was written to "
+              f"{args.out}", file=sys.stderr)
+        return interrupt.exit_status()
+    except KeyboardInterrupt:  # a second signal
+        print(f"\nwavewarp: {args.command} stopped at once ({interrupt.signal_name()})", file=sys.stderr)
+        return interrupt.exit_status()
+    if interrupt.requested() and status != interrupt.exit_status():
+        print(f"wavewarp: {interrupt.signal_name()} came after the last step; {args.command} finished",
+              file=sys.stderr)
+    return status
+
+
+def _command(args) -> int:
+    if args.command == "list":
+        return cmd_list()
+    if args.command == "figures":
+        return cmd_figures(args)
+    if args.command == "bench":
+        return cmd_bench(args)
+    if args.command == "check":
+        return cmd_check(args)
+    if args.command == "show":
+        return cmd_show(args)
+    if args.command == "explore":
+        return cmd_explore(args)
+    if args.command == "sweep":
+        return cmd_sweep(args)
+    if args.command == "experiment":
+        return cmd_experiment(args)
+    if args.command == "compare":
+        return cmd_compare(args)
+    return cmd_run(args)
 
 
 def cmd_list() -> int:
@@ -240,7 +268,7 @@ def cmd_sweep(args) -> int:
     except SweepError as e:
         print(f"wavewarp: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from .sweep import run_sweep, summarize, write_parquet
+    from .sweep import missing_points, run_sweep, summarize, write_parquet
 
     echo = (lambda *a: None) if args.quiet else print
     try:
@@ -250,8 +278,12 @@ def cmd_sweep(args) -> int:
         print(f"wavewarp: sweep: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if interrupted:
-        print(f"wavewarp: sweep interrupted; {len(rows)} points are in {args.out / 'results.csv'}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        from . import interrupt
+
+        print(f"wavewarp: sweep interrupted ({interrupt.signal_name()}); {len(rows)} points are kept in "
+              f"{args.out / 'results.csv'}; the same command again runs the {len(missing_points(spec, rows))} "
+              "left", file=sys.stderr)
+        return interrupt.exit_status()
     write_parquet(args.out)
     summarize(spec, rows, args.out, echo=echo)
     return EXIT_OK
@@ -609,7 +641,6 @@ def cmd_run(args) -> int:
     recorder = NullRecorder() if args.no_record else RerunRecorder(out / "recording.rrd", options=options,
                                                                    spawn=args.spawn)
     progress = Progress(enabled=False if args.quiet else None)
-    interrupt.install()
     planner = None
     try:
         planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress, cells=cells,
@@ -629,8 +660,9 @@ def cmd_run(args) -> int:
             planner.sheet.drain()
         recorder.close()
         kept = "" if args.no_record else f"; the recording up to step {step} is in {out / 'recording.rrd'}"
-        print(f"\nwavewarp: interrupted at step {step}{kept}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        print(f"\nwavewarp: interrupted ({interrupt.signal_name()}) at step {step}{kept}; nothing else was written",
+              file=sys.stderr)
+        return interrupt.exit_status()
     except PlanningError as e:
         recorder.abort()
         print(f"wavewarp: {e}", file=sys.stderr)

@@ -1,8 +1,14 @@
 """`wavewarp sweep`: every point of a spec as one task, on a local process pool or on Ray, with
 results streamed into DIR/results.csv (and results.parquet where pyarrow is installed).
 
-- Resumable: points already in the table with status ok are skipped; each finished point is one
-  flushed and fsync'd line, and a torn last line is dropped on resume.
+- Resumable: points already in the table with status ok are skipped. The table is rewritten
+  whole for each finished point (a temporary file, fsync'd, then renamed over it), so however
+  the sweep ends it holds whole rows only, and a point in flight at the stop is absent.
+- Stoppable: on SIGINT or SIGTERM (wavewarp.interrupt) the driver stops starting points, keeps
+  the ones that finished, and ends the rest: the local engine kills its workers, Ray cancels
+  the outstanding tasks and shuts down a local instance the sweep started (a cluster it only
+  connected to is left running). Local workers die with the driver however it ends, SIGKILL
+  included (wavewarp.lifeline).
 - A failed point is recorded with its one-line error (status failed) and retried at most
   `retries` times; it does not stop the sweep. A run that reaches no target is an outcome (ok).
 - No wasted work: a finished sweep starts no worker and no Warp; points that differ only in wave
@@ -44,7 +50,8 @@ def point_key(spec: SweepSpec, point: Point) -> tuple:
 
 
 def read_table(path: Path, spec: SweepSpec) -> list[dict]:
-    """The rows of an earlier run; a torn last line (an interrupted write) is dropped."""
+    """The rows of an earlier run; a torn last line (a table appended to line by line, as
+    earlier versions wrote it) is dropped."""
     if not path.exists():
         return []
     text = path.read_text(encoding="utf-8")
@@ -58,26 +65,33 @@ def read_table(path: Path, spec: SweepSpec) -> list[dict]:
     return [r for r in rows if None not in r.values() and len(r) == len(names)]
 
 
+def missing_points(spec: SweepSpec, rows: list[dict]) -> list[Point]:
+    """The points of the spec without a row of status ok."""
+    done = {row_key(spec, r) for r in rows if r["status"] == "ok"}
+    return [p for p in spec.points() if point_key(spec, p) not in done]
+
+
 class Table:
-    """results.csv, appended one fsync'd line per finished point."""
+    """results.csv, rewritten whole and renamed into place for each finished point."""
 
     def __init__(self, path: Path, spec: SweepSpec):
         self.path = path
         self.names = columns(spec)
-        rows = read_table(path, spec)
-        with open(path, "w", newline="", encoding="utf-8") as f:  # rewrite without a torn tail
-            w = csv.DictWriter(f, self.names)
-            w.writeheader()
-            w.writerows(rows)
-        self.rows = rows
+        self.rows = read_table(path, spec)
+        self._write()  # without a torn tail
 
     def add(self, row: dict) -> None:
-        text = {k: cell_text(row.get(k)) for k in self.names}
-        with open(self.path, "a", newline="", encoding="utf-8") as f:
-            csv.DictWriter(f, self.names).writerow(text)
-            f.flush()
-            os.fsync(f.fileno())
-        self.rows.append(text)
+        self.rows.append({k: cell_text(row.get(k)) for k in self.names})
+        self._write()
+
+    def _write(self) -> None:
+        from .outputs.run_dir import atomic_write_bytes
+
+        buf = io.StringIO(newline="")
+        w = csv.DictWriter(buf, self.names)
+        w.writeheader()
+        w.writerows(self.rows)
+        atomic_write_bytes(self.path, buf.getvalue().encode("utf-8"))
 
 
 def run_point(spec: SweepSpec, point: Point, cache_dir: str) -> dict:
@@ -115,9 +129,15 @@ def run_point(spec: SweepSpec, point: Point, cache_dir: str) -> dict:
     return row
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the sweep, which stops them itself."""
+def _start_worker(driver_pid: int) -> None:
+    """A local worker leaves SIGINT and SIGTERM to the driver, which stops it itself (a terminal's
+    Ctrl-C and a scheduler's SIGTERM often reach the whole process group: a worker that died of
+    one would read as a failed point), and dies with the driver however it ends."""
+    from . import lifeline
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    lifeline.bind_to_parent(driver_pid)
 
 
 def failed_row(point: Point, error: BaseException) -> dict:
@@ -126,7 +146,8 @@ def failed_row(point: Point, error: BaseException) -> dict:
 
 
 class LocalEngine:
-    """A process pool on this machine (spawned workers: each starts Warp once)."""
+    """A process pool on this machine (spawned workers: each starts Warp once). It is started
+    from the main thread, which lives as long as the driver (wavewarp.lifeline says why)."""
 
     def __init__(self, workers: int):
         self.workers = workers
@@ -137,17 +158,17 @@ class LocalEngine:
         from concurrent.futures import ProcessPoolExecutor
 
         self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                        initializer=_ignore_sigint)
+                                        initializer=_start_worker, initargs=(os.getpid(),))
 
     def submit(self, *args):
         return self.pool.submit(run_point, *args)
 
-    def wait(self, pending: set):
-        """Finished tasks as (future, row or the exception that ended the task); [] after 0.5 s."""
+    def wait(self, pending: set, timeout: float = 0.5):
+        """Finished tasks as (future, row or the exception that ended the task); [] after `timeout` s."""
         from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
 
-        done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+        done, _ = wait(pending, timeout=timeout, return_when=FIRST_COMPLETED)
         out = []
         for f in done:
             try:
@@ -161,10 +182,17 @@ class LocalEngine:
             self._start()
         return out
 
-    def stop(self) -> None:
-        for p in list(getattr(self.pool, "_processes", {}).values()):  # running tasks end now
-            p.terminate()
+    def stop(self, pending: set) -> None:
+        """End now: the workers are killed, so the points they ran are absent from the table."""
+        workers = list(getattr(self.pool, "_processes", {}).values())
+        for p in workers:
+            p.kill()
         self.pool.shutdown(wait=False, cancel_futures=True)
+        for p in workers:
+            p.join(timeout=5)
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True)
 
 
 class RayEngine:
@@ -176,16 +204,23 @@ class RayEngine:
         except ImportError:
             raise RuntimeError("--engine ray needs Ray: pip install '.[ray]'") from None
         self.ray = ray
-        if not ray.is_initialized():
+        self.connected_here = not ray.is_initialized()
+        """Whether this sweep called ray.init (and so calls ray.shutdown): without an address
+        (nor RAY_ADDRESS) that started a local instance, which shutdown ends; with one it only
+        connected, and shutdown leaves the cluster running."""
+        if self.connected_here:
+            handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+            for s, h in handlers.items():  # ray.init may install its own SIGTERM handler
+                signal.signal(s, h)
         gpus = 1 if device.startswith("cuda") else 0
         self.remote = ray.remote(num_cpus=1, num_gpus=gpus)(run_point)
 
     def submit(self, *args):
         return self.remote.remote(*args)
 
-    def wait(self, pending: set):
-        done, _ = self.ray.wait(list(pending), num_returns=1, timeout=0.5)
+    def wait(self, pending: set, timeout: float = 0.5):
+        done, _ = self.ray.wait(list(pending), num_returns=1, timeout=timeout)
         out = []
         for ref in done:
             try:
@@ -194,57 +229,76 @@ class RayEngine:
                 out.append((ref, e))
         return out
 
-    def stop(self) -> None:
-        pass
+    def stop(self, pending: set) -> None:
+        """Cancel the outstanding tasks (their workers are ended), then close."""
+        for ref in pending:
+            self.ray.cancel(ref, force=True)
+        self.close()
+
+    def close(self) -> None:
+        if self.connected_here:
+            self.ray.shutdown()
 
 
 def run_sweep(spec: SweepSpec, out: Path, engine: str = "local", address: str | None = None, workers: int = 1,
               retries: int = 1, progress: bool | None = None, echo=print) -> tuple[list[dict], bool]:
-    """Every point not yet in the table; returns (rows, interrupted)."""
+    """Every point not yet in the table; returns (rows, interrupted). SIGINT and SIGTERM stop it
+    (wavewarp.interrupt): the points that finished are kept, the rest are left for a rerun."""
+    from . import interrupt
+
     out.mkdir(parents=True, exist_ok=True)
     table = Table(out / "results.csv", spec)
-    done = {row_key(spec, r) for r in table.rows if r["status"] == "ok"}
-    todo = [p for p in spec.points() if point_key(spec, p) not in done]
+    todo = missing_points(spec, table.rows)
     echo(f"{len(spec.points())} points, {len(spec.points()) - len(todo)} already done, {len(todo)} to run")
     if not todo:
         return table.rows, False
-    runner = LocalEngine(workers) if engine == "local" else RayEngine(address, spec.device)
+    with interrupt.handling():
+        return table.rows, _run(spec, table, todo, out, engine, address, workers, retries, progress)
+
+
+def _run(spec, table, todo, out, engine, address, workers, retries, progress) -> bool:
+    """The points of `todo` into `table`; True when a signal stopped them."""
     from tqdm.auto import tqdm
 
+    from . import interrupt
+
+    runner = LocalEngine(workers) if engine == "local" else RayEngine(address, spec.device)
     bar = tqdm(total=len(todo), desc="sweep", unit="point", disable=not (sys.stderr.isatty() if progress is None
                                                                         else progress))
     attempts: dict = {}
     pending: dict = {}
+    queue = list(todo)
     cache = str(out / "networks")
-    stop = {"requested": False}
-    previous = signal.getsignal(signal.SIGINT)
+    finished = False
 
-    def request_stop(signum, frame):
-        stop["requested"] = True
+    def record(results) -> None:
+        for future, row in results:
+            p = pending.pop(future)
+            if isinstance(row, BaseException):
+                row = failed_row(p, row) | {"wall_s": None, "device": spec.device, "version": None}
+            if row["status"] == "failed" and attempts[p] <= retries:
+                queue.insert(0, p)  # retried before the rest (or, after a stop, left for a rerun)
+                continue
+            table.add(row)
+            bar.update(1)
 
-    signal.signal(signal.SIGINT, request_stop)
     try:
-        queue = list(todo)
-        while (queue or pending) and not stop["requested"]:
+        while (queue or pending) and not interrupt.requested():
             while queue and len(pending) < max(1, workers) * 2:
                 p = queue.pop(0)
                 attempts[p] = attempts.get(p, 0) + 1
                 pending[runner.submit(spec, p, cache)] = p
-            for future, row in runner.wait(set(pending)):
-                p = pending.pop(future)
-                if isinstance(row, BaseException):
-                    row = failed_row(p, row) | {"wall_s": None, "device": spec.device, "version": None}
-                if row["status"] == "failed" and attempts[p] <= retries:
-                    queue.insert(0, p)  # retried before the rest
-                    continue
-                table.add(row)
-                bar.update(1)
+            record(runner.wait(set(pending)))
+        while pending and (results := runner.wait(set(pending), timeout=0)):  # stopped: what finished is kept
+            record(results)
+        finished = not interrupt.requested()
     finally:
-        signal.signal(signal.SIGINT, previous)
         bar.close()
-        if stop["requested"]:
-            runner.stop()
-    return table.rows, stop["requested"]
+        if finished:
+            runner.close()
+        else:
+            runner.stop(set(pending))
+    return not finished
 
 
 def write_parquet(out: Path) -> Path | None:
