@@ -4,6 +4,7 @@ driver, however the driver ends (SIGKILL included). Real processes and real sign
 is on a condition, bounded in time."""
 
 import csv
+import fcntl
 import importlib.util
 import os
 import pty
@@ -11,8 +12,10 @@ import re
 import select
 import shutil
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import time
 from pathlib import Path
 
@@ -168,6 +171,7 @@ def signalled_in_exploration(args: list[str], sig: int = signal.SIGTERM) -> tupl
     """Run `wavewarp ARGS` with stderr on a terminal, so its progress shows; once the explore bar
     has moved, send `sig`. Returns the exit status and everything written to stderr."""
     main, secondary = pty.openpty()
+    fcntl.ioctl(secondary, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # bars need columns
     proc = subprocess.Popen([sys.executable, "-m", "wavewarp", *args], stdout=subprocess.DEVNULL, stderr=secondary,
                             cwd=HERE)
     os.close(secondary)

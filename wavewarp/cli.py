@@ -659,9 +659,9 @@ def cmd_run(args) -> int:
         if planner is not None:
             planner.sheet.drain()
         recorder.close()
-        kept = "" if args.no_record else f"; the recording up to step {step} is in {out / 'recording.rrd'}"
-        print(f"\nwavewarp: interrupted ({interrupt.signal_name()}) at step {step}{kept}; nothing else was written",
-              file=sys.stderr)
+        kept = ("nothing was written" if args.no_record else
+                f"the recording up to step {step} is in {out / 'recording.rrd'}; nothing else was written")
+        print(f"\nwavewarp: interrupted ({interrupt.signal_name()}) at step {step}; {kept}", file=sys.stderr)
         return interrupt.exit_status()
     except PlanningError as e:
         recorder.abort()

@@ -4,15 +4,19 @@ SIGKILL (an out-of-memory kill, `kill -9`) that gives it no chance to stop them 
 `bind_to_parent(pid)` runs first in each worker (a pool's initializer). On Linux it asks the
 kernel to send the worker SIGKILL when the driver dies (`prctl(PR_SET_PDEATHSIG)`), then checks
 that the driver is still its parent, since it may have died before the call. Where prctl is
-missing (macOS, Windows) a daemon thread polls the parent's pid instead and ends the worker when
-it changes (the orphan was handed to init or a subreaper).
+missing (macOS, the BSDs) a daemon thread polls the parent's pid instead and ends the worker when
+it changes (the orphan was handed to init or a subreaper). On Windows a parent's death does not
+change the pid its children see, and nothing here ends them.
 
-Measured (`benchmarks/worker_death.py`, benchmarks/RESULTS.md): with the driver killed by
-SIGKILL, PR_SET_PDEATHSIG ended every worker within 0.05 s whatever it was doing, idle, in Python,
-in a Warp kernel or in a C call that holds the GIL for seconds; the pid watcher ended idle and
-Python-busy workers within its poll interval but waited for the end of a GIL-holding call; with
-neither, every worker outlived its driver. The resource tracker of multiprocessing needs no
-binding of its own: it ends at EOF on its pipe, which closes when the last worker is gone.
+Measured (`python -m benchmarks.worker_death`, benchmarks/RESULTS.md; 2 workers, 5 trials of
+each case, Linux, Python 3.11): with the driver killed by SIGKILL and no binding, every worker
+outlived it (alive after 8 s, as did the resource tracker). PR_SET_PDEATHSIG ended every worker
+within 0.08 s whatever it was doing: idle, in Python, in Warp kernels, or in a C call that holds
+the GIL for seconds. A thread polling the parent's pid (every 0.2 s), or one blocked on a pipe
+that only the driver can write, ended idle and busy workers within 0.25 s but waited for the end
+of a GIL-holding call (2.6-7.0 s under load): a fallback, not a guarantee. multiprocessing's
+resource tracker needs no binding of its own: it ends at EOF on its pipe, which the kernel closes
+with the last worker (within 0.1 s of the workers here).
 
 The kernel sends the signal when the thread that started the worker ends, not the process: the
 pool must be started from a thread that lives as long as the driver (a sweep starts its pool from
@@ -35,24 +39,24 @@ POLL_S = 0.2
 """How often the fallback watcher reads the parent's pid, s."""
 
 
-def set_parent_death_signal(signum: int = signal.SIGKILL) -> bool:
-    """Ask Linux to send `signum` to this process when its parent dies; False where it cannot."""
+def set_parent_death_signal() -> bool:
+    """Ask Linux to send this process SIGKILL when its parent dies; False where it cannot."""
     if not sys.platform.startswith("linux"):
         return False
     try:
         libc = ctypes.CDLL(None, use_errno=True)
-        return libc.prctl(PR_SET_PDEATHSIG, int(signum), 0, 0, 0) == 0
+        return libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
     except (OSError, AttributeError):
         return False
 
 
 def watch_parent(parent_pid: int, poll_s: float = POLL_S) -> threading.Thread:
-    """A daemon thread that kills this process once its parent is no longer `parent_pid`."""
+    """A daemon thread that ends this process once its parent is no longer `parent_pid`."""
 
     def watch() -> None:
         while os.getppid() == parent_pid:
             time.sleep(poll_s)
-        os.kill(os.getpid(), signal.SIGKILL)
+        os._exit(1)
 
     thread = threading.Thread(target=watch, name="wavewarp-lifeline", daemon=True)
     thread.start()

@@ -211,7 +211,7 @@ class RayEngine:
         if self.connected_here:
             handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-            for s, h in handlers.items():  # ray.init may install its own SIGTERM handler
+            for s, h in handlers.items():  # ray.init sets a SIGTERM handler of its own (sys.exit)
                 signal.signal(s, h)
         gpus = 1 if device.startswith("cuda") else 0
         self.remote = ray.remote(num_cpus=1, num_gpus=gpus)(run_point)
