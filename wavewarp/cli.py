@@ -138,9 +138,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with interrupt.handling():
             status = _command(args)
-    except interrupt.Interrupted:  # explore, compare, experiment: their files are written when they end
-        print(f"\nwavewarp: {args.command} interrupted ({interrupt.signal_name()}); nothing was written to "
-              f"{args.out}", file=sys.stderr)
+    except interrupt.Interrupted:  # explore, compare, experiment, run --scen: their files are written when they end
+        where = "" if args.out is None else f" to {args.out}"
+        print(f"\nwavewarp: {args.command} interrupted ({interrupt.signal_name()}); nothing was written{where}",
+              file=sys.stderr)
         return interrupt.exit_status()
     except KeyboardInterrupt:  # a second signal
         print(f"\nwavewarp: {args.command} stopped at once ({interrupt.signal_name()})", file=sys.stderr)
@@ -152,25 +153,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _command(args) -> int:
-    if args.command == "list":
-        return cmd_list()
-    if args.command == "figures":
-        return cmd_figures(args)
-    if args.command == "bench":
-        return cmd_bench(args)
-    if args.command == "check":
-        return cmd_check(args)
-    if args.command == "show":
-        return cmd_show(args)
-    if args.command == "explore":
-        return cmd_explore(args)
-    if args.command == "sweep":
-        return cmd_sweep(args)
-    if args.command == "experiment":
-        return cmd_experiment(args)
-    if args.command == "compare":
-        return cmd_compare(args)
-    return cmd_run(args)
+    commands = {"list": lambda _: cmd_list(), "figures": cmd_figures, "bench": cmd_bench, "check": cmd_check,
+                "show": cmd_show, "explore": cmd_explore, "sweep": cmd_sweep, "experiment": cmd_experiment,
+                "compare": cmd_compare, "run": cmd_run}
+    return commands[args.command](args)
 
 
 def cmd_list() -> int:

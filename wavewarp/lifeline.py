@@ -13,10 +13,10 @@ each case, Linux, Python 3.11): with the driver killed by SIGKILL and no binding
 outlived it (alive after 8 s, as did the resource tracker). PR_SET_PDEATHSIG ended every worker
 within 0.08 s whatever it was doing: idle, in Python, in Warp kernels, or in a C call that holds
 the GIL for seconds. A thread polling the parent's pid (every 0.2 s), or one blocked on a pipe
-that only the driver can write, ended idle and busy workers within 0.25 s but waited for the end
-of a GIL-holding call (2.6-7.0 s under load): a fallback, not a guarantee. multiprocessing's
+that only the driver can write, ended idle and busy workers within 0.3 s but waited for the end
+of a GIL-holding call (1.3-5.0 s here, as long as the call lasts): a fallback, not a guarantee. multiprocessing's
 resource tracker needs no binding of its own: it ends at EOF on its pipe, which the kernel closes
-with the last worker (within 0.1 s of the workers here).
+with the last worker (at most 0.15 s after it here).
 
 The kernel sends the signal when the thread that started the worker ends, not the process: the
 pool must be started from a thread that lives as long as the driver (a sweep starts its pool from

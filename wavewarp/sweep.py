@@ -85,7 +85,7 @@ class Table:
         self._write()
 
     def _write(self) -> None:
-        from .outputs.run_dir import atomic_write_bytes
+        from .outputs.atomic import atomic_write_bytes
 
         buf = io.StringIO(newline="")
         w = csv.DictWriter(buf, self.names)

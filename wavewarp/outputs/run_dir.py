@@ -18,25 +18,18 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
 from ..reference.accuracy import plan_accuracy
 from ..phases.results import PlanResult
+from .atomic import atomic_write_bytes
 from .provenance import versions
 
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz")
 SCHEMA_VERSION = 2
 """Raised whenever a key of summary.json or svf.npz changes meaning (1: before it was recorded)."""
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def clear_outputs(out_dir: Path) -> None:
