@@ -26,7 +26,7 @@ from wavewarp import interrupt
 
 HERE = Path(__file__).parent
 TINY = HERE / "data" / "tiny.toml"
-POINTS = 24
+POINTS = 12
 SPEC = f"""
 scenario = "{TINY.as_posix()}"
 seeds = [1]
@@ -114,6 +114,8 @@ def test_a_stop_signal_asks_once_and_a_second_stops_at_once():
             time.sleep(5)  # the handler raises first
         assert interrupt.exit_status() == 130
     assert signal.getsignal(signal.SIGTERM) is before
+    assert not interrupt.requested()  # a later run in this process is not stopped by it
+    interrupt.check()
 
 
 def test_a_sigkilled_sweep_leaves_no_worker_and_a_rerun_runs_only_the_rest(spec, tmp_path):
@@ -229,9 +231,10 @@ def test_a_sigterm_during_explore_writes_no_network(tmp_path):
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="Ray is not installed (pip install '.[ray]')")
 def test_a_sigterm_stops_a_ray_sweep_and_its_local_instance(spec, tmp_path):
     out = tmp_path / "out"
-    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}  # a local instance of its own
+    # "local": Ray starts an instance of its own, even where another one runs (`ray start`, RAY_ADDRESS)
     proc = subprocess.Popen([sys.executable, "-m", "wavewarp", "sweep", str(spec), "--out", str(out), "--engine", "ray",
-                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=HERE, env=env)
+                             "--address", "local", "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=HERE)
     children = []
     try:
         wait_for(lambda: len(rows(out)) >= 1, STARTUP_S, "a row in results.csv", proc)

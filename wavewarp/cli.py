@@ -138,6 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with interrupt.handling():
             status = _command(args)
+            if interrupt.requested() and status != interrupt.exit_status():
+                print(f"wavewarp: {interrupt.signal_name()} came after the last step; {args.command} finished",
+                      file=sys.stderr)
     except interrupt.Interrupted:  # explore, compare, experiment, run --scen: their files are written when they end
         where = "" if args.out is None else f" to {args.out}"
         print(f"\nwavewarp: {args.command} interrupted ({interrupt.signal_name()}); nothing was written{where}",
@@ -146,9 +149,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # a second signal
         print(f"\nwavewarp: {args.command} stopped at once ({interrupt.signal_name()})", file=sys.stderr)
         return interrupt.exit_status()
-    if interrupt.requested() and status != interrupt.exit_status():
-        print(f"wavewarp: {interrupt.signal_name()} came after the last step; {args.command} finished",
-              file=sys.stderr)
     return status
 
 
@@ -645,6 +645,7 @@ def cmd_run(args) -> int:
         if planner is not None:
             planner.sheet.drain()
         recorder.close()
+        progress.close()
         kept = ("nothing was written" if args.no_record else
                 f"the recording up to step {step} is in {out / 'recording.rrd'}; nothing else was written")
         print(f"\nwavewarp: interrupted ({interrupt.signal_name()}) at step {step}; {kept}", file=sys.stderr)

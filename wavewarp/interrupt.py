@@ -43,9 +43,11 @@ def install() -> None:
 
 @contextlib.contextmanager
 def handling():
-    """`install` for the length of a block, then the handlers from before are put back. Inside
-    another such block (a command around a library call) it changes nothing, so a signal that
-    came before is not forgotten."""
+    """`install` for the length of a block, then the handlers from before are put back and the
+    request is dropped (a later run in the same process starts afresh; `exit_status` still tells
+    the signal). Inside another such block (a command around a library call) it changes
+    nothing, so a signal that came before is not forgotten."""
+    global _requested
     if signal.getsignal(signal.SIGINT) is _handler:
         yield
         return
@@ -56,6 +58,7 @@ def handling():
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
+        _requested = False
 
 
 def requested() -> bool:

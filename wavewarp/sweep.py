@@ -205,9 +205,9 @@ class RayEngine:
             raise RuntimeError("--engine ray needs Ray: pip install '.[ray]'") from None
         self.ray = ray
         self.connected_here = not ray.is_initialized()
-        """Whether this sweep called ray.init (and so calls ray.shutdown): without an address
-        (nor RAY_ADDRESS) that started a local instance, which shutdown ends; with one it only
-        connected, and shutdown leaves the cluster running."""
+        """Whether this sweep called ray.init (and so calls ray.shutdown). Where that started a
+        local instance (address "local", or none with no RAY_ADDRESS and no cluster from `ray
+        start` here) shutdown ends it; where it connected to a cluster, shutdown leaves it running."""
         if self.connected_here:
             handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
