@@ -20,13 +20,13 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
 from ..reference.accuracy import plan_accuracy
 from ..phases.results import PlanResult
+from .atomic import atomic_write_bytes
 from .provenance import versions
 
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz", "network.npz")
@@ -35,6 +35,8 @@ NETWORK_NAME = "network.npz"
 SCHEMA_VERSION = 3
 """Raised whenever a key of summary.json or svf.npz changes meaning or is added (1: before it was
 recorded; 3 added `network`, `arena.units` and `wave.unlabelled_cells`)."""
+
+
 def finite_or_null(value):
     """`value` with every NaN or infinite float (and numpy scalar) made None, recursively: JSON
     has no NaN, so a quantity that could not be measured is written as null."""
@@ -52,15 +54,6 @@ def finite_or_null(value):
 def json_bytes(doc, indent: int = 1) -> bytes:
     """A JSON file's bytes, strict: not-a-number values become null (see `finite_or_null`)."""
     return (json.dumps(finite_or_null(doc), indent=indent, allow_nan=False) + "\n").encode()
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def clear_outputs(out_dir: Path, keep: tuple[Path, ...] = ()) -> None:
