@@ -127,8 +127,8 @@ def compare(log: Log, name: str, cuda: str) -> dict:
     return res
 
 
-def full_run(log: Log, device: str, out: Path) -> dict:
-    run_dir = out / f"run-{device.replace(':', '')}"
+def full_run(log: Log, device: str, out: Path, index: int = 0) -> dict:
+    run_dir = out / f"run{index}-{device.replace(':', '')}"
     t = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "wavewarp", "run", "t-maze", "--device", device, "--no-record",
                            "--quiet", "--out", str(run_dir)], cwd=ROOT, capture_output=True, text=True)
@@ -334,6 +334,8 @@ def main() -> None:
     ap.add_argument("--big", type=int, default=10_000_000, help="cells of the big sheet")
     ap.add_argument("--blocks", default="1,8,33,66,132,264")
     ap.add_argument("--compare", default="tests/data/tiny.toml,t-maze,three-targets")
+    ap.add_argument("--run-devices", default="cuda,cuda,cpu",
+                    help="devices of the `runs` section's T-maze runs, in order (cuda: the GPU, where there is one)")
     ap.add_argument("--budget", type=float, default=540.0, help="seconds after which no new section starts")
     ap.add_argument("--commit", default=None, help="the commit under test (where the copy has no git history)")
     ap.add_argument("--name", default=None, help="the JSON's file name (default YYYYMMDD-HHMM-<card>.json)")
@@ -363,7 +365,8 @@ def main() -> None:
         "tests": lambda: run_tests(log, cuda),
         "compare": lambda: [compare(log, name, dev) for name in args.compare.split(",")] if cuda else [],
         "fused": lambda: [fused_against_captured(log, name, dev) for name in args.compare.split(",")],
-        "runs": lambda: [full_run(log, d, out) for d in ([dev, dev, "cpu"] if cuda else ["cpu"])],
+        "runs": lambda: [full_run(log, dev if d == "cuda" else d, out, k) for k, d in
+                         enumerate(args.run_devices.split(",")) if cuda or d == "cpu"],
         "query": lambda: planning_query(log, dev, out),
         "floor": lambda: floor(log, dev),
         "blocks": lambda: block_sweep(log, dev, [int(b) for b in args.blocks.split(",")]),
