@@ -28,6 +28,7 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -344,6 +345,8 @@ def main() -> None:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     log = Log(out)
+    scratch = Path(tempfile.mkdtemp(prefix="gpu-check-"))
+    """Run directories and the comparison's files: OUT keeps only the log and the JSON."""
     import warp as wp
 
     from wavewarp.model.device import init_warp
@@ -365,9 +368,9 @@ def main() -> None:
         "tests": lambda: run_tests(log, cuda),
         "compare": lambda: [compare(log, name, dev) for name in args.compare.split(",")] if cuda else [],
         "fused": lambda: [fused_against_captured(log, name, dev) for name in args.compare.split(",")],
-        "runs": lambda: [full_run(log, dev if d == "cuda" else d, out, k) for k, d in
+        "runs": lambda: [full_run(log, dev if d == "cuda" else d, scratch, k) for k, d in
                          enumerate(args.run_devices.split(",")) if cuda or d == "cpu"],
-        "query": lambda: planning_query(log, dev, out),
+        "query": lambda: planning_query(log, dev, scratch),
         "floor": lambda: floor(log, dev),
         "blocks": lambda: block_sweep(log, dev, [int(b) for b in args.blocks.split(",")]),
         "scaling": lambda: scaling(log, dev, sizes),
