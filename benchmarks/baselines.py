@@ -120,12 +120,6 @@ def run_brian2(inputs: dict, constants: dict, target: str = "numpy", *, correct_
     return result
 
 
-def brian2_wave_seconds(inputs: dict, constants: dict, target: str, repeats: int = 3) -> tuple[float, float | None]:
-    """(best wave run time, compile time or None) for Brian2 with `target` on `inputs`."""
-    out = run_brian2(inputs, constants, target, repeats=repeats)
-    return out["run_s"], out["compile_s"]
-
-
 def _build(b2, inputs: dict, c: dict, correct_current: bool):
     """The network of the module's docstring on `inputs`, with the constants `c`."""
     pre = inputs["pre"]

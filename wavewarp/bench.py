@@ -11,6 +11,7 @@ named; the baselines run on this machine's CPU.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import resource
@@ -28,6 +29,7 @@ from .phases.navigate import Navigator
 from .model.params import ModelParameters
 from .model.sheet import Sheet
 from .phases.wave import run_wave
+from .phases.wave_agreement import WaveRecord, compare_waves, exciter_arrays, spike_record, wave_record
 
 TARGET = np.array([[0.02, 0.02]])
 NAV_STARTS = np.array([[0.9, 0.9], [0.5, 0.9], [0.9, 0.5], [0.5, 0.5]])
@@ -57,6 +59,19 @@ class BenchRow:
     brian2_cpp_compile_s: float | None = None
     brian2_cython_wave_s: float | None = None
     dijkstra_s: float | None = None
+    brian2_same_first_spike_fraction: float | None = None
+    """Cells whose first-spike steps in Brian2 (C++ standalone, as it runs the model) and in
+    wavewarp are at most one step apart."""
+    brian2_identical_first_spike_fraction: float | None = None
+    """Cells whose first-spike steps are identical, Brian2 as it runs the model."""
+    brian2_corrected_identical_first_spike_fraction: float | None = None
+    """The same with Brian2 correcting the current at each weight change, as wavewarp does."""
+    brian2_every_cell_once: bool | None = None
+    """Every cell fired exactly once in both waves."""
+    brian2_dw_correlation: float | None = None
+    """Pearson correlation of every synapse's weight change, Brian2 against wavewarp."""
+    brian2_svf_angle_median_deg: float | None = None
+    """Median angle between the two SVFs (Eq. 9 of each side's weight change), degrees."""
 
 
 def bench_params(n: int, overrides: dict | None = None) -> ModelParameters:
@@ -92,9 +107,10 @@ def peak_device_mb(device: str) -> float | None:
 
 
 def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3,
-               overrides: dict | None = None) -> tuple[BenchRow, dict]:
+               overrides: dict | None = None, agreement: bool = False) -> tuple[BenchRow, dict]:
     """One size: the build once, the best of `repeats` waves (each from the explored weights),
-    then one batch of navigation trials."""
+    then one batch of navigation trials. `agreement` also reads the last wave's record (weights,
+    membranes, currents: `wave_agreement.WaveRecord`) into the sheet's data, for Brian2."""
     t0 = time.perf_counter()
     arena, cells, sheet, params, pre = build_sheet(n, device, overrides=overrides)
     wp.synchronize_device(device)
@@ -108,6 +124,10 @@ def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3,
         res = run_wave(sheet, cells, TARGET, params, keep_weights=False, block=1 << 20)
         wp.synchronize_device(device)
         wave_s = min(wave_s, time.perf_counter() - t1)
+    record = None
+    if agreement:
+        record = wave_record(dataclasses.replace(res, weights_before=explored, weights_after=sheet.weights()),
+                             params.neuron.dt, sheet)
     degree = np.bincount(pre[pre >= 0], minlength=cells.count)
     events = float(np.sum(res.spike_total * degree))
     nav_s, nav_steps, trials = 0.0, 0, 0
@@ -127,7 +147,8 @@ def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3,
         peak_device_mb=peak_device_mb(device))
     sheet_data = {"positions": cells.positions, "pre": pre, "weight": params.synapse.weight,
                   "exciters": res.source_cells[0], "duration_ms": res.steps * params.neuron.dt,
-                  "first_spike_ms": res.first_spike_ms}
+                  "first_spike_ms": res.first_spike_ms, "params": params, "explored": explored,
+                  "record": record, "result": res}
     return row, sheet_data
 
 
@@ -145,12 +166,14 @@ def dijkstra_seconds(positions: np.ndarray, pre: np.ndarray, sources: np.ndarray
 
 
 def load_baselines():
-    """benchmarks/baselines.py of a source checkout (the baselines are not part of the package)."""
+    """benchmarks/baselines.py of a source checkout (the baselines are not part of the package):
+    the one beside the package, else the one under the current folder."""
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "baselines.py"
-    if not path.exists():
+    here = Path(__file__).resolve().parents[1] / "benchmarks" / "baselines.py"
+    path = next((p for p in (here, Path.cwd() / "benchmarks" / "baselines.py") if p.exists()), None)
+    if path is None:
         raise RuntimeError("--baselines runs from a source checkout (benchmarks/baselines.py not found)")
     spec = importlib.util.spec_from_file_location("wavewarp_baselines", path)
     module = importlib.util.module_from_spec(spec)
@@ -158,6 +181,32 @@ def load_baselines():
     if not module.brian2_available():
         raise RuntimeError("--baselines needs Brian2: pip install '.[bench]'")
     return module
+
+
+def brian2_columns(base, row: BenchRow, data: dict, repeats: int = 3) -> None:
+    """Brian2 on the sheet of `data` (bench_size's, with `agreement`): C++ standalone and cython
+    timed, best of `repeats`; the C++ waves, as Brian2 runs the model and with the current
+    corrected as wavewarp does, compared with wavewarp's (`wave_agreement`)."""
+    params, res, n = data["params"], data["result"], len(data["positions"])
+    amp, on, off = exciter_arrays(res, n, params.wave.exciter_current, params.neuron.dt)
+    inputs = base.wave_inputs(data["pre"], data["explored"], amp, on, off, res.steps)
+    constants = base.model_constants(params)
+    cpp = base.run_brian2(inputs, constants, "cpp_standalone", repeats=repeats)
+    row.brian2_cpp_wave_s, row.brian2_cpp_compile_s = cpp["run_s"], cpp["compile_s"]
+    row.brian2_cython_wave_s = base.run_brian2(inputs, constants, "cython", repeats=repeats)["run_s"]
+    corrected = base.run_brian2(inputs, constants, "cpp_standalone", correct_current=True)
+
+    def record(out: dict) -> WaveRecord:
+        return spike_record(out["spike_cell"], out["spike_step"], n, data["explored"], out["weight_after"], out["ca"],
+                            out["u"], out["syn_sum"])
+    plain = compare_waves(data["record"], record(cpp), data["positions"], data["pre"])
+    exact = compare_waves(data["record"], record(corrected), data["positions"], data["pre"])
+    row.brian2_same_first_spike_fraction = plain.same_first_spike_fraction
+    row.brian2_identical_first_spike_fraction = plain.identical_first_spike_fraction
+    row.brian2_corrected_identical_first_spike_fraction = exact.identical_first_spike_fraction
+    row.brian2_every_cell_once = min(plain.single_spike_a, plain.single_spike_b, exact.single_spike_b) == 1.0
+    row.brian2_dw_correlation = plain.dw_correlation
+    row.brian2_svf_angle_median_deg = plain.svf_angle_median_deg
 
 
 def fitted_exponent(rows: list[BenchRow], low: int = 0, high: int = 1 << 62) -> float | None:
@@ -181,11 +230,10 @@ def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: b
     echo(f"{'device':<8} {'cells':>9} {'steps':>6} {'wave s':>8} {'us/step':>8} {'fired':>6} {'nav s':>7} "
          f"{'build s':>7} {'Mev/s':>7} {'brian2 cpp':>10} {'cython':>8} {'dijkstra':>8}")
     for n in sizes:
-        row, data = bench_size(n, device, navigate, overrides=overrides)
+        row, data = bench_size(n, device, navigate, overrides=overrides, agreement=base is not None)
         if base is not None:
             row.dijkstra_s = min(dijkstra_seconds(data["positions"], data["pre"], data["exciters"]) for _ in range(3))
-            row.brian2_cpp_wave_s, row.brian2_cpp_compile_s = base.brian2_wave_seconds(data, "cpp_standalone")
-            row.brian2_cython_wave_s, _ = base.brian2_wave_seconds(data, "cython")
+            brian2_columns(base, row, data)
         rows.append(row)
         if on_row is not None:
             on_row(row, data)
@@ -196,6 +244,12 @@ def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: b
              f"{row.fired_fraction:>6.3f} {row.navigate_s:>7.3f} {row.build_s:>7.2f} "
              f"{row.synaptic_events_per_s / 1e6:>7.2f} {fmt(row.brian2_cpp_wave_s):>10} "
              f"{fmt(row.brian2_cython_wave_s):>8} {fmt(row.dijkstra_s):>8}")
+        if row.brian2_dw_correlation is not None:
+            echo(f"{'':<8} agreement with Brian2: first spike within a step {row.brian2_same_first_spike_fraction:.4f}, "
+                 f"identical {row.brian2_identical_first_spike_fraction:.4f} (current corrected "
+                 f"{row.brian2_corrected_identical_first_spike_fraction:.4f}), every cell once "
+                 f"{row.brian2_every_cell_once}, dw r {row.brian2_dw_correlation:.6f}, SVF angle median "
+                 f"{row.brian2_svf_angle_median_deg:.2e} deg")
     exponent = fitted_exponent(rows)
     if exponent is not None:
         echo(f"wave time grows as N^{exponent:.2f} over {rows[0].cells}-{rows[-1].cells} cells")
