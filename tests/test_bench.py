@@ -11,18 +11,21 @@ from wavewarp.cli import main
 KEYS = {"device", "cells", "synapses", "steps", "fired_fraction", "wave_s", "us_per_step", "navigate_s",
         "build_s", "brian2_cpp_wave_s", "brian2_cython_wave_s", "dijkstra_s", "synaptic_events_per_s",
         "peak_host_mb", "peak_device_mb"}
+AGREEMENT = {"brian2_same_first_spike_fraction", "brian2_identical_first_spike_fraction",
+             "brian2_corrected_identical_first_spike_fraction", "brian2_every_cell_once", "brian2_dw_correlation",
+             "brian2_svf_angle_median_deg"}
 
 
-def _bench(tmp_path, *extra):
+def _bench(tmp_path, *extra, sizes="256,400"):
     out = tmp_path / "bench.json"
-    assert main(["bench", "--sizes", "256,400", "--json", str(out), *extra]) == 0
+    assert main(["bench", "--sizes", sizes, "--json", str(out), *extra]) == 0
     return json.loads(out.read_text())
 
 
-def _check_rows(rows):
-    assert [r["cells"] for r in rows] == sorted(r["cells"] for r in rows) and len(rows) == 2
+def _check_rows(rows, count=2):
+    assert [r["cells"] for r in rows] == sorted(r["cells"] for r in rows) and len(rows) == count
     for r in rows:
-        assert KEYS <= set(r)
+        assert KEYS | AGREEMENT <= set(r)
         assert r["device"] == "cpu"
         assert r["steps"] > 0 and r["fired_fraction"] == 1.0  # the corner wave crossed the sheet
         assert r["us_per_step"] == pytest.approx(1e6 * r["wave_s"] / r["steps"])
@@ -35,16 +38,22 @@ def test_bench_json_without_baselines(tmp_path):
     _check_rows(data["results"])
     for r in data["results"]:
         assert r["brian2_cpp_wave_s"] is None and r["brian2_cython_wave_s"] is None and r["dijkstra_s"] is None
+        assert all(r[k] is None for k in AGREEMENT)
     assert isinstance(data["wave_exponent"], float)
 
 
 @pytest.mark.skipif(importlib.util.find_spec("brian2") is None, reason="Brian2 is not installed (pip install '.[bench]')")
 def test_bench_json_with_baselines(tmp_path):
-    data = _bench(tmp_path, "--baselines")
-    _check_rows(data["results"])
+    """One size (each Brian2 C++ build takes seconds): the timings, and the agreement of Brian2's
+    C++ wave with wavewarp's (tests/test_brian2_agreement.py checks it at length)."""
+    data = _bench(tmp_path, "--baselines", sizes="256")
+    _check_rows(data["results"], count=1)
     for r in data["results"]:
         assert r["brian2_cpp_wave_s"] > 0 and r["brian2_cython_wave_s"] > 0 and r["dijkstra_s"] > 0
         assert r["brian2_cpp_compile_s"] > 0
+        assert r["brian2_same_first_spike_fraction"] >= 0.995 and r["brian2_corrected_identical_first_spike_fraction"] >= 0.999
+        assert r["brian2_every_cell_once"] is True
+        assert r["brian2_dw_correlation"] >= 0.999 and r["brian2_svf_angle_median_deg"] <= 1.0
 
 
 def test_bench_refuses_bad_sizes(capsys):
