@@ -95,6 +95,22 @@ def wave_inputs(pre: np.ndarray, weights: np.ndarray, exciter_current: np.ndarra
             "steps": int(steps)}
 
 
+def brian2_wave(result, pre: np.ndarray, weights_before: np.ndarray, params, target: str = "numpy", *,
+                correct_current: bool = False, repeats: int = 1, python: str | None = None) -> tuple:
+    """Brian2 on the sheet of wavewarp's wave `result` (a `WaveResult`: its exciters and steps),
+    with synapses `pre` at `weights_before` and wavewarp's `params`: (its
+    `wave_agreement.WaveRecord`, `run_brian2`'s output)."""
+    from wavewarp.phases.wave_agreement import exciter_arrays, spike_record
+
+    n, dt = len(pre), params.neuron.dt
+    amp, on, off = exciter_arrays(result, n, params.wave.exciter_current, dt)
+    out = run_brian2(wave_inputs(pre, weights_before, amp, on, off, result.steps), model_constants(params), target,
+                     correct_current=correct_current, repeats=repeats, python=python)
+    record = spike_record(out["spike_cell"], out["spike_step"], n, weights_before, out["weight_after"], out["ca"],
+                          out["u"], out["syn_sum"])
+    return record, out
+
+
 def run_brian2(inputs: dict, constants: dict, target: str = "numpy", *, correct_current: bool = False,
                repeats: int = 1, python: str | None = None) -> dict:
     """One wave in Brian2 with `target` in TARGETS, in its own process (`python`: the interpreter,

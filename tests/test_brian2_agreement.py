@@ -32,17 +32,9 @@ import numpy as np
 import pytest
 
 from wavewarp.model.params import ModelParameters
-from wavewarp.model.sheet import Sheet
 from wavewarp.phases.explore import knn_connectivity
-from wavewarp.phases.wave import WaveResult, run_wave
-from wavewarp.phases.wave_agreement import (
-    WaveRecord,
-    agreement_failures,
-    compare_waves,
-    exciter_arrays,
-    spike_record,
-    wave_record,
-)
+from wavewarp.phases.wave import WaveResult
+from wavewarp.phases.wave_agreement import WaveRecord, agreement_failures, checked_wave, compare_waves, mutations
 from wavewarp.world.cells import PlaceCells, place_cells
 from wavewarp.world.scenario import load_scenario
 
@@ -101,28 +93,17 @@ class Case:
     """Brian2's record without and with `correct_current`."""
 
 
-def _wavewarp_wave(params, cells, pre, targets, seed) -> tuple[WaveResult, WaveRecord]:
-    sheet = Sheet(cells.positions, params, "cpu", seed, cells.spacing)
-    sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
-    res = run_wave(sheet, cells, targets, params)
-    return res, wave_record(res, params.neuron.dt, sheet)
-
-
 @pytest.fixture(scope="module", params=list(SCENARIOS))
 def case(request, brian2_python) -> Case:
     sc = load_scenario(SCENARIOS[request.param])
     params = sc.params.replace(wave={"noise": False})
     cells = place_cells(sc.arena, params.cells, np.random.default_rng(sc.seed))
     pre = knn_connectivity(sc.arena, cells, params.synapse.inputs_per_cell).pre
-    res, rec = _wavewarp_wave(params, cells, pre, sc.target_positions, sc.seed)
-    amp, on, off = exciter_arrays(res, cells.count, params.wave.exciter_current, params.neuron.dt)
-    inputs = baselines.wave_inputs(pre, res.weights_before, amp, on, off, res.steps)
+    res, rec = checked_wave(cells, pre, params, sc.target_positions, sc.seed)
 
     def brian2(corrected: bool) -> WaveRecord:
-        out = baselines.run_brian2(inputs, baselines.model_constants(params), "numpy", correct_current=corrected,
-                                   python=brian2_python)
-        return spike_record(out["spike_cell"], out["spike_step"], cells.count, res.weights_before,
-                            out["weight_after"], out["ca"], out["u"], out["syn_sum"])
+        return baselines.brian2_wave(res, pre, res.weights_before, params, "numpy", correct_current=corrected,
+                                     python=brian2_python)[0]
     with ThreadPoolExecutor(2) as pool:  # two processes
         records = dict(zip((False, True), pool.map(brian2, (False, True))))
     return Case(params, cells, pre, sc.target_positions, sc.seed, res, rec, records)
@@ -165,25 +146,12 @@ def test_the_difference_by_design_shows_in_the_currents_and_the_switch_removes_i
     np.testing.assert_array_equal(case.brian2[False].spike_count, case.brian2[True].spike_count)
 
 
-def _mutations(p: ModelParameters) -> dict[str, dict]:
-    st, syn = p.stdp, p.synapse
-    return {
-        "stdp sign": {"stdp": {"amplitude_causal": -st.amplitude_causal,
-                               "amplitude_anticausal": -st.amplitude_anticausal}},  # d A -> -d A
-        "linear summation": {"synapse": {"summation": "linear"}},
-        "tau_syn +5%": {"synapse": {"tau_syn": syn.tau_syn * 1.05}},
-        "tau_syn -5%": {"synapse": {"tau_syn": syn.tau_syn * 0.95}},
-        "adaptation jump +5%": {"neuron": {"ca_increment": p.neuron.ca_increment * 1.05}},
-        "adaptation jump -5%": {"neuron": {"ca_increment": p.neuron.ca_increment * 0.95}},
-    }
-
-
-@pytest.mark.parametrize("mutation", list(_mutations(ModelParameters())))
+@pytest.mark.parametrize("mutation", list(mutations(ModelParameters())))
 def test_the_check_fails_when_wavewarp_changes(case, mutation):
     """A mutation test of the check: one of wavewarp's parameters changed in a copy, Brian2 left
     as it was; the check must then fail, with and without the correction."""
-    mutated = case.params.replace(**_mutations(case.params)[mutation])
-    _, rec = _wavewarp_wave(mutated, case.cells, case.pre, case.targets, case.seed)
+    mutated = mutations(case.params)[mutation]
+    _, rec = checked_wave(case.cells, case.pre, mutated, case.targets, case.seed)
     for corrected in (False, True):
         ag = compare_waves(rec, case.brian2[corrected], case.cells.positions, case.pre)
         assert agreement_failures(ag, exact=corrected), (mutation, corrected, ag)

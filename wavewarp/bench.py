@@ -29,7 +29,7 @@ from .phases.navigate import Navigator
 from .model.params import ModelParameters
 from .model.sheet import Sheet
 from .phases.wave import run_wave
-from .phases.wave_agreement import WaveRecord, compare_waves, exciter_arrays, spike_record, wave_record
+from .phases.wave_agreement import compare_waves, wave_record
 
 TARGET = np.array([[0.02, 0.02]])
 NAV_STARTS = np.array([[0.9, 0.9], [0.5, 0.9], [0.9, 0.5], [0.5, 0.5]])
@@ -187,26 +187,19 @@ def brian2_columns(base, row: BenchRow, data: dict, repeats: int = 3) -> None:
     """Brian2 on the sheet of `data` (bench_size's, with `agreement`): C++ standalone and cython
     timed, best of `repeats`; the C++ waves, as Brian2 runs the model and with the current
     corrected as wavewarp does, compared with wavewarp's (`wave_agreement`)."""
-    params, res, n = data["params"], data["result"], len(data["positions"])
-    amp, on, off = exciter_arrays(res, n, params.wave.exciter_current, params.neuron.dt)
-    inputs = base.wave_inputs(data["pre"], data["explored"], amp, on, off, res.steps)
-    constants = base.model_constants(params)
-    cpp = base.run_brian2(inputs, constants, "cpp_standalone", repeats=repeats)
+    args = (data["result"], data["pre"], data["explored"], data["params"])
+    plain, cpp = base.brian2_wave(*args, "cpp_standalone", repeats=repeats)
     row.brian2_cpp_wave_s, row.brian2_cpp_compile_s = cpp["run_s"], cpp["compile_s"]
-    row.brian2_cython_wave_s = base.run_brian2(inputs, constants, "cython", repeats=repeats)["run_s"]
-    corrected = base.run_brian2(inputs, constants, "cpp_standalone", correct_current=True)
-
-    def record(out: dict) -> WaveRecord:
-        return spike_record(out["spike_cell"], out["spike_step"], n, data["explored"], out["weight_after"], out["ca"],
-                            out["u"], out["syn_sum"])
-    plain = compare_waves(data["record"], record(cpp), data["positions"], data["pre"])
-    exact = compare_waves(data["record"], record(corrected), data["positions"], data["pre"])
-    row.brian2_same_first_spike_fraction = plain.same_first_spike_fraction
-    row.brian2_identical_first_spike_fraction = plain.identical_first_spike_fraction
+    row.brian2_cython_wave_s = base.brian2_wave(*args, "cython", repeats=repeats)[1]["run_s"]
+    corrected, _ = base.brian2_wave(*args, "cpp_standalone", correct_current=True)
+    ag = compare_waves(data["record"], plain, data["positions"], data["pre"])
+    exact = compare_waves(data["record"], corrected, data["positions"], data["pre"])
+    row.brian2_same_first_spike_fraction = ag.same_first_spike_fraction
+    row.brian2_identical_first_spike_fraction = ag.identical_first_spike_fraction
     row.brian2_corrected_identical_first_spike_fraction = exact.identical_first_spike_fraction
-    row.brian2_every_cell_once = min(plain.single_spike_a, plain.single_spike_b, exact.single_spike_b) == 1.0
-    row.brian2_dw_correlation = plain.dw_correlation
-    row.brian2_svf_angle_median_deg = plain.svf_angle_median_deg
+    row.brian2_every_cell_once = min(ag.single_spike_a, ag.single_spike_b, exact.single_spike_b) == 1.0
+    row.brian2_dw_correlation = ag.dw_correlation
+    row.brian2_svf_angle_median_deg = ag.svf_angle_median_deg
 
 
 def fitted_exponent(rows: list[BenchRow], low: int = 0, high: int = 1 << 62) -> float | None:

@@ -14,8 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.fixed_point import FIXED_TO_FLOAT
+from ..model.params import ModelParameters
+from ..model.sheet import Sheet
+from ..world.cells import PlaceCells
 from .svf import synaptic_vector_field
-from .wave import WaveResult
+from .wave import WaveResult, run_wave
 
 SAME_FIRST_SPIKE_FRACTION = 0.995
 """Cells whose first-spike steps are at most one step apart, at least."""
@@ -75,6 +78,16 @@ class WaveAgreement:
     largest such current (None: a side did not read it). Where a weight change acts on the
     current from the next spike on (Brian2's way), it differs by dw * i_j."""
     membrane_max_difference_mv: float | None = None
+
+
+def checked_wave(cells: PlaceCells, pre: np.ndarray, params: ModelParameters, targets: np.ndarray, seed: int,
+                 device: str = "cpu") -> tuple[WaveResult, WaveRecord]:
+    """wavewarp's wave on `cells` with synapses `pre` at the explored weight (params.synapse.weight),
+    keeping what a comparison reads."""
+    sheet = Sheet(cells.positions, params, device, seed, cells.spacing)
+    sheet.set_synapses(pre, np.where(pre >= 0, params.synapse.weight, 0.0))
+    res = run_wave(sheet, cells, targets, params)
+    return res, wave_record(res, params.neuron.dt, sheet)
 
 
 def wave_record(result: WaveResult, dt: float, sheet=None) -> WaveRecord:
@@ -189,3 +202,18 @@ def agreement_failures(ag: WaveAgreement, exact: bool = False) -> list[str]:
         out.append(f"adaptation differs by {ag.adaptation_max_relative_difference:.2e} of its largest value "
                    f"(> {ADAPTATION_RELATIVE})")
     return out
+
+
+def mutations(params: ModelParameters) -> dict[str, ModelParameters]:
+    """Copies of `params`, each with one change the check must catch: the STDP sign (d A -> -d A),
+    linear summation in place of Eq. 3's, tau_syn and the adaptation jump 5 % up and down."""
+    st, syn, n = params.stdp, params.synapse, params.neuron
+    changes = {
+        "stdp sign": {"stdp": {"amplitude_causal": -st.amplitude_causal, "amplitude_anticausal": -st.amplitude_anticausal}},
+        "linear summation": {"synapse": {"summation": "linear"}},
+        "tau_syn +5%": {"synapse": {"tau_syn": syn.tau_syn * 1.05}},
+        "tau_syn -5%": {"synapse": {"tau_syn": syn.tau_syn * 0.95}},
+        "adaptation jump +5%": {"neuron": {"ca_increment": n.ca_increment * 1.05}},
+        "adaptation jump -5%": {"neuron": {"ca_increment": n.ca_increment * 0.95}},
+    }
+    return {name: params.replace(**groups) for name, groups in changes.items()}
