@@ -72,13 +72,15 @@ def brian2_available() -> bool:
 def model_constants(params) -> dict:
     """The numbers Brian2's model takes, from wavewarp's `ModelParameters` as the wave runs them
     (the wave's synaptic gain and adaptation scale applied): plain floats, ms, mV, nA, MOhm."""
+    from wavewarp.model.kernel_params import active_steps, refractory_steps
+
     n, s, st, w = params.neuron, params.synapse, params.stdp, params.wave
     return {
         "dt": n.dt, "u_rest": n.u_rest, "u_reset": n.u_reset, "threshold": n.threshold, "resistance": n.resistance,
-        "tau_m": n.tau_m, "refractory_steps": int(round(n.refractory / n.dt)), "tau_ca": n.tau_ca,
+        "tau_m": n.tau_m, "refractory_steps": refractory_steps(params), "tau_ca": n.tau_ca,
         "ca_increment": n.ca_increment * w.adaptation_scale, "tau_syn": s.tau_syn, "a_syn": s.a_syn * w.synaptic_gain,
         "b_syn": s.b_syn, "supralinear": s.summation == "supralinear",
-        "active_steps": max(1, int(round(s.active_ms / n.dt))), "tau_stdp": st.tau,
+        "active_steps": active_steps(params), "tau_stdp": st.tau,
         "amplitude_causal": st.amplitude_causal, "amplitude_anticausal": st.amplitude_anticausal,
         "w_min": st.w_min, "polarity": -1.0,
     }
