@@ -17,7 +17,7 @@ The model, as wavewarp runs the wave (d = -1, noise, inhibition and the sensory 
   presynaptic spike and decays with tau_syn, so `S = sum_j w_j i_j` is one variable per cell
   (`dS/dt = -S / tau_syn`, `S += w` on each spike, felt from the next step). H(i_j) = 1 for
   `active_steps` steps after the latest spike of j (wavewarp's `synapse.active_fraction`): a
-  spike that was not within that window of the previous one adds 1 to `active`, and a second,
+  spike that was not within that window of the previous one adds 1 to `inputs_active`, and a second,
   delayed pathway takes it away again unless a newer spike came.
 - Eq. 7, `dw_ji/dt = a + d [S_i(t) int a_ij(s) S_j(t - s) ds + S_j(t) int a_ji(s) S_i(t - s) ds]`
   with a = 0 and d = -1, event-driven: on a presynaptic spike `w -= d A_ij apost`, on a
@@ -118,7 +118,8 @@ def run_brian2(inputs: dict, constants: dict, target: str = "numpy", *, correct_
     """One wave in Brian2 with `target` in TARGETS, in its own process (`python`: the interpreter,
     default this one). Returns spike_cell and spike_step (every spike, steps after the wave's
     start), weight_after [N, m] (nA, NaN in empty slots), ca [N] (i_Ca at the end, nA), u [N] (mV),
-    syn_sum [N] (S, the sum_j w_j i_j each cell integrates next, nA),
+    syn_sum [N] (S, the sum_j w_j i_j each cell integrates next, nA), inputs_active [N] (the
+    inputs with H(i_j) = 1),
     run_s (the best of `repeats`; the C++ binary's own timing) and compile_s (C++ only, else None)."""
     if target not in TARGETS:
         raise ValueError(f"unknown Brian2 target {target!r}; expected one of {TARGETS}")
@@ -148,14 +149,14 @@ def _build(b2, inputs: dict, c: dict, correct_current: bool):
               ca_inc=c["ca_increment"] * b2.nA, tau_stdp=c["tau_stdp"] * b2.ms,
               A_ij=c["amplitude_anticausal"] * b2.nA, A_ji=c["amplitude_causal"] * b2.nA,
               w_min=c["w_min"] * b2.nA, w_max=1.0 * b2.amp, d=c["polarity"], active_steps=c["active_steps"])
-    gain = "a_syn * tanh(b_syn * active)" if c["supralinear"] else "a_syn"  # Eq. 3, or a linear sum
+    gain = "a_syn * tanh(b_syn * inputs_active)" if c["supralinear"] else "a_syn"  # Eq. 3, or a linear sum
     eqs = f"""
     du/dt = (u_rest - u + R * (i_syn + i_ext - ca)) / tau_m : volt (unless refractory)  # Eq. 1
     dca/dt = -ca / tau_ca : amp  # Eq. 2
     dS/dt = -S / tau_syn : amp  # sum_j w_j i_j of Eq. 3
     i_syn = {gain} * S : amp  # Eq. 3
     i_ext = exc * int(t_in_timesteps >= exc_on) * int(t_in_timesteps < exc_off) : amp
-    active : 1
+    inputs_active : 1  # sum_j H(i_j) of Eq. 3
     exc : amp
     exc_on : integer (constant)
     exc_off : integer (constant)
@@ -180,7 +181,7 @@ def _build(b2, inputs: dict, c: dict, correct_current: bool):
         {trace}
         """, on_pre={
         "pre": f"""
-            active_post += int(t_in_timesteps - tprev > active_steps)
+            inputs_active_post += int(t_in_timesteps - tprev > active_steps)
             tprev = t_in_timesteps
             {"y += 1" if correct_current else ""}
             w_old = w
@@ -188,7 +189,7 @@ def _build(b2, inputs: dict, c: dict, correct_current: bool):
             {on_pre_delivery}
             apre += 1
             """,
-        "expire": "active_post -= int(timestep(lastspike_pre, dt) == t_in_timesteps - active_steps)",
+        "expire": "inputs_active_post -= int(timestep(lastspike_pre, dt) == t_in_timesteps - active_steps)",
     }, on_post=f"""
         w_old = w
         w = clip(w + d * A_ji * apre, w_min, w_max)
@@ -226,21 +227,21 @@ def _simulate(folder: str) -> None:
     compile_s = math.nan
     times = []
     if target == "cpp_standalone":
-        net.run(duration)
-        t = time.perf_counter()
+        net.run(duration, namespace={})
+        t0 = time.perf_counter()
         b2.device.build(directory=str(standalone), compile=True, run=False)
-        compile_s = time.perf_counter() - t
+        compile_s = time.perf_counter() - t0
         for _ in range(repeats):
             b2.device.run(directory=str(standalone))
             times.append(float(b2.device._last_run_time))  # the binary's own timing of the run
     else:
         net.store()
-        net.run(b2.defaultclock.dt)  # compiles the code objects
+        net.run(b2.defaultclock.dt, namespace={})  # compiles the code objects
         for _ in range(repeats):
             net.restore()
-            t = time.perf_counter()
-            net.run(duration)
-            times.append(time.perf_counter() - t)
+            t0 = time.perf_counter()
+            net.run(duration, namespace={})
+            times.append(time.perf_counter() - t0)
         if int(round(float(net.t / b2.defaultclock.dt))) != steps:
             raise RuntimeError(f"Brian2 ran {net.t} rather than {steps} steps")
     n, m = inputs["pre"].shape
@@ -250,7 +251,7 @@ def _simulate(folder: str) -> None:
              spike_cell=np.asarray(mon.i[:], np.int64),
              spike_step=np.round(np.asarray(mon.t[:]) / float(b2.defaultclock.dt)).astype(np.int64),
              weight_after=weight_after.reshape(n, m), ca=np.asarray(g.ca[:]) / float(b2.nA),
-             u=np.asarray(g.u[:]) / float(b2.mV), syn_sum=np.asarray(g.S[:]) / float(b2.nA), run_s=min(times), compile_s=compile_s)
+             u=np.asarray(g.u[:]) / float(b2.mV), inputs_active=np.asarray(g.inputs_active[:]), syn_sum=np.asarray(g.S[:]) / float(b2.nA), run_s=min(times), compile_s=compile_s)
 
 
 if __name__ == "__main__":
