@@ -117,9 +117,8 @@ def run_brian2(inputs: dict, constants: dict, target: str = "numpy", *, correct_
                repeats: int = 1, python: str | None = None) -> dict:
     """One wave in Brian2 with `target` in TARGETS, in its own process (`python`: the interpreter,
     default this one). Returns spike_cell and spike_step (every spike, steps after the wave's
-    start), weight_after [N, m] (nA, NaN in empty slots), ca [N] (i_Ca at the end, nA), u [N] (mV),
-    syn_sum [N] (S, the sum_j w_j i_j each cell integrates next, nA), inputs_active [N] (the
-    inputs with H(i_j) = 1),
+    start), weight_after [N, m] (nA, NaN in empty slots), and at the end ca [N] (i_Ca, nA), u [N]
+    (mV), syn_sum [N] (S, the sum_j w_j i_j each cell integrates next, nA) and inputs_active [N];
     run_s (the best of `repeats`; the C++ binary's own timing) and compile_s (C++ only, else None)."""
     if target not in TARGETS:
         raise ValueError(f"unknown Brian2 target {target!r}; expected one of {TARGETS}")
