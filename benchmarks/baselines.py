@@ -250,7 +250,8 @@ def _simulate(folder: str) -> None:
              spike_cell=np.asarray(mon.i[:], np.int64),
              spike_step=np.round(np.asarray(mon.t[:]) / float(b2.defaultclock.dt)).astype(np.int64),
              weight_after=weight_after.reshape(n, m), ca=np.asarray(g.ca[:]) / float(b2.nA),
-             u=np.asarray(g.u[:]) / float(b2.mV), inputs_active=np.asarray(g.inputs_active[:]), syn_sum=np.asarray(g.S[:]) / float(b2.nA), run_s=min(times), compile_s=compile_s)
+             u=np.asarray(g.u[:]) / float(b2.mV), inputs_active=np.asarray(g.inputs_active[:]),
+             syn_sum=np.asarray(g.S[:]) / float(b2.nA), run_s=min(times), compile_s=compile_s)
 
 
 if __name__ == "__main__":

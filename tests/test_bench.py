@@ -42,7 +42,8 @@ def test_bench_json_without_baselines(tmp_path):
     assert isinstance(data["wave_exponent"], float)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("brian2") is None, reason="Brian2 is not installed (pip install '.[bench]')")
+@pytest.mark.skipif(importlib.util.find_spec("brian2") is None,
+                    reason="Brian2 is not installed (the test extra brings it: pip install '.[test]' -c constraints.txt)")
 def test_bench_json_with_baselines(tmp_path):
     """One size (each Brian2 C++ build takes seconds): the timings, and the agreement of Brian2's
     C++ wave with wavewarp's (tests/test_brian2_agreement.py checks it at length)."""
@@ -51,7 +52,8 @@ def test_bench_json_with_baselines(tmp_path):
     for r in data["results"]:
         assert r["brian2_cpp_wave_s"] > 0 and r["brian2_cython_wave_s"] > 0 and r["dijkstra_s"] > 0
         assert r["brian2_cpp_compile_s"] > 0
-        assert r["brian2_same_first_spike_fraction"] >= 0.995 and r["brian2_corrected_identical_first_spike_fraction"] >= 0.999
+        assert r["brian2_same_first_spike_fraction"] >= 0.995
+        assert r["brian2_corrected_identical_first_spike_fraction"] >= 0.999
         assert r["brian2_every_cell_once"] is True
         assert r["brian2_dw_correlation"] >= 0.999 and r["brian2_svf_angle_median_deg"] <= 1.0
 

@@ -41,6 +41,7 @@ from wavewarp.world.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = {"tiny": str(ROOT / "tests" / "data" / "tiny.toml"), "t-maze": "t-maze"}
 
+
 def _load_baselines():
     """benchmarks/baselines.py of this checkout (the baselines are not part of the package)."""
     spec = importlib.util.spec_from_file_location("wavewarp_baselines", ROOT / "benchmarks" / "baselines.py")

@@ -238,7 +238,8 @@ def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: b
              f"{row.synaptic_events_per_s / 1e6:>7.2f} {fmt(row.brian2_cpp_wave_s):>10} "
              f"{fmt(row.brian2_cython_wave_s):>8} {fmt(row.dijkstra_s):>8}")
         if row.brian2_dw_correlation is not None:
-            echo(f"{'':<8} agreement with Brian2: first spike within a step {row.brian2_same_first_spike_fraction:.4f}, "
+            echo(f"{'':<8} agreement with Brian2: first spike within a step "
+                 f"{row.brian2_same_first_spike_fraction:.4f}, "
                  f"identical {row.brian2_identical_first_spike_fraction:.4f} (current corrected "
                  f"{row.brian2_corrected_identical_first_spike_fraction:.4f}), every cell once "
                  f"{row.brian2_every_cell_once}, dw r {row.brian2_dw_correlation:.6f}, SVF angle median "

@@ -209,7 +209,8 @@ def mutations(params: ModelParameters) -> dict[str, ModelParameters]:
     linear summation in place of Eq. 3's, tau_syn and the adaptation jump 5 % up and down."""
     st, syn, n = params.stdp, params.synapse, params.neuron
     changes = {
-        "stdp sign": {"stdp": {"amplitude_causal": -st.amplitude_causal, "amplitude_anticausal": -st.amplitude_anticausal}},
+        "stdp sign": {"stdp": {"amplitude_causal": -st.amplitude_causal,
+                               "amplitude_anticausal": -st.amplitude_anticausal}},
         "linear summation": {"synapse": {"summation": "linear"}},
         "tau_syn +5%": {"synapse": {"tau_syn": syn.tau_syn * 1.05}},
         "tau_syn -5%": {"synapse": {"tau_syn": syn.tau_syn * 0.95}},
