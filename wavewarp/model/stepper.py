@@ -256,7 +256,7 @@ class Stepper:
         self._end_inputs = [st.clock, st.log, st.trials, inh, agent_struct, space]
         pairs = coactivity if coactivity is not None else self._no_coactivity()
         self._fused_inputs = [
-            nprm, drive, st.cells, st.trials, st.active, st.clock, net.cell_position, st.log, st.health, None,
+            nprm, drive, st.cells, st.trials, st.active, st.clock, net.cell_position, st.log, st.health, ctl,
             syn if transmit else self._no_synapses(), stdp_params(p, phase),
             transmission_params(p, phase, self._deliver_since if transmit else 0), st.exciter_on, st.exciter_off,
             1 if transmit else 0, 1 if transmit and p.stdp.decay != 0.0 else 0, self.lanes,
@@ -424,10 +424,9 @@ class Stepper:
         blocks = self.blocks_for_fused()
         if self.device.is_cuda and blocks > FUSED_BLOCKS_PER_SM * max(1, self.device.sm_count):
             raise ValueError(f"{blocks} blocks of run_steps cannot all be resident: the grid barrier would hang")
-        inputs = list(self._fused_inputs)
-        inputs[9] = self.ctl
         self._barrier.zero_()
-        wp.launch_tiled(fused_kernel(self.fused_block_dim), dim=[blocks], inputs=inputs + [blocks],
+        # the stop rule's fields are set on self.ctl in place (_set_stop): the launch packs them now
+        wp.launch_tiled(fused_kernel(self.fused_block_dim), dim=[blocks], inputs=self._fused_inputs + [blocks],
                         block_dim=self.fused_block_dim, device=self.device)
 
     def _no_coactivity(self) -> Coactivity:
