@@ -25,7 +25,7 @@ myst_enable_extensions = ["dollarmath", "colon_fence"]
 nb_execution_mode = "off"  # the suite runs the tutorial (tests/test_docs.py); the build only shows it
 autodoc_typehints = "description"
 autodoc_member_order = "bysource"
-autodoc_default_options = {"members": True, "undoc-members": False, "show-inheritance": False}
+autodoc_default_options = {"undoc-members": False, "show-inheritance": False}
 nitpicky = True
 # names from outside the package that the docstrings' type hints use; no intersphinx: the build
 # needs no network
@@ -33,6 +33,7 @@ nitpick_ignore_regex = [
     ("py:class", r"(np|numpy|wp|warp|argparse|pathlib|collections\.abc|typing|dataclasses)\..*"),
     ("py:class", r"(ndarray|Path|Callable|Iterable|Iterator|Sequence|Mapping|Any|optional|array|NDArray)"),
     ("py:class", r"wavewarp\..*"),  # internal types the API page does not document
+    ("py:class", r"Planner"),  # PlanningNetwork's constructor: wavewarp.build and wavewarp.load make one
 ]
 
 

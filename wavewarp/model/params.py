@@ -226,7 +226,7 @@ class ExploreParameters:
     per spike. [tuned: 0.8 nA; 0.050025 x 16 nA is the 0.8004 nA that 0.0667 x 12 nA gave
     before neuron.ca_increment rose, so explored networks are the same]"""
     pair_tau: float = param(2.5, positive(1e3, "ms"))
-    """tau_e of the exploration pair window exp(-|t_i - t_j| / tau_e), ms. [tuned: pairs of
+    """tau_e of the exploration pair window exp(-abs(t_i - t_j) / tau_e), ms. [tuned: pairs of
     near-simultaneous spikes; 20 ms favours partners far along the path]"""
     pair_window: float = param(5.0, positive(1e3))
     """Pairs further apart than pair_window * pair_tau are not counted. [choice]"""
