@@ -2,19 +2,18 @@
 network plans exactly as the original."""
 
 import json
-import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import wavewarp
+from docs_blocks import block
 from wavewarp.api import NetworkMismatch
 from wavewarp.cli import main
 from wavewarp.world.scenario import load_scenario
 
 TINY = Path(__file__).parent / "data" / "tiny.toml"
-README = Path(__file__).parents[1] / "README.md"
 OTHER = dict(targets=[[0.9, 0.15]], starts=[[0.15, 0.7], [0.5, 0.15]])
 
 
@@ -71,11 +70,9 @@ def test_cli_explore_then_run_on_the_network(tmp_path):
 
 
 def test_the_readme_example_runs(tmp_path, monkeypatch):
-    text = README.read_text()
-    block = re.search(r"<!-- api-example -->\s*```python\n(.*?)```", text, re.S).group(1)
     monkeypatch.chdir(tmp_path)
     scope: dict = {}
-    exec(compile(block, "README example", "exec"), scope)
+    exec(compile(block("api-example"), "README example", "exec"), scope)
     assert scope["plan"].outcomes == ["reached"]
 
 

@@ -20,6 +20,7 @@ versions of constraints.txt; it skips only where that cannot be installed, and s
 
 from __future__ import annotations
 
+import fcntl
 import importlib.util
 import os
 import subprocess
@@ -68,16 +69,19 @@ def brian2_python() -> str:
     cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     env = cache / "wavewarp" / f"brian2-py{sys.version_info.major}{sys.version_info.minor}"
     python = env / "bin" / "python"
-    if not (env / "ready").exists():
-        steps = [[sys.executable, "-m", "venv", "--clear", str(env)],
-                 [str(python), "-m", "pip", "install", "-q", "--disable-pip-version-check", "brian2", "numpy",
-                  "-c", str(ROOT / "constraints.txt")]]
-        for cmd in steps:
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
-                pytest.skip(f"Brian2 cannot be installed here ({' '.join(cmd[:3])}...: {tail[0]})")
-        (env / "ready").write_text("brian2 and numpy from constraints.txt\n")
+    env.parent.mkdir(parents=True, exist_ok=True)
+    with open(env.parent / f"{env.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # one maker at a time: the suite's workers, or two suites
+        if not (env / "ready").exists():
+            steps = [[sys.executable, "-m", "venv", "--clear", str(env)],
+                     [str(python), "-m", "pip", "install", "-q", "--disable-pip-version-check", "brian2", "numpy",
+                      "-c", str(ROOT / "constraints.txt")]]
+            for cmd in steps:
+                proc = subprocess.run(cmd, capture_output=True, text=True)
+                if proc.returncode != 0:
+                    tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
+                    pytest.skip(f"Brian2 cannot be installed here ({' '.join(cmd[:3])}...: {tail[0]})")
+            (env / "ready").write_text("brian2 and numpy from constraints.txt\n")
     return str(python)
 
 

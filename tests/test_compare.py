@@ -1,5 +1,5 @@
 """`wavewarp compare`: the classical planners bound the learned ones from below, every method
-says when a pair cannot be joined, and the JSON carries the keys the README documents."""
+says when a pair cannot be joined, and the JSON carries the keys docs/compare.md documents."""
 
 import json
 from pathlib import Path
@@ -18,7 +18,7 @@ from wavewarp.world.scenario import load_scenario, parse_scenario
 from wavewarp.phases.svf_path import SvfFollower
 
 DATA = Path(__file__).parent / "data"
-README = Path(__file__).parents[1] / "README.md"
+PAGE = Path(__file__).parents[1] / "docs" / "compare.md"
 CELL = 0.01
 """The reference raster's cell here: coarser than the default, so the tests take seconds."""
 
@@ -148,7 +148,7 @@ def test_cli_writes_the_documented_json_and_figure(tmp_path):
         assert set(doc["summary"][m]) == set(SUMMARY_KEYS)
         assert doc["summary"][m]["queries"] == 3
     assert doc["summary"]["wavewarp"]["prepare_seconds"] is None  # loaded: exploration paid elsewhere
-    section = README.read_text().split("## Comparing with classical planners")[1].split("\n## ")[0]
+    section = PAGE.read_text()
     for key in (*ROW_KEYS, *SUMMARY_KEYS, *METHODS):
         assert f"`{key}`" in section, key
 

@@ -145,9 +145,8 @@ def test_a_circle_is_found_through_a_third_module():
     assert circles(graph) == [["wavewarp.world.a", "wavewarp.world.b", "wavewarp.world.c"]]
 
 
-def test_the_readme_layout_lists_the_wings_in_order():
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text.split("\n## Layout\n", 1)[1].split("\n## ", 1)[0]
+def test_the_docs_layout_lists_the_wings_in_order():
+    section = (ROOT / "docs" / "layout.md").read_text(encoding="utf-8")
     rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in section.splitlines()
             if line.startswith("| `")]
     folders = {"kernels": "kernels/", "base": "wavewarp/", "top": "wavewarp/"}

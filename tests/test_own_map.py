@@ -1,12 +1,14 @@
-"""One's own map, as a new user meets it: a ROS map made here gets a scenario from `wavewarp init`,
-its points move to pixels, the run reaches every start and keeps its network, which plans from
-a new pixel start in a tenth of the first run's time (each process's CPU time, see `cli`);
+"""One's own map, as a new user meets it, by the README's commands: a ROS map made here gets a
+scenario from `wavewarp init`, its points move to pixels, the run reaches every start and keeps
+its network, which plans from a new pixel start in a tenth of the first run's time (each
+process's CPU time, see `cli`), and so does the Python of docs/scenarios.md;
 pixels off the image or not free are one-line errors; lengths are in the map's units in
 summary.json and the figures; every key of summary.json is defined in docs/output-contract.md."""
 
 import json
 import re
 import resource
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from docs_blocks import block, commands
 from wavewarp.cli import main
 from wavewarp.model.params import NavigateParameters
 from wavewarp.world.map_generators import office
@@ -27,12 +30,12 @@ CORRIDOR_START = (100, 64)
 """A pixel in the office's corridor, far from both rooms' far corners: the replan's new start."""
 
 
-def cli(*args):
+def cli(*args, cwd: Path = ROOT):
     """The command in a fresh process, as a user runs it; (result, seconds). The seconds are the
     process's CPU time, user and system: its wall time on an idle core (the kernels run on one
     CPU thread), which the load of a shared machine does not blur as it blurs the wall clock."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    r = subprocess.run([sys.executable, "-m", "wavewarp", *args], capture_output=True, text=True, cwd=ROOT,
+    r = subprocess.run([sys.executable, "-m", "wavewarp", *args], capture_output=True, text=True, cwd=cwd,
                        timeout=900)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -54,20 +57,26 @@ def in_pixels(text: str, starts: list[tuple[int, int]] = ()) -> str:
 
 @pytest.fixture(scope="module")
 def office_run(tmp_path_factory):
+    """The README's commands (the block `own-map`) in a folder that holds the office map: init;
+    the points moved to their pixels and a start added, as the README asks of the user; check;
+    run. They write office.toml and runs/office there."""
     folder = tmp_path_factory.mktemp("office")
-    yaml = office_map(folder)
-    r, _ = cli("init", "--map", str(yaml), "--out", str(folder / "office.toml"))
+    office_map(folder)
+    init, check, run = commands(block("own-map"))
+    assert init[:2] == ["init", "--map"] and check[0] == "check" and run[0] == "run"
+    r, _ = cli(*init, cwd=folder)
     assert r.returncode == 0, r.stderr
     template = (folder / "office.toml").read_text()
     # the template's own density, 3951 cells: the issue's map as a user runs it (about a minute of
     # CPU); fewer cells explore faster than the replan's fixed costs shrink, and the ratio holds
     # less clearly (3000 cells: 0.10 of 24 s)
-    text = in_pixels(template, [(20, 64)])
-    (folder / "mine.toml").write_text(text)
-    out = folder / "run"
-    run, run_s = cli("run", str(folder / "mine.toml"), "--out", str(out), "--quiet", "--no-record")
-    return dict(folder=folder, template=template, run=run, run_s=run_s, out=out,
-                summary=json.loads((out / "summary.json").read_text()) if run.returncode == 0 else None)
+    (folder / "office.toml").write_text(in_pixels(template, [(20, 64)]))
+    checked, _ = cli(*check, cwd=folder)
+    assert checked.returncode == 0, checked.stderr
+    ran, run_s = cli(*run, cwd=folder)
+    out = folder / "runs" / "office"
+    return dict(folder=folder, template=template, run=ran, run_s=run_s, out=out,
+                summary=json.loads((out / "summary.json").read_text()) if ran.returncode == 0 else None)
 
 
 def test_a_template_moved_to_pixels_reaches_every_start_and_replans_fast(office_run):
@@ -77,32 +86,36 @@ def test_a_template_moved_to_pixels_reaches_every_start_and_replans_fast(office_
     assert office_run["run"].returncode == 0, office_run["run"].stderr
     assert [t["outcome"] for t in summary["trials"]] == ["reached", "reached"]
     assert summary["network"] == "network.npz" and (out / "network.npz").is_file()
-    # a new pixel start on the kept network, in a fresh process
-    replan = re.sub(r"\[\[starts\]\]\npixel = .*\n", "", (folder / "mine.toml").read_text())
-    (folder / "again.toml").write_text(replan + f"\n[[starts]]\npixel = [{CORRIDOR_START[0]}, {CORRIDOR_START[1]}]\n")
-    r, replan_s = cli("run", str(folder / "again.toml"), "--network", str(out / "network.npz"),
-                      "--out", str(folder / "again"), "--quiet", "--no-record")
+    # the README's next command (`own-map-again`): a new pixel start on the kept network, in a fresh
+    # process, in a copy of the folder (the other tests read the first office.toml)
+    again_folder = folder.parent / f"{folder.name}-again"
+    shutil.copytree(folder, again_folder, ignore=shutil.ignore_patterns("*.rrd"))
+    moved = re.sub(r"\[\[starts\]\]\npixel = .*\n", "", (folder / "office.toml").read_text())
+    col, row = CORRIDOR_START
+    (again_folder / "office.toml").write_text(moved + f"\n[[starts]]\npixel = [{col}, {row}]\n")
+    [again_command] = commands(block("own-map-again"))
+    r, replan_s = cli(*again_command, cwd=again_folder)
     assert r.returncode == 0, r.stderr
-    again = json.loads((folder / "again" / "summary.json").read_text())
+    again = json.loads((again_folder / "runs" / "office-2" / "summary.json").read_text())
     assert [t["outcome"] for t in again["trials"]] == ["reached"] and "explore" not in again["phase_seconds"]
     assert replan_s <= 0.1 * office_run["run_s"], (replan_s, office_run["run_s"])
 
 
 def test_check_prints_both_forms_and_the_cells_the_run_places(office_run, capsys):
-    assert main(["check", str(office_run["folder"] / "mine.toml")]) == 0
+    assert main(["check", str(office_run["folder"] / "office.toml")]) == 0
     printed = capsys.readouterr().out
     assert f"{office_run['summary']['cell_count']} place cells" in printed
     start = office_run["summary"]["trials"][1]["start"]
     assert f"start 1: position [{start[0]:.6g}, {start[1]:.6g}] m = pixel [20, 64]" in printed
 
 
-def test_the_python_api_replans_on_the_network_of_a_run(office_run):
-    import wavewarp
-
-    net = wavewarp.load(office_run["out"] / "network.npz")
-    assert net.scenario.arena.units == "m"
-    plan = net.plan(starts=[net.scenario.arena.pixel_position(*CORRIDOR_START)])
-    assert plan.outcomes == ["reached"]
+def test_the_python_api_replans_on_the_network_of_a_run(office_run, monkeypatch):
+    """docs/scenarios.md's example (`own-map-api`), in the folder of the README's run."""
+    monkeypatch.chdir(office_run["folder"])
+    scope: dict = {}
+    exec(compile(block("own-map-api"), "docs/scenarios.md", "exec"), scope)
+    assert scope["net"].scenario.arena.units == "m"
+    assert scope["plan"].outcomes == ["reached"]
 
 
 def test_a_ros_run_is_in_metres_in_its_summary_and_figures(office_run, monkeypatch, tmp_path):

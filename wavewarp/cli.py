@@ -30,13 +30,39 @@ class ArgumentParser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
+DOCS_PAGES: dict[str, tuple[str, str]] = {
+    "run": ("getting-started.md", "what a run does"),
+    "explore": ("api.md", "planning on a saved network"),
+    "figures": ("experiments.md", "the figure of each of the paper's"),
+    "bench": ("devices.md", "wavewarp bench"),
+    "check": ("scenarios.md", "input checks"),
+    "init": ("scenarios.md", "your own map"),
+    "sweep": ("sweeps.md", "sweeps"),
+    "experiment": ("experiments.md", "the experiment command"),
+    "compare": ("compare.md", "comparing with classical planners"),
+    "list": ("scenarios.md", "the built-in scenarios"),
+    "show": ("scenarios.md", "the built-in scenarios"),
+}
+"""Each command's page of the docs (docs/ in a checkout, also the built site's page of the same
+name) and what it says there; `--help` ends by naming it."""
+
+
+def docs_epilog(command: str | None = None) -> str:
+    """The last line of a command's `--help`: the docs page that describes it."""
+    if command is None:
+        return "Docs: docs/index.md (start with docs/getting-started.md)."
+    page, what = DOCS_PAGES[command]
+    return f"Docs: docs/{page} ({what})."
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .version import __version__
 
-    parser = ArgumentParser(prog="wavewarp", description="Spiking-wavefront path planning on NVIDIA Warp.")
+    parser = ArgumentParser(prog="wavewarp", description="Spiking-wavefront path planning on NVIDIA Warp.",
+                            epilog=docs_epilog())
     parser.add_argument("--version", action="version", version=f"wavewarp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="explore, send the wave, navigate from every start")
+    run = sub.add_parser("run", help="explore, send the wave, navigate from every start", epilog=docs_epilog("run"))
     run.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
     run.add_argument("--out", type=Path, default=None, help="run directory (default: runs/<scenario name>)")
     run.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default: cpu)")
@@ -56,7 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--network", type=Path, default=None, metavar="NET.npz",
                      help="plan on a network saved by `wavewarp explore` instead of exploring; its arena, seed "
                           "and exploration parameters must match the scenario's")
-    exp = sub.add_parser("explore", help="explore a scenario once and save the network for later runs")
+    exp = sub.add_parser("explore", help="explore a scenario once and save the network for later runs",
+                         epilog=docs_epilog("explore"))
     exp.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
     exp.add_argument("--out", type=Path, required=True, metavar="NET.npz", help="the network file to write")
     exp.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default: cpu)")
@@ -65,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--record", action="append", default=[], metavar="KEY=VALUE",
                      help="recording option, e.g. adaptation_every_ms=2, explore_spikes=false or network=false "
                           "(no network.npz) (repeatable)")
-    fig = sub.add_parser("figures", help="figures in the paper's style (png, pdf or svg)")
+    fig = sub.add_parser("figures", help="figures in the paper's style (png, pdf or svg)",
+                         epilog=docs_epilog("figures"))
     fig.add_argument("scenario", nargs="?", default=None,
                      help="a .toml file or a built-in name (default: t-maze; with --run, only checked against it)")
     fig.add_argument("--out", type=Path, default=None,
@@ -78,7 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
     fig.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N, when the scenario is run (default: cpu)")
     fig.add_argument("--seed", type=int, default=None, help="override the scenario's seed, when it is run")
     fig.add_argument("--quiet", action="store_true", help="no progress output")
-    bench = sub.add_parser("bench", help="time the wave and navigation on square sheets of several sizes")
+    bench = sub.add_parser("bench", help="time the wave and navigation on square sheets of several sizes",
+                           epilog=docs_epilog("bench"))
     bench.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default: cpu)")
     bench.add_argument("--sizes", default="2000,8000,32000", help="comma-separated cell counts")
     bench.add_argument("--no-nav", action="store_true", help="time the wave only")
@@ -89,15 +118,17 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
                        help="change a parameter (repeatable), e.g. --set wave.synaptic_gain=2; the cell count "
                             "is --sizes")
-    check = sub.add_parser("check", help="validate a scenario without running it")
+    check = sub.add_parser("check", help="validate a scenario without running it", epilog=docs_epilog("check"))
     check.add_argument("scenario", help="a .toml file or a built-in name")
-    init = sub.add_parser("init", help="write a scenario for a map, with a target and a start to move")
+    init = sub.add_parser("init", help="write a scenario for a map, with a target and a start to move",
+                          epilog=docs_epilog("init"))
     init.add_argument("--map", type=Path, required=True, metavar="FILE",
                       help="a ROS map_server .yaml or a Moving AI .map")
     init.add_argument("--out", type=Path, default=None, metavar="SCENARIO.toml",
                       help="the scenario to write (default: the map's name with .toml, in this folder)")
     init.add_argument("--force", action="store_true", help="replace --out if it exists")
-    sw = sub.add_parser("sweep", help="a parameter study: every point of a spec as a task, locally or on Ray")
+    sw = sub.add_parser("sweep", help="a parameter study: every point of a spec as a task, locally or on Ray",
+                        epilog=docs_epilog("sweep"))
     sw.add_argument("spec", type=Path, help="the sweep's TOML spec")
     sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="results.csv and figures go here")
     sw.add_argument("--engine", choices=("local", "ray"), default="local",
@@ -107,11 +138,12 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
     ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation, accuracy, "
-                                           "capacity) into --out")
+                                           "capacity) into --out", epilog=docs_epilog("experiment"))
     from .experiments import add_parsers
 
-    add_parsers(ex.add_subparsers(dest="experiment", required=True))
-    cmp = sub.add_parser("compare", help="path length and time per plan beside Dijkstra and the free-space geodesic")
+    add_parsers(ex.add_subparsers(dest="experiment", required=True), epilog=docs_epilog("experiment"))
+    cmp = sub.add_parser("compare", help="path length and time per plan beside Dijkstra and the free-space geodesic",
+                         epilog=docs_epilog("compare"))
     cmp.add_argument("scenario", nargs="?", default=None, help="a .toml file or a built-in name (default: t-maze)")
     cmp.add_argument("--out", type=Path, required=True, metavar="DIR", help="compare.json and compare.png go here")
     cmp.add_argument("--pairs", type=int, default=0, metavar="K",
@@ -122,8 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.add_argument("--network", type=Path, default=None, metavar="NET.npz",
                      help="compare on a network saved by `wavewarp explore` instead of exploring")
     cmp.add_argument("--quiet", action="store_true", help="no progress output")
-    sub.add_parser("list", help="list the built-in scenarios")
-    show = sub.add_parser("show", help="print a built-in scenario's TOML, a template to copy")
+    sub.add_parser("list", help="list the built-in scenarios", epilog=docs_epilog("list"))
+    show = sub.add_parser("show", help="print a built-in scenario's TOML, a template to copy",
+                          epilog=docs_epilog("show"))
     show.add_argument("name", help="a built-in scenario (see `wavewarp list`)")
     return parser
 

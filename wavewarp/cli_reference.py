@@ -8,6 +8,8 @@ from it at every build).
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import sys
 from pathlib import Path
 
@@ -73,6 +75,9 @@ def _section(parser: argparse.ArgumentParser, path: list[str], help_text: str, l
     rows = _option_rows(parser)
     if rows:
         lines += ["| argument | meaning |", "|---|---|", *rows, ""]
+    page = re.search(r"docs/([\w.-]+\.md)", parser.epilog or "")
+    if page:  # the page `--help` ends by naming, linked (a page that does not exist fails the build)
+        lines += [f"More: [](<{page.group(1)}>).", ""]
     helps = _helps(parser)
     for name, sub in _subcommands(parser).items():
         lines += _section(sub, path + [name], helps.get(name, ""), min(level + 1, 4))
@@ -95,7 +100,9 @@ def write(path: Path) -> bool:
     text = render(build_parser())
     if path.exists() and path.read_text() == text:
         return False
-    path.write_text(text)
+    part = path.with_name(f".{path.name}.{os.getpid()}")  # whole or not at all, for a build beside another
+    part.write_text(text)
+    os.replace(part, path)
     return True
 
 

@@ -2,8 +2,8 @@
 
 A module may import from its own wing and from any wing below it, never from one above, and no
 module may import itself through others (no circle). `tests/test_layout.py` reads every
-module's imports, those inside functions too, and checks them against this table; the README's
-Layout section shows it. A module belongs to the wing of the longest prefix of its name below.
+module's imports, those inside functions too, and checks them against this table; docs/layout.md
+shows it. A module belongs to the wing of the longest prefix of its name below.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ WINGS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("top", ("wavewarp.experiments", "wavewarp")),  # wavewarp/*.py and the experiments
 )
 """(name, module prefixes), lowest first. What each wing holds is in its package's docstring
-(wavewarp/model/__init__.py, ...) and in the README's Layout table."""
+(wavewarp/model/__init__.py, ...) and in the table of docs/layout.md."""
 
 NAMES = tuple(name for name, _ in WINGS)
 

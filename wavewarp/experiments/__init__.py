@@ -23,13 +23,14 @@ def module(name: str):
     return importlib.import_module(f"{__name__}.{name}")
 
 
-def add_parsers(sub) -> None:
-    """One sub-command per experiment under `wavewarp experiment`."""
+def add_parsers(sub, epilog: str | None = None) -> None:
+    """One sub-command per experiment under `wavewarp experiment`, each `--help` ending with
+    `epilog` (the docs page, from the command line's table)."""
     from pathlib import Path
 
     for name in NAMES:
         m = module(name)
-        p = sub.add_parser(name, help=m.__doc__.splitlines()[0].split(": ", 1)[-1])
+        p = sub.add_parser(name, help=m.__doc__.splitlines()[0].split(": ", 1)[-1], epilog=epilog)
         if getattr(m, "SEVERAL_SCENARIOS", False):
             p.add_argument("scenario", nargs="*", default=None,
                            help=f"scenarios: .toml files, built-in or generated names (default: "

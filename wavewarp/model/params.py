@@ -60,8 +60,8 @@ class NeuronParameters:
     reached) but one of three two-bifurcation waves did not (r 0.86, no start reached); at
     1.75 nA both mazes held in every seed (r >= 0.995). A more supralinear Eq. 3 (b_syn
     0.04-0.08, weight 0.6-1.2) tolerated sd 2.24 in the wave, but navigation then wandered
-    (paths up to 2-3x the geodesic). See the README's model notes and `wavewarp experiment
-    noise`]"""
+    (paths up to 2-3x the geodesic). See the model notes
+    (docs/model.md) and `wavewarp experiment noise`]"""
     injected_spike_rate: float = param(0.0, non_negative(1e3, "Hz"))
     """Fig. 5's noise model: spike currents injected into randomly chosen cells at random steps,
     each a pulse that fires the cell in its step (unless refractory), at this rate per cell, Hz.
@@ -253,8 +253,8 @@ class ExploreParameters:
     """With several environments: "per_environment", each cell keeps its m strongest partners
     of every environment (m synapse slots per environment), or "overall", its m strongest
     partners of all environments' pair potentials together (m slots in all). One environment
-    is the same either way. [choice: see `wavewarp experiment capacity` and the README's
-    measurements of the two]"""
+    is the same either way. [choice: see `wavewarp experiment capacity` and the
+    measurements of the two in docs/environments.md]"""
 
 
 @dataclass(frozen=True, kw_only=True)

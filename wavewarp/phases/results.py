@@ -58,7 +58,7 @@ class PlanResult:
     svf_own_synapses: dict[str, np.ndarray] = field(default_factory=dict)
     """[N, 2] the same Δw SVF over only the synapses learnt in each environment, at its centres:
     without the long-range synapses of the others, whose net Δw adds a pull towards the arena's
-    centroid (README, Several environments)."""
+    centroid (docs/environments.md)."""
     svf_coherence_own_synapses: dict[str, float] = field(default_factory=dict)
     """Local coherence of each of those fields."""
     crosstalk_spikes: int = 0

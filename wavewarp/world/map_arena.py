@@ -1,7 +1,7 @@
 """Free space from an occupancy grid, kept as a raster: no cell becomes a polygon, so a 512 x 512
 map costs what its raster costs.
 
-The convention (also in the README): the cell in column c of the r-th map row (r = 0 first in
+The convention (also in docs/scenarios.md): the cell in column c of the r-th map row (r = 0 first in
 the file, H rows) covers x in [c, c + 1) * res and y in [H - 1 - r, H - r) * res, shifted by the
 map's origin (a ROS map's YAML origin; 0 for a Moving AI map). Free space is the union of the
 free cells; two free cells that touch only at a corner are not joined (Moving AI's octile moves

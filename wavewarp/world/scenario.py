@@ -6,7 +6,7 @@ the TOML (keys, tables, types) and applies the rules of `wavewarp.world.validati
 the arena, parameter ranges, run budgets, connected regions). No other exception leaves
 `parse_scenario` or `load_scenario`, whatever the input bytes.
 
-Keys (see README for a full example):
+Keys (docs/scenarios.md has a full example):
   name, description, seed
   [arena] free = [polygon, ...], obstacles = [polygon, ...]   (polygon = [[x, y], ...])
      or   map = "FILE" (a .map or ROS .yaml, relative to the scenario file), resolution = R,
