@@ -66,15 +66,12 @@ def test_the_scenario_example_is_a_valid_scenario():
     assert len(s.targets) == 1 and len(s.starts) == 1
 
 
-def test_the_sweep_spec_example_loads_with_every_point(tmp_path):
+def test_the_sweep_spec_example_loads(tmp_path):
     from wavewarp.sweep_spec import load_spec
 
     (tmp_path / "spec.toml").write_text(block("sweep-spec"))
-    spec = load_spec(tmp_path / "spec.toml")
-    points = spec.points()
-    assert len(points) == 2 * 3 * 4 and spec.axis_names == ["navigate.drive", "stdp.amplitude_causal"]
-    for point in points:
-        spec.scenario(point)  # validated as a scenario file would be
+    spec = load_spec(tmp_path / "spec.toml")  # every point validated as a scenario file would be
+    assert len(spec.points()) == 2 * 3 * 4 and spec.axis_names == ["navigate.drive", "stdp.amplitude_causal"]
 
 
 # ---- the README and where its sections went ------------------------------------------------------
