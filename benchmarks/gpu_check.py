@@ -2,6 +2,9 @@
 
 Sections (`--sections`, in this order; each is skipped once `--budget` seconds have passed, and
 the JSON is rewritten after each, so a cut-off run keeps what it measured):
+  smoke    the fused loop on CUDA in a child process with a time limit (a tiny plan and a 1M
+           lattice wave at the most blocks): where it hangs or fails, the other sections run the
+           captured loop (WAVEWARP_FUSED=0), so one visit still measures something
   tests    the CUDA tests: every test case with a CUDA id (kernels, lazy, captured, fused, batched)
   compare  CPU vs CUDA on tiny, t-maze and three-targets with noise off in every phase
   fused    on CUDA, the fused step loop against the captured loop: the same spikes, and each
@@ -72,6 +75,45 @@ def run_tests(log: Log, cuda: bool, timeout: float = 300.0) -> dict:
     log("tests:", res, "|", text.strip().splitlines()[-1] if text.strip() else "")
     if res["failed"]:
         log("\n".join(line for line in text.splitlines() if line.startswith(("FAILED", "ERROR"))))
+    return res
+
+
+SMOKE = """
+import sys, time
+sys.path.insert(0, {root!r})
+from benchmarks.gpu_check import lattice_wave, noise_off
+from wavewarp.planner import Planner
+from wavewarp.world.scenario import load_scenario
+t = time.perf_counter()
+result = Planner(noise_off(load_scenario({tiny!r})), device="cuda:0").run()
+print("tiny", [trial.outcome for trial in result.trials], round(time.perf_counter() - t, 2), flush=True)
+row = lattice_wave("cuda:0", 1024, True, repeats=1)
+print("lattice", row["blocks"], row["steps"], row["fired_fraction"], round(row["wave_s"], 3), flush=True)
+"""
+
+
+def fused_smoke(log: Log, cuda: bool, timeout: float = 150.0) -> dict:
+    """The fused loop in a child process: a grid barrier that cannot hold hangs rather than
+    fails, and a hung kernel cannot be stopped from inside the process that launched it."""
+    if not cuda:
+        return {"ok": True, "note": "no CUDA device"}
+    code = SMOKE.format(root=str(ROOT), tiny=str(ROOT / "tests" / "data" / "tiny.toml"))
+    t = time.perf_counter()
+    try:
+        proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                              timeout=timeout)
+        ok, text = proc.returncode == 0, proc.stdout + proc.stderr[-2000:]
+    except subprocess.TimeoutExpired as e:
+        out = e.stdout.decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
+        ok, text = False, out + f"\nhung: no end in {timeout:.0f} s"
+    res = {"ok": ok, "seconds": time.perf_counter() - t, "output": text.strip()[-1500:]}
+    if not ok:
+        import wavewarp.model.stepper as S
+
+        os.environ["WAVEWARP_FUSED"] = "0"
+        S.FUSED_BY_DEFAULT.update(cuda=False)
+        res["fallback"] = "captured"
+    log("smoke:", json.dumps(res))
     return res
 
 
@@ -205,13 +247,13 @@ def fused_against_captured(log: Log, name: str, device: str) -> dict:
     from wavewarp.world.scenario import load_scenario
 
     sc = noise_off(load_scenario(str(ROOT / name) if name.endswith(".toml") else name))
-    runs = {}
+    runs, before = {}, dict(S.FUSED_BY_DEFAULT)
     for fused in (False, True):
         S.FUSED_BY_DEFAULT.update(cpu=fused, cuda=fused)
         planner = Planner(sc, device=device, spikes=True)
         result = planner.run()
         runs[fused] = (result, planner.spikes.arrays())
-    S.FUSED_BY_DEFAULT.update(cpu=True, cuda=True)
+    S.FUSED_BY_DEFAULT.update(before)
     (a, sa), (b, sb) = runs[False], runs[True]
     res = {"scenario": name, "spikes": int(len(sa["cell"])),
            "same_spikes": all(np.array_equal(sa[k], sb[k]) for k in ("cell", "time_ms", "phase", "trial")),
@@ -324,7 +366,7 @@ def big(log: Log, device: str, n: int) -> dict:
     return res
 
 
-SECTIONS = ("tests", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
+SECTIONS = ("smoke", "tests", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
 
 
 def main() -> None:
@@ -365,6 +407,7 @@ def main() -> None:
     log("card", card, "commit", commit, "warp", wp.config.version, "->", path.name)
     sizes = [int(x) for x in args.sizes.split(",")]
     work = {
+        "smoke": lambda: fused_smoke(log, cuda),
         "tests": lambda: run_tests(log, cuda),
         "compare": lambda: [compare(log, name, dev) for name in args.compare.split(",")] if cuda else [],
         "fused": lambda: [fused_against_captured(log, name, dev) for name in args.compare.split(",")],
@@ -376,11 +419,14 @@ def main() -> None:
         "scaling": lambda: scaling(log, dev, sizes),
         "big": lambda: big(log, dev, args.big),
     }
-    keys = {"tests": "tests", "compare": "compare", "fused": "fused_vs_captured", "runs": "t_maze_runs",
+    keys = {"smoke": "fused_smoke", "tests": "tests", "compare": "compare", "fused": "fused_vs_captured", "runs": "t_maze_runs",
             "query": "query", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big"}
     for section in args.sections.split(","):
         if time.perf_counter() - began > args.budget:
             log(f"{section}: skipped, the budget of {args.budget:.0f} s is spent")
+            continue
+        if section in ("fused", "blocks") and result.get("fused_smoke", {}).get("fallback"):
+            log(f"{section}: skipped, the fused loop did not pass the smoke test")
             continue
         t = time.perf_counter()
         try:

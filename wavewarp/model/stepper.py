@@ -25,6 +25,7 @@ Three drivers, the same step and bit-identical results:
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -57,10 +58,12 @@ CUDA_LISTS = 64
 """Sub-lists of the active set on CUDA, so that pushes contend for 64 counters, not one."""
 CUDA_LANES = 32
 """Threads that share one spike's synapses on CUDA (a warp)."""
-FUSED_BY_DEFAULT = {"cpu": True, "cuda": True}
+FUSED_BY_DEFAULT = {"cpu": True, "cuda": os.environ.get("WAVEWARP_FUSED", "1") != "0"}
 """Whether a new stepper runs blocks of steps fused (`run_steps`) or as a captured loop, by
 device kind; both give the same spikes. Fused on the CPU too: no launch per phase, so on the
-T-maze exploration took ~14 % and navigation ~30 % less time there (benchmarks/RESULTS.md)."""
+T-maze exploration took ~14 % and navigation ~30 % less time there (benchmarks/RESULTS.md).
+`WAVEWARP_FUSED=0` in the environment makes CUDA run the captured loop: the fallback for a card
+or driver on which the fused loop's grid barrier cannot hold all its blocks at once."""
 FUSED_BLOCK_DIM = 256
 """Threads of a block of `run_steps` on CUDA."""
 FUSED_BLOCKS_PER_SM = 2
