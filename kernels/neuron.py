@@ -48,6 +48,8 @@ class NeuronParams:
     noise_generator: int  # see noise.py
     injected_spike_probability: float  # per cell and step: Fig. 5's injected spike currents (0: off)
     synaptic: int  # 0: the phase transmits nothing, synaptic state stays untouched
+    silenced: wp.array(dtype=wp.int32)  # [N] 1: the cell lies inside an obstacle added after exploration; it never fires
+    silencing: int  # 1: some cell is silenced (`silenced` is read)
     seed: int
     osc_amplitude: float  # nA, subthreshold sinusoidal drive
     osc_omega: float  # rad per ms
@@ -233,6 +235,10 @@ def integrate_share(
                 injected = False
                 if p.injected_spike_probability > 0.0:  # Fig. 5: a current pulse that fires the cell
                     injected = unit_uniform(cell_noise_bits(key ^ INJECTION_STREAM, i)) < p.injected_spike_probability
+                if p.silencing != 0:
+                    if p.silenced[i] != 0:  # inside a new obstacle: held at reset, never fires
+                        v = p.u_reset
+                        injected = False
                 if v >= p.threshold or injected:
                     v = p.u_reset
                     refractory = p.refractory_steps

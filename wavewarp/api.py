@@ -30,6 +30,7 @@ from .world.maps import OccupancyGrid
 from .model.params import EXPLORATION_GROUPS
 from .planner import Planner
 from .phases.results import PlanResult
+from .world.changes import World, checked_obstacle, parse_changes
 from .world.scenario import Scenario, Target, load_scenario, parse_costs, parse_scenario
 from .model.spikes import SpikeCollector, SpikeMonitor
 
@@ -46,6 +47,32 @@ class Plan:
     spikes: dict[str, np.ndarray] | None = None
     """With `plan(spikes=True)`: every spike's `cell`, `time_ms`, `phase` and `trial` (see
     wavewarp/model/spikes.py), as a spike monitor gives them."""
+    network: "PlanningNetwork | None" = None
+    """The network that made the plan (for `replan`)."""
+    request: dict | None = None
+    """The arguments of the `plan` call that made it."""
+
+    def replan(self, obstacles=None, remove=None, at_ms: float = 0.0) -> "Plan":
+        """The same plan, with the world changing at `at_ms` of navigation: `obstacles` (polygons)
+        appear, the obstacles named in `remove` go ("obstacles[K]" of the arena, or a change's
+        name), and a new wave runs from the targets while the trials wait. Plans do not depend on
+        their order, so the result equals this plan until `at_ms`; its changes come after this
+        plan's own."""
+        if self.network is None:
+            raise ValueError("this plan was not made by PlanningNetwork.plan")
+        request = dict(self.request or {})
+        tables = change_tables(self.result.scenario.changes)
+        tables += [{"time": float(at_ms), "polygon": np.asarray(p, float).tolist(), "name": f"replan[{len(tables) + k}]"}
+                   for k, p in enumerate(obstacles or [])]
+        tables += [{"time": float(at_ms), "remove": str(name)} for name in (remove or [])]
+        request["changes"] = tables
+        return self.network.plan(**request)
+
+    @property
+    def changes(self) -> list:
+        """What each change of the world did during navigation (ChangeReport: silenced cells,
+        disabled synapses, the new wave's model and wall time, each agent's place and geodesic)."""
+        return self.result.changes
 
     @property
     def spike_monitor(self) -> SpikeMonitor:
@@ -83,6 +110,12 @@ class Plan:
     def basin(self) -> np.ndarray:
         """[N] target whose front reached each cell first (-1: none)."""
         return self.result.basin
+
+
+def change_tables(changes) -> list[dict]:
+    """WorldChanges as the [[changes]] tables that give them."""
+    return [{"time": c.time_ms, "polygon": c.polygon.tolist(), "name": c.name} if c.polygon is not None else
+            {"time": c.time_ms, "remove": c.name} for c in changes]
 
 
 class PlanningNetwork:
@@ -123,7 +156,7 @@ class PlanningNetwork:
         return self._planner.seed
 
     def plan(self, targets=None, starts=None, rewards=None, spikes: bool = False, costs=None,
-             environment: int | str | None = None) -> Plan:
+             environment: int | str | None = None, obstacles=None, changes=None) -> Plan:
         """A wave from `targets` (default: the scenario's) and navigation from `starts` (default:
         the scenario's); `rewards` gives each target's reward (default: all equal); `spikes`
         keeps every spike of the plan; `costs` replaces the scenario's costly regions, as a
@@ -131,13 +164,25 @@ class PlanningNetwork:
         `environment` (a name or an index) chooses where the wave and the trials run in a
         network of several environments; by default a plan with the scenario's targets and
         starts runs in each environment in turn (as `wavewarp run`), and one given targets or
-        starts runs in the first."""
+        starts runs in the first. `obstacles` (polygons, [[x, y], ...] each) are obstacles from the
+        plan's start, beyond the arena's: no new exploration, their cells silenced and the synapses
+        across them disabled (wavewarp/phases/replan.py). `changes` replaces the scenario's
+        [[changes]], tables as a scenario gives them ({"time": ms, "polygon": [...]} or {"time": ms,
+        "remove": NAME}); see also `Plan.replan`."""
+        request = dict(targets=targets, starts=starts, rewards=rewards, spikes=spikes, costs=costs,
+                       environment=environment, obstacles=obstacles, changes=changes)
+        plan = self._plan_request(targets, starts, rewards, spikes, costs, environment, obstacles, changes)
+        plan.network, plan.request = self, request
+        return plan
+
+    def _plan_request(self, targets, starts, rewards, spikes, costs, environment, obstacles, changes) -> Plan:
         full = self.scenario
         chosen_costs = full.costs if costs is None else costs if isinstance(costs, CostMap) else CostMap(
             parse_costs(list(costs), "<plan costs>"))
         if chosen_costs and len(full.environments) > 1:
             raise ValueError("costly regions need a network of one environment")
-        if environment is None and targets is None and starts is None and rewards is None and costs is None:
+        if (environment is None and targets is None and starts is None and rewards is None and costs is None and
+                obstacles is None and changes is None):
             return self._plan(None, full, spikes)
         sc = full.in_environment(0 if environment is None else full.environment_index(environment))
         if targets is None:
@@ -149,15 +194,31 @@ class PlanningNetwork:
                 raise ValueError(f"{len(given)} rewards for {len(positions)} targets")
             chosen = tuple(Target(p, r) for p, r in zip(positions, given))
         chosen_starts = sc.starts if starts is None else tuple(np.atleast_2d(np.asarray(starts, float)))
-        for what, points in (("target", [t.position for t in chosen]), ("start", chosen_starts)):
-            outside = [k for k, p in enumerate(points) if not sc.arena.contains(np.asarray(p)[None])[0]]
+        target_points = np.array([t.position for t in chosen])
+        walls = tuple(checked_obstacle(np.asarray(p, float).tolist(), f"obstacles[{k}]", sc.arena, target_points,
+                                       "<plan obstacles>") for k, p in enumerate(obstacles or []))
+        if walls and len(full.environments) > 1:
+            raise ValueError("obstacles need a network of one environment")
+        world = World(sc.arena).with_obstacles(walls)
+        for what, points in (("target", target_points), ("start", chosen_starts)):
+            outside = [k for k, p in enumerate(points) if not world.arena().contains(np.asarray(p)[None])[0]]
             if outside:
                 raise ValueError(f"{what} {outside[0]} at {list(points[outside[0]])} is not in free space")
+        chosen_changes = sc.changes
+        if changes is not None:
+            if len(full.environments) > 1:
+                raise ValueError("changes of the world need a network of one environment")
+            chosen_changes = parse_changes(list(changes), sc.arena, target_points, sc.params.navigate.time_limit,
+                                           "<plan changes>", start=world)
         planner = self._planner
         if chosen_costs is not planner.costs:
             planner.set_costs(chosen_costs)
-        return self._plan(dataclasses.replace(sc, targets=chosen, starts=chosen_starts, costs=chosen_costs), full,
-                          spikes)
+        planner.obstacles = walls
+        try:
+            return self._plan(dataclasses.replace(sc, targets=chosen, starts=chosen_starts, costs=chosen_costs,
+                                                  changes=chosen_changes), full, spikes)
+        finally:
+            planner.obstacles = ()
 
     def _plan(self, chosen: Scenario | None, full: Scenario, spikes: bool) -> Plan:
         """Plan in `chosen`'s active environment with its targets and starts, or in every

@@ -23,7 +23,9 @@ from .phases.cost_calibration import speed_table
 from .phases.explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
 from .phases.explore_environments import Site, explore_environments, knn_environments
 from .phases.front import FrontDiagnostics, front_raster, wave_front
-from .phases.navigate import Trial, navigate
+from .phases.navigate import Event, Pause, Trial, navigate
+from .phases.replan import (AgentAtChange, ChangeReport, agent_raster, free_space, install_world, nearest_free)
+from .world.changes import World, WorldChange
 from . import interrupt
 from .errors import PlanningError
 from .model.sheet import Sheet
@@ -38,6 +40,10 @@ from .model.spikes import SpikeCollector, SpikeFanout
 from .phases.svf import device_svf, synaptic_vector_field
 from .phases.wave import WaveResult, run_wave
 
+
+REPLAN_NOISE_KEY = 1 << 20
+"""Noise key of the first wave sent after a change of the world (the next ones count up): apart
+from the plan's own waves, which use small keys."""
 
 FIXED_ONCE_BUILT = (("neuron", "dt"), ("synapse", "inputs_per_cell"), ("synapse", "tau_syn"),
                     ("synapse", "active_fraction"), ("explore", "pair_tau"), ("explore", "pair_window"),
@@ -112,6 +118,13 @@ class Planner:
         self.front: FrontDiagnostics | None = None
         self._front_rasters: dict[tuple[int, float], tuple] = {}
         """(id(arena), spacing) -> (arena, front_raster): the diagnostics' graph, made once."""
+        self.obstacles: tuple = ()
+        """Polygons that are obstacles from the start of the next plan, beyond the arena's (the API's
+        `plan(obstacles=)`): their cells are silenced and the synapses across them disabled."""
+        self.world: World | None = None
+        """The world the sheet is set up for now (None: the scenario's arena as explored)."""
+        self.changes: list[ChangeReport] = []
+        """What each change of the world during the latest navigation did, in order."""
 
     @property
     def cells(self) -> PlaceCells:
@@ -318,7 +331,9 @@ class Planner:
 
     def navigate(self) -> list[TrialOutcome]:
         """Every start reached by the wave navigates at once, as one batch of trials (trial k's
-        noise is keyed to k, so it does not depend on which other starts run with it)."""
+        noise is keyed to k, so it does not depend on which other starts run with it). The
+        scenario's [[changes]] stop the batch at their times: the world changes and a new wave
+        runs from the targets (`replan`), and the trials go on from where the agents stand."""
         t = time.perf_counter()
         starts = [np.asarray(s, float) for s in self.scenario.starts]
         reachable = [k for k, s in enumerate(starts) if self.start_reached_by_wave(s)]
@@ -326,11 +341,21 @@ class Planner:
         first_step = self.sheet.step_index
         trials = {}
         sample_steps = 1
+        world = self.world or World(self.scenario.arena)
+        self.changes = []
+        wave_steps: list[tuple[int, int]] = []
+        """(trial step, sheet steps the event's wave took), for the recording's clock."""
         if reachable:
+            dt = self.params.neuron.dt
+            events = [Event(int(round(c.time_ms / dt)), self._change_action(c, wave_steps, reachable))
+                      for c in self.scenario.changes]
+            raster = agent_raster(world, self.cells.spacing / 4.0) if world.polygons else None
             ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params,
-                           [starts[k] for k in reachable], keys=reachable, progress=self._tick())
+                           [starts[k] for k in reachable], keys=reachable, progress=self._tick(), events=events,
+                           raster=raster)
             trials = dict(zip(reachable, ran.trials))
             sample_steps = ran.sample_steps
+            self._measure_changes(world)
         out = []
         name = self.environment.name
         for k, s in enumerate(starts):
@@ -338,14 +363,96 @@ class Planner:
                 out.append(TrialOutcome(Trial(s, None, 0.0, np.vstack([s, s]), 0), "unreachable", name))
                 continue
             trial = trials[k]
-            self.recorder.trial(k, first_step, sample_steps,
-                                trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory)
+            samples = trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory
+            steps = None
+            if wave_steps:  # a sample's step on the sheet's clock, after the waves sent before it
+                at = np.arange(len(samples)) * sample_steps
+                steps = first_step + at + sum(np.where(at >= when, took, 0) for when, took in wave_steps)
+            self.recorder.trial(k, first_step, sample_steps, samples, steps=steps)
             out.append(TrialOutcome(trial, "reached" if trial.reached_target is not None else "timeout", name))
         self.sheet.drain()
         summary = ", ".join(f"start {k}: {o.outcome}" for k, o in enumerate(out))
         self.progress.end(f"({summary})")
         self.phase_seconds["navigate"] = time.perf_counter() - t
         return out
+
+    def set_world(self, world: World) -> None:
+        """Set the sheet up for `world`: silence the cells inside its added obstacles and disable
+        the synapses across them (and give back those of obstacles gone)."""
+        net = self.sheet.network
+        if world.polygons or net.silenced_count or net.disabled is not None:
+            install_world(net, self.cells.positions, self.exploration.pre, world)
+        self.world = world
+
+    def _change_action(self, change: WorldChange, wave_steps: list, trial_index: list[int]):
+        """The event of one change: the world changes, every agent stands in its free space, and
+        a new wave runs from the targets."""
+        def act(pause: Pause):
+            dt = self.params.neuron.dt
+            report = ChangeReport(change, pause.trial_step * dt, self.sheet.step_index)
+            t = time.perf_counter()
+            self.set_world((self.world or World(self.scenario.arena)).after(change))
+            net = self.sheet.network
+            report.silenced_cells = net.silenced_count
+            report.disabled_synapses = 0 if net.disabled is None else int(net.disabled.sum())
+            raster = agent_raster(self.world, self.cells.spacing / 4.0)
+            moved_to, moved = nearest_free(raster, pause.position)
+            moved &= ~pause.done
+            if moved.any():
+                pause.move(np.where(moved[:, None], moved_to, pause.position))
+            sample = (pause.trial_step - 1) // pause.sample_steps + 2
+            report.agents = [AgentAtChange([float(v) for v in pause.position[k]], bool(pause.done[k]),
+                                           float(np.linalg.norm(moved_to[k] - pause.position[k])) if moved[k] else 0.0,
+                                           sample) for k in range(len(pause.position))]
+            report.trials = list(trial_index)
+            self.recorder.obstacles(self.sheet.step_index, self.world.polygons)
+            report.world_seconds = time.perf_counter() - t
+            before = self.sheet.step_index
+            self.replan_wave(report)
+            wave_steps.append((pause.trial_step, self.sheet.step_index - before))
+            self.changes.append(report)
+            return free_space(raster, self.sheet.device)
+        return act
+
+    def replan_wave(self, report: ChangeReport) -> WaveResult:
+        """A new wave from the targets, from the explored weights, on the sheet as the world is
+        now (mid-navigation: the trials wait); `report` gets its model and wall time."""
+        if self.spikes is not None:
+            self.spikes.phase = "wave"
+        self.recorder.phase("wave", self.sheet.step_index)
+        t = time.perf_counter()
+        self.sheet.network.restore_explored_weights()
+        key = REPLAN_NOISE_KEY + len(self.changes)
+        res = run_wave(self.sheet, self.cells, self.scenario.target_positions, self.params,
+                       start_ms=self.wave_result.start_ms if self.wave_result is not None else None,
+                       keep_weights=False, noise_key=key)
+        report.wave_seconds = time.perf_counter() - t
+        dt = self.params.neuron.dt
+        report.wave_ms = res.steps * dt
+        report.wave_front_ms = res.duration_ms
+        report.wave_fired_fraction = res.fired_fraction
+        report.wave_result = res
+        self.sheet.drain()
+        self.recorder.wave_done(self.sheet.step_index, res.first_spike_ms)
+        self.recorder.svf(self.sheet.step_index, self.cells.positions, res.svf)
+        if self.spikes is not None:
+            self.spikes.phase = "navigate"
+        self.recorder.phase("navigate", self.sheet.step_index)
+        return res
+
+    def _measure_changes(self, world: World) -> None:
+        """The exact geodesic from each agent's place at each change to the nearest target, in the
+        world after that change (`world`: the world navigation began in)."""
+        from .reference.accuracy import exact_geodesic
+
+        for report in self.changes:
+            if report.change is not None:
+                world = world.after(report.change)
+            exact = exact_geodesic(world.arena())
+            for a in report.agents:
+                if not a.finished:
+                    d = min(exact.distance(np.asarray(a.position), t) for t in self.scenario.target_positions)
+                    a.geodesic = float(d) if np.isfinite(d) else None
 
     def run(self) -> PlanResult:
         self.explore()
@@ -373,8 +480,21 @@ class Planner:
 
     def plan_active(self) -> PlanResult:
         """Wave and navigation in the active environment, from `self.scenario`'s targets to its
-        starts (a caller may have set others there)."""
+        starts (a caller may have set others there), in the scenario's arena with `obstacles`
+        added; the scenario's [[changes]] come during navigation."""
+        given = self.scenario
+        world = World(given.arena).with_obstacles(self.obstacles)
+        self.set_world(world)
+        if world.changed:  # the plan is made, and measured, in the arena with the obstacles
+            self.scenario = dataclasses.replace(given, arena=world.arena())
+        try:
+            return self._plan_in_world(world)
+        finally:
+            self.scenario = given
+
+    def _plan_in_world(self, world: World) -> PlanResult:
         self.wave()
+        self.world = world
         trials = self.navigate()
         names = self.scenario.environment_names
         return PlanResult(
@@ -401,4 +521,6 @@ class Planner:
             svf_own_synapses=self.svf_own_synapses,
             svf_coherence_own_synapses=self.svf_coherence_own_synapses,
             crosstalk_spikes=self.crosstalk_spikes,
+            changes=list(self.changes),
+            exploration_seconds=self.phase_seconds.get("explore"),
         )

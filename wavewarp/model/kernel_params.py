@@ -66,9 +66,13 @@ def allows_lazy(phase: PhaseSettings, params: ModelParameters) -> bool:
 
 
 def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, device,
-                  slots: int | None = None) -> K.NeuronParams:
+                  slots: int | None = None, silenced=None) -> K.NeuronParams:
+    """`silenced` ([N] int32, or None: no cell) marks the cells that never fire (inside an
+    obstacle added after exploration, `Network.silence_cells`)."""
     n, s, dt = params.neuron, params.synapse, params.neuron.dt
     p = K.NeuronParams()
+    p.silencing = 1 if silenced is not None else 0
+    p.silenced = silenced if silenced is not None else wp.zeros(1, dtype=wp.int32, device=device)
     # Eq. 3's gain for each possible count of active inputs (at most the cell's `slots`, m by
     # default), in float32 as the kernel would compute it
     k = np.arange((s.inputs_per_cell if slots is None else slots) + 1, dtype=np.float32)

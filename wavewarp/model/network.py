@@ -43,6 +43,17 @@ class Network:
         """[E] the cells' centres in each environment ([N] vec2 each)."""
         self.environment_spacing: list[float] = [self.spacing]
         self.environment_sight: list[K.FreeSpace | None] = [None]
+        with wp.ScopedDevice(self.device):
+            self.cell_silenced = wp.zeros(self.cell_count, dtype=wp.int32)
+            """[N] int32, 1 where a cell never fires: its field lies inside an obstacle added after
+            exploration (`silence_cells`)."""
+        self.silenced_count = 0
+        self._pre_all: np.ndarray | None = None
+        """[N*m] the synapse table as installed, before `disable_synapses` took any out."""
+        self._explored_all: np.ndarray | None = None
+        """[N*m] the explored weights as set, the disabled synapses' included."""
+        self.disabled: np.ndarray | None = None
+        """[N, m] bool, the synapses taken out by `disable_synapses` (None: none)."""
 
     @property
     def environment_count(self) -> int:
@@ -97,6 +108,9 @@ class Network:
             s.out_synapse = wp.array(order.astype(np.int32) if len(order) else np.zeros(1, np.int32), dtype=wp.int32)
             s.max_out_degree = max(1, self.max_out_degree)
         self.synapses = s
+        self._pre_all = flat_pre
+        self._explored_all = np.asarray(weights, np.float32).reshape(-1).copy()
+        self.disabled = None
 
     @property
     def synapse_count(self) -> int:
@@ -111,9 +125,46 @@ class Network:
 
     def set_explored_weights(self, weights: np.ndarray) -> None:
         """Replace the weights every wave starts from (and the current ones): cost regions are
-        part of the explored state (wavewarp/world/cost.py)."""
-        self.synapses.w_explored.assign(np.asarray(weights, np.float32).reshape(-1))
+        part of the explored state (wavewarp/world/cost.py). Disabled synapses stay at 0."""
+        self._explored_all = np.asarray(weights, np.float32).reshape(-1).copy()
+        w = self._explored_all if self.disabled is None else np.where(self.disabled.reshape(-1), 0.0,
+                                                                       self._explored_all).astype(np.float32)
+        self.synapses.w_explored.assign(w)
         self.restore_explored_weights()
+
+    def silence_cells(self, mask: np.ndarray | None) -> None:
+        """Cells that never fire from now on (True), e.g. inside an obstacle added after
+        exploration; None or all False: every cell fires again."""
+        m = np.zeros(self.cell_count, bool) if mask is None else np.asarray(mask, bool).reshape(self.cell_count)
+        self.cell_silenced.assign(m.astype(np.int32))
+        self.silenced_count = int(m.sum())
+
+    def disable_synapses(self, mask: np.ndarray | None) -> None:
+        """Take the synapses marked True ([N, m]) out of the sheet, e.g. those whose straight segment
+        crosses an obstacle added after exploration: their slots read -1 (no input), the outgoing
+        tables no longer list them, and their weights (current and explored) are 0, so they carry
+        no current and no STDP reaches them. None or all False puts every synapse back as
+        installed (at their explored weight). The arrays are rewritten in place (a captured loop keeps
+        its pointers); call it between phases, on a sheet whose synaptic state the next phase
+        resets."""
+        n, m = self.cell_count, self.inputs_per_cell
+        off = np.zeros(n * m, bool) if mask is None else np.asarray(mask, bool).reshape(-1)
+        back = np.zeros_like(off) if self.disabled is None else (~off & self.disabled.reshape(-1))
+        pre = np.where(off, -1, self._pre_all).astype(np.int32)
+        valid = np.flatnonzero(pre >= 0)
+        order = valid[np.argsort(pre[valid], kind="stable")]
+        degree = np.bincount(pre[valid], minlength=n)
+        out_synapse = np.zeros(self.synapses.out_synapse.shape[0], np.int32)
+        out_synapse[:len(order)] = order
+        s = self.synapses
+        s.pre.assign(pre)
+        s.out_start.assign(np.concatenate([[0], np.cumsum(degree)]).astype(np.int32))
+        s.out_synapse.assign(out_synapse)
+        self.disabled = off.reshape(n, m) if off.any() else None
+        s.w_explored.assign(np.where(off, 0.0, self._explored_all).astype(np.float32))
+        w = s.w.numpy()
+        w[back] = self._explored_all[back]  # a synapse put back starts at its explored weight
+        s.w.assign(np.where(off, 0.0, w).astype(np.float32))
 
     def restore_explored_weights(self) -> None:
         """Every weight back to the value exploration gave it (set_synapses), exactly."""

@@ -225,7 +225,8 @@ class Stepper:
             self._seed_active_set()
         d = self.device
         integrate_threads = self.active_threads if self.lazy or not cuda else slots
-        nprm = neuron_params(p, phase, net.seed, self.device, net.inputs_per_cell)
+        nprm = neuron_params(p, phase, net.seed, self.device, net.inputs_per_cell,
+                             silenced=net.cell_silenced if net.silenced_count else None)
         self._catch_up = wp.launch(K.catch_up_cells, dim=slots, inputs=[nprm, st.cells, st.clock], device=d,
                                    record_cmd=True)
         launches = [wp.launch(

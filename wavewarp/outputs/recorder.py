@@ -17,6 +17,7 @@ trial's path in its own environment, Fig. 8):
   <layout>/basins, <layout>/basin_boundaries   with several targets (Fig. 4)
   <layout>/agent, <layout>/trajectories/<k>    the agent over time and each trial's path (in the
                          layout of the environment the trial ran in: `use_layout`)
+  <layout>/changes       obstacles added since exploration, from the change that added them
   rate                   population firing rate, Hz per cell (Fig. 6)
   phase                  text log of phase changes
 The recording is named after the scenario and carries properties: the scenario (name, seed,
@@ -89,7 +90,10 @@ class NullRecorder:
 
     def basins(self, step: int, positions: np.ndarray, basin: np.ndarray, pre: np.ndarray) -> None: ...
 
-    def trial(self, index: int, first_step: int, sample_steps: int, trajectory: np.ndarray) -> None: ...
+    def trial(self, index: int, first_step: int, sample_steps: int, trajectory: np.ndarray,
+              steps: np.ndarray | None = None) -> None: ...
+
+    def obstacles(self, step: int, polygons: list[np.ndarray]) -> None: ...
 
     def close(self) -> None: ...
 
@@ -131,11 +135,13 @@ class RerunRecorder(NullRecorder):
                                       end=rrb.TimeRangeBoundary.cursor_relative())
         views = []
         for name in self._layouts:
-            static = [f"/{name}/outline", f"/{name}/costs", f"/{name}/cells", f"/{name}/targets", f"/{name}/starts"]
+            static = [f"/{name}/outline", f"/{name}/costs", f"/{name}/cells", f"/{name}/targets", f"/{name}/starts",
+                      f"/{name}/changes"]
             views.append(rrb.Spatial2DView(origin=f"/{name}", name=f"{name}: last 2 ms",
                                            contents=static + [f"/{name}/spikes", f"/{name}/agent"], time_ranges=recent))
             views.append(rrb.Spatial2DView(origin=f"/{name}", name=f"{name}: SVF, basins, trajectories",
-                                           contents=[f"/{name}/outline", f"/{name}/costs", f"/{name}/targets",
+                                           contents=[f"/{name}/outline", f"/{name}/costs", f"/{name}/changes",
+                                                     f"/{name}/targets",
                                                      f"/{name}/starts", f"/{name}/basins",
                                                      f"/{name}/basin_boundaries", f"/{name}/svf",
                                                      f"/{name}/trajectories/**"]))
@@ -310,13 +316,16 @@ class RerunRecorder(NullRecorder):
         self.rec.log(f"{self._active}/basin_boundaries", self._rr.Points2D(positions[boundary], colors=[(20, 20, 20)],
                                                                           radii=0.3 * self._spacing))
 
-    def trial(self, index: int, first_step: int, sample_steps: int, trajectory: np.ndarray) -> None:
+    def trial(self, index: int, first_step: int, sample_steps: int, trajectory: np.ndarray,
+              steps: np.ndarray | None = None) -> None:
+        """One trial's agent over time and its path; `steps` gives each sample's step (default:
+        every `sample_steps` from `first_step`; a trial that waited for a new wave has a gap)."""
         rr = self._rr
         self._flush()
         traj = np.asarray(trajectory, np.float32)
         every = max(1, int(round(self.options.agent_every_ms / (sample_steps * self._dt))))
         idx = np.arange(0, len(traj), every)
-        steps = first_step + idx * sample_steps
+        steps = first_step + idx * sample_steps if steps is None else np.asarray(steps, np.int64)[idx]
         self.rec.send_columns(
             f"{self._active}/agent", indexes=self._times(steps),
             columns=rr.Points2D.columns(positions=traj[idx], colors=np.tile(np.array([255, 255, 255], np.uint8),
@@ -326,6 +335,15 @@ class RerunRecorder(NullRecorder):
         self._at(int(steps[-1]))
         self.rec.log(f"{self._active}/trajectories/{index}", rr.LineStrips2D([traj], colors=[(30, 80, 160)],
                                                                              radii=0.25 * self._spacing))
+
+    def obstacles(self, step: int, polygons: list[np.ndarray]) -> None:
+        """The obstacles added to the arena since exploration, from `step` on (a change of the
+        world; an empty list clears them)."""
+        self._flush()
+        self._at(step)
+        strips = [np.vstack([p, p[:1]]) for p in polygons]
+        self.rec.log(f"{self._active}/changes", self._rr.LineStrips2D(strips, colors=[(230, 40, 40)],
+                                                                      radii=0.3 * self._spacing))
 
     def close(self) -> None:
         self._flush()

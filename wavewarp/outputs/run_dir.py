@@ -177,7 +177,35 @@ def summary_dict(result: PlanResult) -> dict:
         "environments": [environment_dict(p, a) for p, a in zip(result.plans, accuracies)],
         "parameters": dataclasses.asdict(sc.params),
         "versions": versions(result.device),
+        "changes": change_dicts(result),
     }
+
+
+def change_dicts(result: PlanResult) -> list[dict]:
+    """summary.json's `changes`: each change of the world during navigation (or timed refresh),
+    the new wave's model and wall time (and its share of the exploration's wall time), and for
+    each trial that was under way its place, the exact geodesic from there in the changed world,
+    and the path it took from there: `path_after` (with the hop from the goal radius to the
+    target, as `accuracy.path_ratio`) and `ratio` = path_after / geodesic."""
+    out = []
+    by_start = {k: t for k, t in enumerate(result.trials)}
+    targets = result.scenario.target_positions
+    explore_s = result.exploration_seconds
+    for report in result.changes:
+        d = report.as_dict()
+        d["wave"]["fraction_of_exploration"] = report.wave_seconds / explore_s if explore_s else None
+        for a, agent in zip(d["agents"], report.agents):
+            t = by_start[a["trial"]].trial
+            if agent.finished or t.reached_target is None:
+                a["path_after"] = a["ratio"] = None
+                continue
+            rest = np.vstack([np.asarray(agent.position)[None], t.trajectory[agent.sample:],
+                              targets[t.reached_target][None]])
+            length = float(np.linalg.norm(np.diff(rest, axis=0), axis=1).sum())
+            a["path_after"] = length
+            a["ratio"] = length / agent.geodesic if agent.geodesic else None
+        out.append(d)
+    return out
 
 
 def write_spikes(out_dir: Path, arrays: dict, cell_count: int, rate_bin_ms: float = 1.0) -> None:

@@ -18,13 +18,42 @@ import numpy as np
 import warp as wp
 
 from .. import kernels as K
-from ..world.arena import Arena
+from ..world.arena import Arena, Raster
 from ..world.cells import PlaceCells
 from ..model.kernel_params import PhaseSettings
 from ..model.params import ModelParameters
 from ..model.sheet import Sheet
 from ..model.state import SheetState
 from ..model.stepper import StopRule, Stepper
+from .replan import free_space
+
+
+@dataclass
+class Pause:
+    """The batch of trials stopped at an event: what the event's action may read and change."""
+
+    trial_step: int
+    """Steps every trial of the batch has run."""
+    position: np.ndarray
+    """[B, 2] where each agent stands (an action may move them: `move`)."""
+    done: np.ndarray
+    """[B] True where the trial has ended."""
+    sample_steps: int
+    agent: K.Agent
+
+    def move(self, positions: np.ndarray) -> None:
+        self.position = np.asarray(positions, np.float64)
+        self.agent.position.assign(self.position.astype(np.float32))
+
+
+@dataclass
+class Event:
+    """At `trial_step` of every trial, the batch stops and `action(pause)` runs (a change of the
+    world, a new wave); it returns the agent's free space from then on, or None (unchanged).
+    The trials then go on from where each agent stands, with its velocity, on a rested sheet."""
+
+    trial_step: int
+    action: Callable[[Pause], K.FreeSpace | None]
 
 
 @dataclass
@@ -44,7 +73,9 @@ class Trial:
 class Navigator:
     """Runs batches of trials on a sheet's network after its wave."""
 
-    def __init__(self, sheet: Sheet, arena: Arena, cells: PlaceCells, targets: np.ndarray, params: ModelParameters):
+    def __init__(self, sheet: Sheet, arena: Arena, cells: PlaceCells, targets: np.ndarray, params: ModelParameters,
+                 raster: Raster | None = None):
+        """`raster`: where the agent may stand, instead of `arena`'s raster of a quarter spacing."""
         self.sheet = sheet
         self.params = params
         nav = params.navigate
@@ -53,13 +84,8 @@ class Navigator:
         self.max_steps = int(nav.time_limit / dt)
         self.targets = np.asarray(targets, np.float32).reshape(-1, 2)
         self.goal_radius = nav.goal_radius * cells.spacing
-        raster = arena.raster(cells.spacing / 4.0)
-        with wp.ScopedDevice(sheet.device):
-            space = K.FreeSpace()
-            space.free = wp.array(raster.mask.astype(np.uint8), dtype=wp.uint8)
-            space.origin = wp.vec2(*raster.origin.astype(np.float32))
-            space.inv_cell = 1.0 / raster.cell
-        self.space = space
+        self.raster_cell = cells.spacing / 4.0
+        self.space = free_space(arena.raster(self.raster_cell) if raster is None else raster, sheet.device)
         self.phase = PhaseSettings(
             name="navigate",
             polarity=0.0,
@@ -96,9 +122,12 @@ class Navigator:
         return self.run_batch([start], progress=progress, keys=[key])[0]
 
     def run_batch(self, starts: Sequence, progress: Callable[..., None] | None = None,
-                  keys: Sequence[int] | None = None) -> list[Trial]:
+                  keys: Sequence[int] | None = None, events: Sequence[Event] = ()) -> list[Trial]:
         """All `starts` at once, trial k with noise key keys[k] (default: k). `progress(finished,
-        trials, step)` hears once per block of steps."""
+        trials, step)` hears once per block of steps. At each of `events` (in order of their step)
+        the batch stops, the event acts, and the unfinished trials go on: each trial's clock,
+        noise stream, trajectory and time limit continue, the sheet starts rested (as at a
+        trial's start) and its step clock goes on after whatever the action ran on the sheet."""
         sheet = self.sheet
         starts = np.asarray(starts, np.float64).reshape(-1, 2)
         b = len(starts)
@@ -114,23 +143,44 @@ class Navigator:
                 stepper.spike_sink = lambda slots, steps: sink(slots % n, steps, key_of[slots // n])
             else:
                 stepper.spike_sink = lambda slots, steps: sink(slots % n, steps)
-        stepper.set_clock(sheet.step_index)
-        stepper.reset(keys)
-        if self.params.navigate.carry_adaptation:  # the wave's i_Ca, in every trial's copy of the sheet
-            state.cells.ca.assign(np.tile(sheet.ca.numpy(), b))
         agent = self._agent(starts)
-        stepper.begin_phase(self.phase, center=agent.position, agent=(agent, self.space))
         if progress is not None:  # trials finished of the batch, at the step reached
             stepper.observers.append(
                 lambda now: progress(int(np.count_nonzero(state.trials.done.numpy())), b, now))
-        steps = stepper.run(self.max_steps + 1, block=1000, rule=StopRule(all_trials_done=True))
-        stepper.drain()
-        stepper.check_health()
-        sheet.stepper.set_clock(stepper.step_index)
+        pending = sorted(events, key=lambda e: e.trial_step)
+        space = self.space
+        steps = 0
+        slot_spikes = np.zeros(b, np.int64)
+        while True:
+            done = agent.status.numpy().reshape(b, 2)[:, 1] >= 0
+            stepper.set_clock(sheet.step_index)
+            stepper.reset(keys)
+            if self.params.navigate.carry_adaptation:  # the wave's i_Ca, in every trial's copy of the sheet
+                state.cells.ca.assign(np.tile(sheet.ca.numpy(), b))
+            if steps:  # the trials go on: their clocks, and which have ended
+                state.trials.steps.fill_(steps)
+                state.trials.done.assign(done.astype(np.int32))
+            stepper.begin_phase(self.phase, center=agent.position, agent=(agent, space))
+            stepper.ctl.finished_total.fill_(int(done.sum()))
+            until = self.max_steps + 1
+            if pending and pending[0].trial_step < until:
+                until = pending[0].trial_step
+            steps += stepper.run(until - steps, block=1000, rule=StopRule(all_trials_done=True))
+            stepper.drain()
+            stepper.check_health()
+            sheet.stepper.set_clock(stepper.step_index)
+            slot_spikes += state.cells.spike_total.numpy().reshape(b, n).sum(axis=1)
+            if not pending or steps < until or steps > self.max_steps:
+                break
+            event = pending.pop(0)
+            pause = Pause(steps, agent.position.numpy().astype(np.float64),
+                          agent.status.numpy().reshape(b, 2)[:, 1] >= 0, self.sample_steps, agent)
+            if pause.done.all():
+                break
+            space = event.action(pause) or space
         status = agent.status.numpy().reshape(b, 2)
         traj = agent.trajectory.numpy().reshape(b, agent.samples, 2).astype(np.float64)
         final = agent.position.numpy().astype(np.float64)
-        slot_spikes = state.cells.spike_total.numpy().reshape(b, n).sum(axis=1)
         trials = []
         dt = self.params.neuron.dt
         for k in range(b):
@@ -152,8 +202,9 @@ class Navigation:
 
 def navigate(sheet: Sheet, arena: Arena, cells: PlaceCells, targets: np.ndarray, params: ModelParameters,
              starts: Sequence, keys: Sequence[int] | None = None,
-             progress: Callable[[int, int], None] | None = None) -> Navigation:
+             progress: Callable[[int, int], None] | None = None, events: Sequence[Event] = (),
+             raster: Raster | None = None) -> Navigation:
     """Phase 3: every start as one trial of a batch over the sheet's weights (trial k's noise is
-    keyed to keys[k], default k)."""
-    nav = Navigator(sheet, arena, cells, targets, params)
-    return Navigation(nav.run_batch(starts, progress, keys), nav.sample_steps)
+    keyed to keys[k], default k), stopping at `events`; `raster` as for `Navigator`."""
+    nav = Navigator(sheet, arena, cells, targets, params, raster)
+    return Navigation(nav.run_batch(starts, progress, keys, events), nav.sample_steps)

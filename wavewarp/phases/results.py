@@ -14,6 +14,7 @@ from ..world.scenario import SINGLE_ENVIRONMENT, Scenario
 from .explore import Exploration
 from .front import FrontDiagnostics
 from .navigate import Trial
+from .replan import ChangeReport
 from .wave import WaveResult
 
 
@@ -69,6 +70,11 @@ class PlanResult:
     speed_table: SpeedTable | None = None
     """The front-speed table the costs' factors were mapped by (wavewarp/phases/cost_calibration.py;
     None: no costs)."""
+
+    changes: list[ChangeReport] = field(default_factory=list)
+    """What each change of the world during navigation did, and the wave after it (in order)."""
+    exploration_seconds: float | None = None
+    """Wall time of the exploration this plan's network came from, s (None: loaded, not explored)."""
 
     @property
     def plans(self) -> list["PlanResult"]:

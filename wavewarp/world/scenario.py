@@ -42,6 +42,7 @@ import numpy as np
 
 from .arena import Arena
 from .cells import map_density
+from .changes import WorldChange, parse_changes
 from .cost import CostMap, CostRegion
 from .cost_image import parse_cost_image
 from .map_arena import MapArena
@@ -56,7 +57,8 @@ from .validation import (RANGES, ScenarioError, check_budget, check_cells_fit, c
 __all__ = ["Environment", "Scenario", "ScenarioError", "Target", "builtin_names", "builtin_text", "load_scenario", "parse_scenario",
            "scenario_from_data"]
 
-TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", "costs", "environments", *GROUPS, "record")
+TOP_KEYS = ("name", "description", "seed", "arena", "targets", "starts", "costs", "environments", *GROUPS, "record",
+            "changes")
 ENVIRONMENT_KEYS = ("name", "arena", "targets", "starts")
 SINGLE_ENVIRONMENT = "arena"
 """The name of the one environment of a plain [arena] scenario."""
@@ -113,6 +115,8 @@ class Scenario:
     """Every environment the network stores, in the scenario's order (one for a plain [arena])."""
     active: int = 0
     """Index of the environment that `arena`, `targets` and `starts` are taken from."""
+    changes: tuple[WorldChange, ...] = ()
+    """[[changes]]: obstacles that appear or go during navigation (wavewarp/world/changes.py)."""
 
     @property
     def environment_names(self) -> list[str]:
@@ -285,12 +289,18 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     if "record" in data:
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
     first = environments[0]
+    changes = ()
+    if "changes" in data:
+        if len(environments) > 1:
+            raise ScenarioError(source, "changes", "changes of the world need a plain [arena], not [[environments]]")
+        changes = parse_changes(data["changes"], first.arena, first.target_positions, params.navigate.time_limit,
+                                source)
     scenario = Scenario(name, description, seed, first.arena, first.targets, first.starts, params, source, record,
-                        text, cell_note, costs=costs, environments=tuple(environments))
+                        text, cell_note, costs=costs, environments=tuple(environments), changes=changes)
     try:
         check_budget(params, [e.arena for e in environments], sum(len(e.starts) for e in environments),
                      any(np.ptp(scenario.in_environment(k).rewards) > 0 for k in range(len(environments))), source,
-                     waves=len(environments))
+                     waves=len(environments) + len(changes))
     except ScenarioError as e:
         if not cell_note or e.key != "cells.cell_count":
             raise
