@@ -1,14 +1,17 @@
 """The agent (Eq. 10-11), one per trial: this step's spikes have pulled it towards their cells'
 place-field centres (summed in fixed point by `integrate_cells`), and it moves.
 
-Eq. 11 with inertia M and linear damping c, M x'' + c x' = F, where Eq. 10's delta pulses of
-force give velocity kicks a_F (x_j - x_a) / M. Walls are the external force of Eq. 11: a move
-into an obstacle keeps only the component along the wall (or stops).
+Eq. 11 with inertia M and linear damping c, M x'' + c x' = F + F_ext, where Eq. 10's delta pulses
+of force give velocity kicks a_F (x_j - x_a) / M (negative a_F: the reversed force a pro-STDP
+field is followed with). Walls are an external force of Eq. 11: a move into an obstacle keeps
+only the component along the wall (or stops). Pushes are another: timed forces of a set size,
+in a set or a seeded random direction (`push_velocity`).
 """
 
 import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT
+from .noise import mix64, trial_noise_key, unit_uniform
 from .state import Trials
 
 wp.set_module_options({"enable_backward": False})
@@ -28,7 +31,7 @@ class Agent:
     enabled: int  # 0: no agent in this phase
     position: wp.array(dtype=wp.vec2)  # [B] arena units
     velocity: wp.array(dtype=wp.vec2)  # [B] arena units per ms
-    kick_per_spike: float  # a_F / M, per ms, times the step: velocity gained per unit displacement
+    kick_per_spike: float  # a_F / M, per ms, times the step: velocity gained per unit displacement (< 0: reversed)
     damping_decay: float  # exp(-c dt / M)
     step_ms: float
     targets: wp.array(dtype=wp.vec2)  # [T]
@@ -38,6 +41,38 @@ class Agent:
     samples: int  # trajectory samples per trial
     sample_steps: int
     time_limit_steps: int  # a trial stops (timeout) after this many steps
+    push_kick: float  # F_ext / M of a push times the step: velocity added per step while it lasts (0: none)
+    push_start: int  # trial step of the first push
+    push_every: int  # steps from one push's onset to the next (0: one push)
+    push_steps: int  # steps a push lasts
+    push_angle: float  # its direction, radians; < 0: drawn per trial and push from the seed
+    push_seed: int
+
+
+PUSH_STREAM = wp.constant(wp.uint64(0x2545F4914F6CDD1D))
+"""Mixed into a push's key: its direction is a stream apart from the trial's noise."""
+
+
+@wp.func
+def push_velocity(agent: Agent, key: int, trial_step: int):
+    """The velocity an external push (Eq. 11's F_ext) adds in this step of a trial: pushes start at
+    `push_start` and every `push_every` steps after, each lasting `push_steps`, in a direction of
+    their own (fixed, or drawn from the seed, the trial's key and the push's number)."""
+    out = wp.vec2(0.0, 0.0)
+    t = trial_step - agent.push_start
+    if agent.push_kick == 0.0 or t < 0:
+        return out
+    k = int(0)
+    if agent.push_every > 0:
+        k = t / agent.push_every
+        t = t - k * agent.push_every
+    if t < agent.push_steps:
+        angle = agent.push_angle
+        if angle < 0.0:
+            bits = mix64(trial_noise_key(agent.push_seed, key, k) ^ PUSH_STREAM)
+            angle = unit_uniform(bits) * 6.2831853
+        out = agent.push_kick * wp.vec2(wp.cos(angle), wp.sin(angle))
+    return out
 
 
 @wp.func
@@ -58,6 +93,8 @@ def move_agent(agent: Agent, space: FreeSpace, trials: Trials, b: int, trial_ste
     trials.force[2 * b] = wp.int64(0)
     trials.force[2 * b + 1] = wp.int64(0)
     v = agent.velocity[b] * agent.damping_decay + pull * agent.kick_per_spike  # Eq. 11
+    if agent.push_kick != 0.0:  # Eq. 11's F_ext: a push
+        v += push_velocity(agent, trials.key[b], trial_step)
     nx = x + v * agent.step_ms
     if not is_free(space, nx):
         slide_x = wp.vec2(nx[0], x[1])

@@ -9,14 +9,15 @@ compares, and writes NAME.json and NAME.png into DIR:
 - adaptation: the adaptation scaling and the wave's adaptation carried into navigation;
 - accuracy: SVF angle errors and path ratios against the geodesic, on several arenas at once
   (`SEVERAL_SCENARIOS`: its `run` takes one Study per scenario, each explored in turn);
-- capacity: how many environments a network of N cells holds (it builds its own networks).
+- capacity: how many environments a network of N cells holds (it builds its own networks);
+- perturbation: anti- against pro-STDP under pushes and noise.
 """
 
 from __future__ import annotations
 
 import importlib
 
-NAMES = ("reliability", "noise", "stdp", "adaptation", "accuracy", "capacity")
+NAMES = ("reliability", "noise", "stdp", "adaptation", "accuracy", "capacity", "perturbation")
 
 
 def module(name: str):

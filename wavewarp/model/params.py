@@ -307,6 +307,11 @@ class WaveParameters:
     largest burst and silenced the cells the front reached late]"""
     reward_cost: float = param(1.0, positive(1e6))
     """C, reward per unit path length, for delaying the fronts of lesser targets. [choice]"""
+    stdp_sign: str = "anti"
+    """The wave's STDP polarity: "anti" (d = -1, the paper's reverse STDP: the field points back
+    to the targets) or "pro" (d = +1, ordinary STDP: every vector reversed, up to the adaptation
+    the paper mentions; the agent then follows the reversed spike force). [paper: anti; the
+    Discussion weighs pro]"""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -349,6 +354,33 @@ class NavigateParameters:
     """Background noise during navigation. [paper]"""
     inhibition: bool = True
     """Global inhibition gate a_inh. [paper: weak inhibition on]"""
+    pro_damping: float = param(0.05, non_negative(1e3, "per ms"))
+    """c / M in place of `damping` when the field is pro-STDP's (wave.stdp_sign = "pro"), per ms.
+    [tuned: the reversed pull also reverses the pull of the agent's own bump of activity, which
+    lags behind a moving agent (a drag under anti, a thrust under pro) and is one-sided at a wall
+    (pulling the agent off it under anti, onto it under pro). At the defaults (0.03, drive_sigma
+    1.5) pro reached 2 of the T-maze's 5 starts without noise (4000 cells, kNN synapses), sliding
+    along the walls past the target; 0.05 with pro_drive_sigma 2.5 reached 4 of 5 (5 of 5 at 2000
+    cells), 0.07 was too slow for the 6 s allowed, drive_sigma 3.0 reached 3 of 5]"""
+    pro_drive_sigma: float = param(2.5, positive(100.0, "cell spacings"))
+    """drive_sigma in place of `drive_sigma` under pro-STDP, cell spacings. [tuned with pro_damping: a
+    wider bump's own pull holds the agent off the walls for longer]"""
+    push_amplitude: float = param(0.0, non_negative(1.0, "cell spacings per ms^2"))
+    """An external push, part of Eq. 11's F_ext: its force over the agent's mass, cell spacings
+    per ms^2; 0: none. [choice: beyond the paper, which names external forces; see `wavewarp
+    experiment perturbation`]"""
+    push_at: float = param(300.0, non_negative(600_000.0, "ms"))
+    """Onset of the first push, ms of the trial. [choice]"""
+    push_every: float = param(0.0, non_negative(600_000.0, "ms"))
+    """From one push's onset to the next, ms; 0: one push. [choice]"""
+    push_duration: float = param(20.0, positive(10_000.0, "ms"))
+    """How long a push lasts, ms (at most push_every). [choice: short against the agent's ~33 ms
+    memory of its pull, a shove]"""
+    push_direction: float = param(-1.0, Range(-1.0, 360.0, hi_open=True,
+                                              text="must be -1 (a direction drawn per trial and push from the "
+                                                   "seed) or an angle in degrees, 0 to 360"))
+    """The push's direction, degrees counter-clockwise from +x; -1: drawn for each trial and push
+    from the seed and the trial's key, so a rerun pushes alike. [choice]"""
 
 
 @dataclass(frozen=True, kw_only=True)

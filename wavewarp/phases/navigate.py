@@ -28,6 +28,13 @@ from ..model.stepper import StopRule, Stepper
 from .replan import free_space
 
 
+def force_sign(params: ModelParameters) -> float:
+    """+1: the agent follows the spikes' pull (Eq. 10) over an anti-STDP field; -1: the reversed
+    pull over a pro-STDP field, whose vectors point away from the targets (the paper: "merely by
+    reversing the sign of all motor commands")."""
+    return -1.0 if params.wave.stdp_sign == "pro" else 1.0
+
+
 @dataclass
 class Pause:
     """The batch of trials stopped at an event: what the event's action may read and change."""
@@ -84,6 +91,7 @@ class Navigator:
         self.max_steps = int(nav.time_limit / dt)
         self.targets = np.asarray(targets, np.float32).reshape(-1, 2)
         self.goal_radius = nav.goal_radius * cells.spacing
+        self.spacing = cells.spacing
         self.raster_cell = cells.spacing / 4.0
         self.space = free_space(arena.raster(self.raster_cell) if raster is None else raster, sheet.device)
         self.phase = PhaseSettings(
@@ -94,19 +102,20 @@ class Navigator:
             synaptic_gain=nav.synaptic_gain,
             adaptation_scale=nav.adaptation_scale,
             bump_amplitude=nav.drive,
-            bump_sigma=nav.drive_sigma,
+            bump_sigma=nav.pro_drive_sigma if force_sign(params) < 0 else nav.drive_sigma,
         )
 
     def _agent(self, starts: np.ndarray) -> K.Agent:
         nav, dt, b = self.params.navigate, self.params.neuron.dt, len(starts)
+        pro = force_sign(self.params) < 0
         samples = self.max_steps // self.sample_steps + 2
         with wp.ScopedDevice(self.sheet.device):
             a = K.Agent()
             a.enabled = 1
             a.position = wp.array(starts.astype(np.float32), dtype=wp.vec2)
             a.velocity = wp.zeros(b, dtype=wp.vec2)
-            a.kick_per_spike = nav.force_gain * dt
-            a.damping_decay = math.exp(-nav.damping * dt)
+            a.kick_per_spike = nav.force_gain * dt * force_sign(self.params)
+            a.damping_decay = math.exp(-(nav.pro_damping if pro else nav.damping) * dt)
             a.step_ms = dt
             a.targets = wp.array(self.targets, dtype=wp.vec2)
             a.goal_radius2 = self.goal_radius ** 2
@@ -115,6 +124,12 @@ class Navigator:
             a.samples = samples
             a.sample_steps = self.sample_steps
             a.time_limit_steps = self.max_steps
+            a.push_kick = nav.push_amplitude * self.spacing * dt
+            a.push_start = int(round(nav.push_at / dt))
+            a.push_every = int(round(nav.push_every / dt))
+            a.push_steps = max(1, int(round(min(nav.push_duration, nav.push_every or nav.push_duration) / dt)))
+            a.push_angle = math.radians(nav.push_direction) if nav.push_direction >= 0 else -1.0
+            a.push_seed = self.sheet.seed
         return a
 
     def run(self, start, progress: Callable[[int, int], None] | None = None, key: int = 0) -> Trial:

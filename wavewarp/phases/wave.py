@@ -1,4 +1,4 @@
-"""Phase 2, the wave (d = -1): exciters near each target start a single-spike front; reverse
+"""Phase 2, the wave (d = -1, or +1 with `wave.stdp_sign = "pro"`): exciters near each target start a single-spike front; reverse
 STDP along its path leaves the synaptic vector field, computed on the device (Eq. 9).
 
 Several targets start together, or delayed by their reward difference (paper, "multiple targets
@@ -64,6 +64,12 @@ class WaveResult:
         return int(np.sum(self.spike_total > 1))
 
 
+def wave_polarity(params: ModelParameters) -> float:
+    """d of Eq. 7 in the wave: -1, the paper's reverse STDP (`wave.stdp_sign = "anti"`), or +1,
+    ordinary STDP ("pro")."""
+    return 1.0 if params.wave.stdp_sign == "pro" else -1.0
+
+
 def exciter_cells(cells: PlaceCells, target: np.ndarray, radius: float) -> np.ndarray:
     d = np.linalg.norm(cells.positions - np.asarray(target, np.float32), axis=1)
     chosen = np.flatnonzero(d <= radius * cells.spacing)
@@ -116,7 +122,7 @@ def run_wave(
     sheet.set_exciters(amp, on, off)
     weights_before = sheet.weights() if keep_weights else None
     w_before_dev = wp.clone(sheet.synapses.w) if plastic else None
-    phase = PhaseSettings(name="wave", polarity=-1.0 if plastic else 0.0, noise=w.noise, inhibition=w.inhibition,
+    phase = PhaseSettings(name="wave", polarity=wave_polarity(params) if plastic else 0.0, noise=w.noise, inhibition=w.inhibition,
                           synaptic_gain=w.synaptic_gain, adaptation_scale=w.adaptation_scale, lazy=w.lazy,
                           inhibition_gain=w.inhibition_gain or None, inhibition_tau=w.inhibition_tau or None)
     sheet.begin_phase(phase)

@@ -258,6 +258,7 @@ CHOICES = {
     ("explore", "connectivity"): ("spiking", "knn"),
     ("explore", "partners"): ("per_environment", "overall"),
     ("neuron", "noise_generator"): ("uniform4", "box-muller"),
+    ("wave", "stdp_sign"): ("anti", "pro"),
 }
 
 STEP_LIMIT = 200_000_000
