@@ -6,6 +6,9 @@ of force give velocity kicks a_F (x_j - x_a) / M (negative a_F: the reversed for
 field is followed with). Walls are an external force of Eq. 11: a move into an obstacle keeps
 only the component along the wall (or stops). Pushes are another: timed forces of a set size,
 in a set or a seeded random direction (`push_velocity`).
+
+Rehearsal (`Agent.mode` 1) moves no agent: a cue at the start makes a clump of activity that
+goes on without it, and `rehearse_step` reads the clump's centre every step instead.
 """
 
 import warp as wp
@@ -47,6 +50,12 @@ class Agent:
     push_steps: int  # steps a push lasts
     push_angle: float  # its direction, radians; < 0: drawn per trial and push from the seed
     push_seed: int
+    mode: int  # 0: the agent moves; 1: it rehearses (stands still; `position` is the clump's centre)
+    anchor: wp.array(dtype=wp.vec2)  # [B] rehearsing: the start, where the cue was and each spike's offset is from
+    readout: wp.array(dtype=float)  # [3B] rehearsing: decaying sums of the spikes' offsets (x, y) and of their count
+    readout_decay: float  # exp(-dt / window) of the population vector's window
+    cue_steps: int  # rehearsing: steps the cue is on; the clump is judged only after
+    dissolve_level: float  # rehearsing: the clump has dissolved when its decaying spike count falls below this
 
 
 PUSH_STREAM = wp.constant(wp.uint64(0x2545F4914F6CDD1D))
@@ -85,9 +94,53 @@ def is_free(space: FreeSpace, x: wp.vec2):
     return space.free[iy, ix] != wp.uint8(0)
 
 
+DISSOLVED = wp.constant(-2)
+"""`status[2b]` of a rehearsal whose clump died out."""
+
+
+@wp.func
+def rehearse_step(agent: Agent, trials: Trials, b: int, trial_step: int):
+    """Rehearsal: the agent stands still; this step's spikes (their offsets from the anchor, summed
+    in fixed point by `integrate_cells`) update the population vector of recent spikes, whose
+    centre is the clump's. Returns True when the trial ends: the clump within the goal radius of a
+    target, or dissolved (both only once the cue is off), or the time limit."""
+    f = wp.vec2(float(trials.force[2 * b]) * FIXED_TO_FLOAT, float(trials.force[2 * b + 1]) * FIXED_TO_FLOAT)
+    trials.force[2 * b] = wp.int64(0)
+    trials.force[2 * b + 1] = wp.int64(0)
+    sx = agent.readout[3 * b] * agent.readout_decay + f[0]
+    sy = agent.readout[3 * b + 1] * agent.readout_decay + f[1]
+    n = agent.readout[3 * b + 2] * agent.readout_decay + float(trials.spikes[b])
+    agent.readout[3 * b] = sx
+    agent.readout[3 * b + 1] = sy
+    agent.readout[3 * b + 2] = n
+    c = agent.position[b]
+    if n > 1.0e-6:
+        c = agent.anchor[b] + wp.vec2(sx / n, sy / n)
+    agent.position[b] = c
+    if trial_step % agent.sample_steps == 0:
+        agent.trajectory[b * agent.samples + trial_step // agent.sample_steps] = c
+    if trial_step >= agent.cue_steps:
+        for t in range(agent.targets.shape[0]):
+            d = agent.targets[t] - c
+            if wp.dot(d, d) <= agent.goal_radius2:
+                agent.status[2 * b] = t
+                agent.status[2 * b + 1] = trial_step
+                return True
+        if n < agent.dissolve_level:
+            agent.status[2 * b] = DISSOLVED
+            agent.status[2 * b + 1] = trial_step
+            return True
+    if trial_step + 1 >= agent.time_limit_steps:
+        agent.status[2 * b + 1] = trial_step
+        return True
+    return False
+
+
 @wp.func
 def move_agent(agent: Agent, space: FreeSpace, trials: Trials, b: int, trial_step: int):
     """Returns True when the trial ends in this step (a target reached, or the time limit)."""
+    if agent.mode != 0:
+        return rehearse_step(agent, trials, b, trial_step)
     x = agent.position[b]
     pull = wp.vec2(float(trials.force[2 * b]) * FIXED_TO_FLOAT, float(trials.force[2 * b + 1]) * FIXED_TO_FLOAT)
     trials.force[2 * b] = wp.int64(0)

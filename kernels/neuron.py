@@ -71,6 +71,7 @@ class Drive:
     pull: int  # 1: each spike adds x_j - center[b] to its trial's force (Eq. 10)
     sight: FreeSpace  # the raster a receptive field's line of sight is tested on
     sight_gate: int  # 1: the bump drives a cell only in line of sight of the bump's centre
+    bump_steps: int  # the bump is on while its trial has run fewer steps than this (a cue that ends)
 
 
 @wp.func
@@ -202,7 +203,7 @@ def integrate_share(
                 cells.syn_trace[c] = y
                 cells.stdp_trace[c] = z * p.stdp_decay
 
-            if drive.amplitude != 0.0:
+            if drive.amplitude != 0.0 and trial_step < drive.bump_steps:
                 x = cell_position[i]
                 bump = bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2, x - centre)
                 if bump != 0.0 and drive.sight_gate != 0:  # a field does not reach through a wall

@@ -69,6 +69,12 @@ class Plan:
         return self.network.plan(**request)
 
     @property
+    def rehearsals(self) -> list:
+        """With `navigate.mode = "rehearse"`: each start's Rehearsal (`points`, the clump's centre
+        every sample; `outcome`; `time_ms`; `reached_target`), None where it did not rehearse."""
+        return [t.trial.rehearsal for t in self.result.trials]
+
+    @property
     def changes(self) -> list:
         """What each change of the world did during navigation (ChangeReport: silenced cells,
         disabled synapses, the new wave's model and wall time, each agent's place and geodesic)."""

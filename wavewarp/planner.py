@@ -369,6 +369,10 @@ class Planner:
                 at = np.arange(len(samples)) * sample_steps
                 steps = first_step + at + sum(np.where(at >= when, took, 0) for when, took in wave_steps)
             self.recorder.trial(k, first_step, sample_steps, samples, steps=steps)
+            if trial.rehearsal is not None:  # no agent moved: the clump's outcome is the trial's
+                self.recorder.rehearsal(k, first_step, sample_steps, trial.rehearsal.points)
+                out.append(TrialOutcome(trial, trial.rehearsal.outcome, name))
+                continue
             out.append(TrialOutcome(trial, "reached" if trial.reached_target is not None else "timeout", name))
         self.sheet.drain()
         summary = ", ".join(f"start {k}: {o.outcome}" for k, o in enumerate(out))

@@ -10,14 +10,15 @@ compares, and writes NAME.json and NAME.png into DIR:
 - accuracy: SVF angle errors and path ratios against the geodesic, on several arenas at once
   (`SEVERAL_SCENARIOS`: its `run` takes one Study per scenario, each explored in turn);
 - capacity: how many environments a network of N cells holds (it builds its own networks);
-- perturbation: anti- against pro-STDP under pushes and noise.
+- perturbation: anti- against pro-STDP under pushes and noise;
+- rehearsal: the clump's rehearsed path against the moving agent's, and with the SVF zeroed.
 """
 
 from __future__ import annotations
 
 import importlib
 
-NAMES = ("reliability", "noise", "stdp", "adaptation", "accuracy", "capacity", "perturbation")
+NAMES = ("reliability", "noise", "stdp", "adaptation", "accuracy", "capacity", "perturbation", "rehearsal")
 
 
 def module(name: str):

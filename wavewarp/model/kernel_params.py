@@ -31,6 +31,8 @@ class PhaseSettings:
     bump_sigma: float = 1.0
     bump_on_path: bool = False
     """The bump follows a path (one point per step of the trial) instead of one point per trial."""
+    bump_steps: int | None = None
+    """The bump is on for this many steps of each trial, then off (None: throughout)."""
     lazy: bool = True
     """Let quiet cells be updated lazily where the phase allows it (see `allows_lazy`)."""
     inhibition_gain: float | None = None
@@ -120,6 +122,7 @@ def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude
     d.pull = 1 if pull else 0
     d.sight = sight
     d.sight_gate = 1 if sight_gate else 0
+    d.bump_steps = (1 << 31) - 1 if phase.bump_steps is None else int(phase.bump_steps)
     return d
 
 

@@ -365,6 +365,34 @@ class NavigateParameters:
     pro_drive_sigma: float = param(2.5, positive(100.0, "cell spacings"))
     """drive_sigma in place of `drive_sigma` under pro-STDP, cell spacings. [tuned with pro_damping: a
     wider bump's own pull holds the agent off the walls for longer]"""
+    mode: str = "move"
+    """"move": the agent follows the spikes (Eq. 10-11); "rehearse": no agent moves, a cue at the
+    start makes a clump of activity that goes on by itself and drifts along the SVF, and its
+    centre is read out as the rehearsed path (the paper's Discussion, after Hopfield 2010).
+    [choice: move, the paper's navigation]"""
+    rehearse_cue_ms: float = param(20.0, positive(10_000.0, "ms"))
+    """How long the cue (the tonic drive at the start, `drive` and `drive_sigma`) is on, ms.
+    [tuned: long enough for ~300 spikes (4000 cells), a clump that outlives it]"""
+    rehearse_synaptic_gain: float = param(1.5, non_negative(100.0))
+    """Eq. 3's a_syn multiplier while rehearsing, in place of `synaptic_gain`. [tuned on the T-maze
+    (2000 cells, kNN synapses, noise off): at 1.0 the clump died within 10 ms of the cue's end,
+    at 2.0 (inhibition 0.1) within 100 ms, at 3.0 within 160 ms; 1.5 with inhibition 0.01 kept it
+    alive to the target; 2.0 with 0.01 did as well with 1.5 times the spikes]"""
+    rehearse_inhibition_gain: float = param(0.01, non_negative(1e3, "nA per unit of i_e"))
+    """Eq. 5's gain while rehearsing, in place of `inhibition.gain`. [tuned with rehearse_synaptic_gain:
+    0.1 (the moving agent's) or 0.02 ended the clump within 250 ms; 0.01 let it sustain itself]"""
+    rehearse_readout_ms: float = param(5.0, positive(1000.0, "ms"))
+    """Window of the population vector: the clump's centre is the mean place of the spikes, each
+    weighted by exp(-age / window). [choice: a few ms, against the clump's ~1 spacing per ms
+    drift]"""
+    rehearse_dissolve: float = param(1.0, non_negative(1e6, "spikes"))
+    """The clump has dissolved once the window's weighted spike count falls below this (after the
+    cue). [choice: under one spike in the last few ms]"""
+    rehearse_time_limit: float = param(4000.0, positive(600_000.0, "ms"))
+    """Longest rehearsal, ms. [choice: the moving agent's trials take up to 4 s on the T-maze]"""
+    rehearse_stall_ms: float = param(200.0, positive(600_000.0, "ms"))
+    """A rehearsal that ends alive but away from a target has stalled if its centre moved less than
+    a spacing over this last stretch (else it is a timeout). [choice]"""
     push_amplitude: float = param(0.0, non_negative(1.0, "cell spacings per ms^2"))
     """An external push, part of Eq. 11's F_ext: its force over the agent's mass, cell spacings
     per ms^2; 0: none. [choice: beyond the paper, which names external forces; see `wavewarp

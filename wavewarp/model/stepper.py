@@ -531,6 +531,8 @@ class Stepper:
         a.targets = wp.zeros(1, dtype=wp.vec2)
         a.status = wp.zeros(2, dtype=wp.int32)
         a.trajectory = wp.zeros(1, dtype=wp.vec2)
+        a.anchor = wp.zeros(1, dtype=wp.vec2)
+        a.readout = wp.zeros(3, dtype=float)
         a.samples = 1
         a.sample_steps = 1
         a.time_limit_steps = FAR_FUTURE

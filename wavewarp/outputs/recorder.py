@@ -18,6 +18,8 @@ trial's path in its own environment, Fig. 8):
   <layout>/agent, <layout>/trajectories/<k>    the agent over time and each trial's path (in the
                          layout of the environment the trial ran in: `use_layout`)
   <layout>/changes       obstacles added since exploration, from the change that added them
+  <layout>/clump, <layout>/rehearsals/<k>      rehearsing: the clump's centre over time and each
+                         start's rehearsed path
   rate                   population firing rate, Hz per cell (Fig. 6)
   phase                  text log of phase changes
 The recording is named after the scenario and carries properties: the scenario (name, seed,
@@ -95,6 +97,8 @@ class NullRecorder:
 
     def obstacles(self, step: int, polygons: list[np.ndarray]) -> None: ...
 
+    def rehearsal(self, index: int, first_step: int, sample_steps: int, points: np.ndarray) -> None: ...
+
     def close(self) -> None: ...
 
     def abort(self) -> None: ...
@@ -138,13 +142,14 @@ class RerunRecorder(NullRecorder):
             static = [f"/{name}/outline", f"/{name}/costs", f"/{name}/cells", f"/{name}/targets", f"/{name}/starts",
                       f"/{name}/changes"]
             views.append(rrb.Spatial2DView(origin=f"/{name}", name=f"{name}: last 2 ms",
-                                           contents=static + [f"/{name}/spikes", f"/{name}/agent"], time_ranges=recent))
+                                           contents=static + [f"/{name}/spikes", f"/{name}/agent", f"/{name}/clump"],
+                                           time_ranges=recent))
             views.append(rrb.Spatial2DView(origin=f"/{name}", name=f"{name}: SVF, basins, trajectories",
                                            contents=[f"/{name}/outline", f"/{name}/costs", f"/{name}/changes",
                                                      f"/{name}/targets",
                                                      f"/{name}/starts", f"/{name}/basins",
                                                      f"/{name}/basin_boundaries", f"/{name}/svf",
-                                                     f"/{name}/trajectories/**"]))
+                                                     f"/{name}/trajectories/**", f"/{name}/rehearsals/**"]))
         first = next(iter(self._layouts))
         maps = rrb.Horizontal(
             rrb.Spatial2DView(origin=f"/{first}", name="first spike (ms)",
@@ -344,6 +349,20 @@ class RerunRecorder(NullRecorder):
         strips = [np.vstack([p, p[:1]]) for p in polygons]
         self.rec.log(f"{self._active}/changes", self._rr.LineStrips2D(strips, colors=[(230, 40, 40)],
                                                                       radii=0.3 * self._spacing))
+
+    def rehearsal(self, index: int, first_step: int, sample_steps: int, points: np.ndarray) -> None:
+        """A rehearsed path: the clump's centre over time and its whole path."""
+        rr = self._rr
+        self._flush()
+        pts = np.asarray(points, np.float32)
+        steps = first_step + np.arange(len(pts)) * sample_steps
+        self.rec.send_columns(
+            f"{self._active}/clump", indexes=self._times(steps),
+            columns=rr.Points2D.columns(positions=pts, colors=np.tile(np.array([255, 0, 200], np.uint8), (len(pts), 1)),
+                                        radii=np.full(len(pts), 1.5 * self._spacing, np.float32)))
+        self._at(int(steps[-1]))
+        self.rec.log(f"{self._active}/rehearsals/{index}", rr.LineStrips2D([pts], colors=[(200, 40, 170)],
+                                                                         radii=0.25 * self._spacing))
 
     def close(self) -> None:
         self._flush()

@@ -133,6 +133,7 @@ def summary_dict(result: PlanResult) -> dict:
             "spike_count": tr.spike_count,
             "trajectory": traj.tolist(),
             "environment": t.environment,
+            "rehearsal": rehearsal_dict(tr.rehearsal),
         })
     return {
         "schema_version": SCHEMA_VERSION,
@@ -179,6 +180,17 @@ def summary_dict(result: PlanResult) -> dict:
         "versions": versions(result.device),
         "changes": change_dicts(result),
     }
+
+
+def rehearsal_dict(r) -> dict | None:
+    """A trial's `rehearsal` (navigate.mode = "rehearse"; None when the agent moved): the clump's
+    centre every sample (`points`), `outcome` (reached, dissolved, stalled or timeout),
+    `reached_target`, `time_s` and `path_length`."""
+    if r is None:
+        return None
+    pts = np.round(r.points.astype(np.float64), 7)
+    return {"points": pts.tolist(), "outcome": r.outcome, "reached_target": r.reached_target,
+            "time_s": r.time_ms / 1000.0, "path_length": float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())}
 
 
 def change_dicts(result: PlanResult) -> list[dict]:

@@ -10,6 +10,7 @@ is a timeout with `reached_target = None`, never a success.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ import numpy as np
 import warp as wp
 
 from .. import kernels as K
+from ..kernels.navigation import DISSOLVED
 from ..world.arena import Arena, Raster
 from ..world.cells import PlaceCells
 from ..model.kernel_params import PhaseSettings
@@ -64,6 +66,24 @@ class Event:
 
 
 @dataclass
+class Rehearsal:
+    """A rehearsed path: the centre of the clump of activity, read out every `sample_every` ms."""
+
+    points: np.ndarray
+    """[T, 2] the clump's centre (the population vector of recent spikes), from the start."""
+    outcome: str
+    """'reached' (within the goal radius of a target), 'dissolved' (the clump died out), 'stalled'
+    (alive, but its centre stopped short of a target) or 'timeout' (alive and moving at the limit)."""
+    time_ms: float
+    """Model time the rehearsal took."""
+    reached_target: int | None = None
+
+    @property
+    def path_length(self) -> float:
+        return float(np.linalg.norm(np.diff(self.points, axis=0), axis=1).sum())
+
+
+@dataclass
 class Trial:
     start: np.ndarray
     reached_target: int | None
@@ -71,6 +91,8 @@ class Trial:
     trajectory: np.ndarray
     """[T, 2] positions sampled every `sample_every` ms, ending at the final position."""
     spike_count: int
+    rehearsal: Rehearsal | None = None
+    """`navigate.mode = "rehearse"`: the rehearsed path (the agent stood still)."""
 
     @property
     def path_length(self) -> float:
@@ -88,7 +110,9 @@ class Navigator:
         nav = params.navigate
         dt = params.neuron.dt
         self.sample_steps = max(1, int(round(nav.sample_every / dt)))
-        self.max_steps = int(nav.time_limit / dt)
+        self.rehearse = nav.mode == "rehearse"
+        self.cue_steps = max(1, int(round(nav.rehearse_cue_ms / dt)))
+        self.max_steps = int((nav.rehearse_time_limit if self.rehearse else nav.time_limit) / dt)
         self.targets = np.asarray(targets, np.float32).reshape(-1, 2)
         self.goal_radius = nav.goal_radius * cells.spacing
         self.spacing = cells.spacing
@@ -104,6 +128,10 @@ class Navigator:
             bump_amplitude=nav.drive,
             bump_sigma=nav.pro_drive_sigma if force_sign(params) < 0 else nav.drive_sigma,
         )
+        if self.rehearse:  # a cue that ends, a stronger recurrent drive, a weaker inhibition
+            self.phase = dataclasses.replace(
+                self.phase, name="rehearse", bump_sigma=nav.drive_sigma, synaptic_gain=nav.rehearse_synaptic_gain,
+                inhibition_gain=nav.rehearse_inhibition_gain, bump_steps=self.cue_steps)
 
     def _agent(self, starts: np.ndarray) -> K.Agent:
         nav, dt, b = self.params.navigate, self.params.neuron.dt, len(starts)
@@ -130,6 +158,12 @@ class Navigator:
             a.push_steps = max(1, int(round(min(nav.push_duration, nav.push_every or nav.push_duration) / dt)))
             a.push_angle = math.radians(nav.push_direction) if nav.push_direction >= 0 else -1.0
             a.push_seed = self.sheet.seed
+            a.mode = 1 if self.rehearse else 0
+            a.anchor = wp.array(starts.astype(np.float32), dtype=wp.vec2)
+            a.readout = wp.zeros(3 * b, dtype=float)
+            a.readout_decay = math.exp(-dt / nav.rehearse_readout_ms)
+            a.cue_steps = self.cue_steps
+            a.dissolve_level = nav.rehearse_dissolve
         return a
 
     def run(self, start, progress: Callable[[int, int], None] | None = None, key: int = 0) -> Trial:
@@ -162,6 +196,8 @@ class Navigator:
         if progress is not None:  # trials finished of the batch, at the step reached
             stepper.observers.append(
                 lambda now: progress(int(np.count_nonzero(state.trials.done.numpy())), b, now))
+        if self.rehearse and events:
+            raise ValueError("a rehearsal takes no events: its clump would not outlive the rested sheet after one")
         pending = sorted(events, key=lambda e: e.trial_step)
         space = self.space
         steps = 0
@@ -175,7 +211,8 @@ class Navigator:
             if steps:  # the trials go on: their clocks, and which have ended
                 state.trials.steps.fill_(steps)
                 state.trials.done.assign(done.astype(np.int32))
-            stepper.begin_phase(self.phase, center=agent.position, agent=(agent, space))
+            stepper.begin_phase(self.phase, center=agent.anchor if self.rehearse else agent.position,
+                                agent=(agent, space))
             stepper.ctl.finished_total.fill_(int(done.sum()))
             until = self.max_steps + 1
             if pending and pending[0].trial_step < until:
@@ -203,8 +240,22 @@ class Navigator:
             end_step = int(status[k, 1]) + 1 if status[k, 1] >= 0 else steps
             samples = (end_step - 1) // self.sample_steps + 1
             path = np.vstack([starts[k][None], traj[k, :samples], final[k][None]])
-            trials.append(Trial(starts[k].copy(), reached, end_step * dt, path, int(slot_spikes[k])))
+            if not self.rehearse:
+                trials.append(Trial(starts[k].copy(), reached, end_step * dt, path, int(slot_spikes[k])))
+                continue
+            outcome = "reached" if reached is not None else "dissolved" if status[k, 0] == DISSOLVED else \
+                self._stalled_or_timeout(path)
+            still = np.vstack([starts[k], starts[k]])  # no agent moved
+            trials.append(Trial(starts[k].copy(), reached, end_step * dt, still, int(slot_spikes[k]),
+                                Rehearsal(path, outcome, end_step * dt, reached)))
         return trials
+
+    def _stalled_or_timeout(self, path: np.ndarray) -> str:
+        """A rehearsal alive at its time limit: `stalled` if its centre moved less than a spacing
+        over the last `rehearse_stall_ms`, else `timeout`."""
+        back = max(1, int(round(self.params.navigate.rehearse_stall_ms / (self.sample_steps * self.params.neuron.dt))))
+        recent = path[-min(len(path), back + 1):]
+        return "stalled" if np.linalg.norm(recent[-1] - recent[0]) < self.spacing else "timeout"
 
 
 @dataclass

@@ -177,12 +177,18 @@ def measure(arena, positions: np.ndarray, spacing: float, first_spike_ms: np.nda
                     time.perf_counter() - t)
 
 
+def path_of(trial) -> np.ndarray:
+    """The path a trial is judged by: the agent's trajectory, or a rehearsal's rehearsed path."""
+    rehearsal = getattr(trial, "rehearsal", None)
+    return trial.trajectory if rehearsal is None else rehearsal.points
+
+
 def measure_plan(result) -> Accuracy:
     """The accuracy of a PlanResult, from its SVF (Eq. 9 over the wave's change), first spikes
     and trials (the trajectories as summary.json writes them)."""
     sc = result.scenario
     head_start = (sc.rewards.max() - sc.rewards) / sc.params.wave.reward_cost
-    trials = [(np.round(o.trial.trajectory.astype(np.float64), 7), o.trial.reached_target) for o in result.trials]
+    trials = [(np.round(path_of(o.trial).astype(np.float64), 7), o.trial.reached_target) for o in result.trials]
     return measure(sc.arena, result.cells.positions.astype(np.float64), result.cells.spacing,
                    result.wave.first_spike_ms, result.svf, sc.target_positions, trials, head_start)
 

@@ -295,6 +295,9 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
             raise ScenarioError(source, "changes", "changes of the world need a plain [arena], not [[environments]]")
         changes = parse_changes(data["changes"], first.arena, first.target_positions, params.navigate.time_limit,
                                 source)
+        if changes and params.navigate.mode == "rehearse":
+            raise ScenarioError(source, "changes", "a rehearsal (navigate.mode = \"rehearse\") takes no changes of the "
+                                                   "world")
     scenario = Scenario(name, description, seed, first.arena, first.targets, first.starts, params, source, record,
                         text, cell_note, costs=costs, environments=tuple(environments), changes=changes)
     try:

@@ -259,6 +259,7 @@ CHOICES = {
     ("explore", "partners"): ("per_environment", "overall"),
     ("neuron", "noise_generator"): ("uniform4", "box-muller"),
     ("wave", "stdp_sign"): ("anti", "pro"),
+    ("navigate", "mode"): ("move", "rehearse"),
 }
 
 STEP_LIMIT = 200_000_000
