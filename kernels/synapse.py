@@ -156,15 +156,14 @@ def propagate_share(
 def decay_share(step: int, syn: Synapses, cells: CellState, sp: StdpParams, tid: int, threads: int):
     """The activity-independent term a of Eq. 7, every synapse every step (only when a != 0): a
     weight relaxes at the constant rate |a| towards the one exploration made, never past it, so
-    forgetting undoes a wave's changes instead of erasing the explored graph. Thread `tid` takes
-    every `threads`-th synapse."""
+    forgetting undoes a wave's changes instead of erasing the explored graph. The weight is shared
+    by every trial of a batch, so each trial's summed current follows the change by its own
+    presynaptic trace. Thread `tid` takes every `threads`-th synapse."""
+    n = cells.cell_count
+    batch = cells.u.shape[0] / n
     for s in range(tid, syn.pre.shape[0], threads):
         pre = syn.pre[s]
         if pre >= 0:
-            i_pre = cells.syn_trace[pre] * sp.syn_decay
-            if cells.last_spike_step[pre] == step:
-                i_pre += 1.0
-            post = s // syn.inputs_per_cell
             old = syn.w[s]
             rest = syn.w_explored[s]
             new = old
@@ -172,9 +171,16 @@ def decay_share(step: int, syn: Synapses, cells: CellState, sp: StdpParams, tid:
                 new = wp.max(old + sp.decay_per_step, rest)
             elif old < rest:
                 new = wp.min(old - sp.decay_per_step, rest)
-            syn.w[s] = new
-            if i_pre > 0.0:
-                wp.atomic_add(cells.syn_arrival, post, to_fixed((new - old) * i_pre))
+            if new != old:
+                syn.w[s] = new
+                post = s // syn.inputs_per_cell
+                for b in range(batch):
+                    c = b * n + pre
+                    i_pre = cells.syn_trace[c] * sp.syn_decay
+                    if cells.last_spike_step[c] == step:
+                        i_pre += 1.0
+                    if i_pre > 0.0:
+                        wp.atomic_add(cells.syn_arrival, b * n + post, to_fixed((new - old) * i_pre))
 
 
 @wp.kernel

@@ -13,14 +13,16 @@ from wavewarp.planner import Planner
 from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.world.scenario import load_scenario
 
+from conftest import DEVICES
 
-@pytest.fixture(scope="module")
-def rehearsing():
-    """The T-maze at 2000 cells with kNN synapses and noise off, after one wave."""
+
+@pytest.fixture(scope="module", params=DEVICES)
+def rehearsing(request):
+    """The T-maze at 2000 cells with kNN synapses and noise off, after one wave, on each device."""
     sc = load_scenario("t-maze")
     p = sc.params.replace(explore={"connectivity": "knn"}, cells={"cell_count": 2000}, wave={"noise": False},
                           navigate={"noise": False, "mode": "rehearse", "rehearse_time_limit": 1500.0})
-    planner = Planner(dataclasses.replace(sc, params=p))
+    planner = Planner(dataclasses.replace(sc, params=p), device=request.param)
     planner.explore()
     planner.wave()
     return planner
@@ -55,8 +57,6 @@ def test_with_the_svf_zeroed_the_clump_does_not_drift_to_the_target(rehearsing):
 
 
 def test_the_summary_holds_each_rehearsal(rehearsing):
-    from wavewarp.planner import Planner  # noqa: F401  (the result of plan_active, as a run writes it)
-
     result = rehearsing.plan_active()
     d = summary_dict(result)
     for t in d["trials"]:

@@ -97,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
     ex = sub.add_parser("experiment", help="a study of the model (reliability, noise, stdp, adaptation, accuracy, "
-                                           "capacity, perturbation, rehearsal) into --out")
+                                           "capacity, perturbation, rehearsal, refresh) into --out")
     from .experiments import add_parsers
 
     add_parsers(ex.add_subparsers(dest="experiment", required=True))

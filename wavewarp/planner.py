@@ -333,7 +333,8 @@ class Planner:
         """Every start reached by the wave navigates at once, as one batch of trials (trial k's
         noise is keyed to k, so it does not depend on which other starts run with it). The
         scenario's [[changes]] stop the batch at their times: the world changes and a new wave
-        runs from the targets (`replan`), and the trials go on from where the agents stand."""
+        runs from the targets (`replan_wave`), and the trials go on from where the agents stand;
+        `navigate.refresh_every` sends such a wave at its period without a change."""
         t = time.perf_counter()
         starts = [np.asarray(s, float) for s in self.scenario.starts]
         reachable = [k for k, s in enumerate(starts) if self.start_reached_by_wave(s)]
@@ -343,12 +344,9 @@ class Planner:
         sample_steps = 1
         world = self.world or World(self.scenario.arena)
         self.changes = []
-        wave_steps: list[tuple[int, int]] = []
-        """(trial step, sheet steps the event's wave took), for the recording's clock."""
+        wave_steps: list[tuple[int, int]] = []  # (trial step, the sheet's steps its wave took): the recording's clock
         if reachable:
-            dt = self.params.neuron.dt
-            events = [Event(int(round(c.time_ms / dt)), self._change_action(c, wave_steps, reachable))
-                      for c in self.scenario.changes]
+            events = self._events(wave_steps, reachable)
             raster = agent_raster(world, self.cells.spacing / 4.0) if world.polygons else None
             ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params,
                            [starts[k] for k in reachable], keys=reachable, progress=self._tick(), events=events,
@@ -388,34 +386,51 @@ class Planner:
             install_world(net, self.cells.positions, self.exploration.pre, world)
         self.world = world
 
-    def _change_action(self, change: WorldChange, wave_steps: list, trial_index: list[int]):
-        """The event of one change: the world changes, every agent stands in its free space, and
-        a new wave runs from the targets."""
+    def _events(self, wave_steps: list, trial_index: list[int]) -> list[Event]:
+        """The events of navigation: each of the scenario's changes of the world, and a wave every
+        `navigate.refresh_every` ms (the moving agent's only)."""
+        dt, nav = self.params.neuron.dt, self.params.navigate
+        events = [Event(int(round(c.time_ms / dt)), self._event_action(c, wave_steps, trial_index))
+                  for c in self.scenario.changes]
+        every = int(round(nav.refresh_every / dt))
+        if every > 0 and nav.mode == "move":
+            events += [Event(k * every, self._event_action(None, wave_steps, trial_index))
+                       for k in range(1, int(nav.time_limit / dt) // every + 1)]
+        return events
+
+    def _event_action(self, change: WorldChange | None, wave_steps: list, trial_index: list[int]):
+        """The event of one change (None: a refresh): the world changes and every agent stands in
+        its free space, then a new wave runs from the targets."""
         def act(pause: Pause):
             dt = self.params.neuron.dt
             report = ChangeReport(change, pause.trial_step * dt, self.sheet.step_index)
             t = time.perf_counter()
-            self.set_world((self.world or World(self.scenario.arena)).after(change))
-            net = self.sheet.network
-            report.silenced_cells = net.silenced_count
-            report.disabled_synapses = 0 if net.disabled is None else int(net.disabled.sum())
-            raster = agent_raster(self.world, self.cells.spacing / 4.0)
-            moved_to, moved = nearest_free(raster, pause.position)
-            moved &= ~pause.done
-            if moved.any():
-                pause.move(np.where(moved[:, None], moved_to, pause.position))
+            space = None
+            was = pause.position.copy()
+            moved_to, moved = was, np.zeros(len(was), bool)
+            if change is not None:
+                self.set_world((self.world or World(self.scenario.arena)).after(change))
+                net = self.sheet.network
+                report.silenced_cells = net.silenced_count
+                report.disabled_synapses = 0 if net.disabled is None else int(net.disabled.sum())
+                raster = agent_raster(self.world, self.cells.spacing / 4.0)
+                moved_to, moved = nearest_free(raster, pause.position)
+                moved &= ~pause.done
+                if moved.any():
+                    pause.move(np.where(moved[:, None], moved_to, pause.position))
+                space = free_space(raster, self.sheet.device)
+                self.recorder.obstacles(self.sheet.step_index, self.world.polygons)
             sample = (pause.trial_step - 1) // pause.sample_steps + 2
             report.agents = [AgentAtChange([float(v) for v in pause.position[k]], bool(pause.done[k]),
-                                           float(np.linalg.norm(moved_to[k] - pause.position[k])) if moved[k] else 0.0,
+                                           float(np.linalg.norm(moved_to[k] - was[k])) if moved[k] else 0.0,
                                            sample) for k in range(len(pause.position))]
             report.trials = list(trial_index)
-            self.recorder.obstacles(self.sheet.step_index, self.world.polygons)
             report.world_seconds = time.perf_counter() - t
             before = self.sheet.step_index
             self.replan_wave(report)
             wave_steps.append((pause.trial_step, self.sheet.step_index - before))
             self.changes.append(report)
-            return free_space(raster, self.sheet.device)
+            return space
         return act
 
     def replan_wave(self, report: ChangeReport) -> WaveResult:

@@ -11,14 +11,16 @@ compares, and writes NAME.json and NAME.png into DIR:
   (`SEVERAL_SCENARIOS`: its `run` takes one Study per scenario, each explored in turn);
 - capacity: how many environments a network of N cells holds (it builds its own networks);
 - perturbation: anti- against pro-STDP under pushes and noise;
-- rehearsal: the clump's rehearsed path against the moving agent's, and with the SVF zeroed.
+- rehearsal: the clump's rehearsed path against the moving agent's, and with the SVF zeroed;
+- refresh: forgetting (Eq. 7's decay) with and without a timed refreshing wave.
 """
 
 from __future__ import annotations
 
 import importlib
 
-NAMES = ("reliability", "noise", "stdp", "adaptation", "accuracy", "capacity", "perturbation", "rehearsal")
+NAMES = ("reliability", "noise", "stdp", "adaptation", "accuracy", "capacity", "perturbation", "rehearsal",
+         "refresh")
 
 
 def module(name: str):

@@ -365,6 +365,12 @@ class NavigateParameters:
     pro_drive_sigma: float = param(2.5, positive(100.0, "cell spacings"))
     """drive_sigma in place of `drive_sigma` under pro-STDP, cell spacings. [tuned with pro_damping: a
     wider bump's own pull holds the agent off the walls for longer]"""
+    refresh_every: float = param(0.0, non_negative(600_000.0, "ms"))
+    """A new wave from the same targets every this many ms of the trials (0: none), sent while
+    the trials wait and started from the explored weights, so a field that forgetting
+    (stdp.decay < 0) fades is made anew; the trials go on from where the agents stand.
+    [choice: the paper's Discussion, "rapidly refreshed by initiating another wavefront from the
+    same targets"; see `wavewarp experiment refresh`]"""
     mode: str = "move"
     """"move": the agent follows the spikes (Eq. 10-11); "rehearse": no agent moves, a cue at the
     start makes a clump of activity that goes on by itself and drifts along the SVF, and its

@@ -303,13 +303,19 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     try:
         check_budget(params, [e.arena for e in environments], sum(len(e.starts) for e in environments),
                      any(np.ptp(scenario.in_environment(k).rewards) > 0 for k in range(len(environments))), source,
-                     waves=len(environments) + len(changes))
+                     waves=len(environments) + len(changes) + refresh_waves(params))
     except ScenarioError as e:
         if not cell_note or e.key != "cells.cell_count":
             raise
         raise ScenarioError(source, at(wheres[0], "arena.map") if len(wheres) == 1 else "cells.cell_count",
                             f"{cell_note}; {e.problem}") from None
     return scenario
+
+
+def refresh_waves(params: ModelParameters) -> int:
+    """The waves `navigate.refresh_every` sends during the trials, at most."""
+    nav = params.navigate
+    return int(nav.time_limit // nav.refresh_every) if nav.refresh_every > 0 else 0
 
 
 def at(where: str, key: str) -> str:

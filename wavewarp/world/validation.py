@@ -315,6 +315,9 @@ def check_consistency(p: ModelParameters, source: str) -> None:
                             f"{active_steps:.3g} steps of dt, too long for the spike log (at most {WINDOW_LIMIT})")
     if pair_window_ms(p.explore) / dt > WINDOW_LIMIT:
         raise ScenarioError(source, "explore.pair_window", "window too long for the spike log")
+    if p.navigate.mode == "rehearse" and p.navigate.refresh_every > 0:
+        raise ScenarioError(source, "navigate.refresh_every", "a rehearsal (navigate.mode = \"rehearse\") takes no "
+                            "refresh: its clump would not outlive the rested sheet after a wave")
     if p.explore.max_coverage < p.explore.coverage:
         raise ScenarioError(source, "explore.max_coverage", f"must be at least explore.coverage ({p.explore.coverage:g})")
 
@@ -350,7 +353,7 @@ def check_budget(p: ModelParameters, arenas: list, starts: int, probe_wave: bool
     if spiking:
         explore_ms = sum(exploration_span(a.area, cell_spacing(a.area, n), e)[1] + EXPLORE_CHUNK_MS for a in arenas)
     wave_ms = p.wave.max_duration * (2 if probe_wave else 1) * waves
-    navigate_ms = p.navigate.time_limit * starts
+    navigate_ms = (p.navigate.rehearse_time_limit if p.navigate.mode == "rehearse" else p.navigate.time_limit) * starts
     steps = (explore_ms + wave_ms + navigate_ms) / dt
     if steps > STEP_LIMIT:
         phases = {"explore.max_coverage": explore_ms, "wave.max_duration": wave_ms, "navigate.time_limit": navigate_ms}
