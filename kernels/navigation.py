@@ -94,6 +94,27 @@ def is_free(space: FreeSpace, x: wp.vec2):
     return space.free[iy, ix] != wp.uint8(0)
 
 
+@wp.func
+def at_target(agent: Agent, b: int, trial_step: int, x: wp.vec2):
+    """Whether `x` lies within the goal radius of a target; if so trial b ends, having reached it."""
+    for t in range(agent.targets.shape[0]):
+        d = agent.targets[t] - x
+        if wp.dot(d, d) <= agent.goal_radius2:
+            agent.status[2 * b] = t
+            agent.status[2 * b + 1] = trial_step
+            return True
+    return False
+
+
+@wp.func
+def out_of_time(agent: Agent, b: int, trial_step: int):
+    """Whether trial b has used its time (it then ends, a timeout)."""
+    if trial_step + 1 >= agent.time_limit_steps:
+        agent.status[2 * b + 1] = trial_step
+        return True
+    return False
+
+
 DISSOLVED = wp.constant(-2)
 """`status[2b]` of a rehearsal whose clump died out."""
 
@@ -120,20 +141,13 @@ def rehearse_step(agent: Agent, trials: Trials, b: int, trial_step: int):
     if trial_step % agent.sample_steps == 0:
         agent.trajectory[b * agent.samples + trial_step // agent.sample_steps] = c
     if trial_step >= agent.cue_steps:
-        for t in range(agent.targets.shape[0]):
-            d = agent.targets[t] - c
-            if wp.dot(d, d) <= agent.goal_radius2:
-                agent.status[2 * b] = t
-                agent.status[2 * b + 1] = trial_step
-                return True
+        if at_target(agent, b, trial_step, c):
+            return True
         if n < agent.dissolve_level:
             agent.status[2 * b] = DISSOLVED
             agent.status[2 * b + 1] = trial_step
             return True
-    if trial_step + 1 >= agent.time_limit_steps:
-        agent.status[2 * b + 1] = trial_step
-        return True
-    return False
+    return out_of_time(agent, b, trial_step)
 
 
 @wp.func
@@ -165,13 +179,6 @@ def move_agent(agent: Agent, space: FreeSpace, trials: Trials, b: int, trial_ste
     agent.velocity[b] = v
     if trial_step % agent.sample_steps == 0:
         agent.trajectory[b * agent.samples + trial_step // agent.sample_steps] = nx
-    for t in range(agent.targets.shape[0]):
-        d = agent.targets[t] - nx
-        if wp.dot(d, d) <= agent.goal_radius2:
-            agent.status[2 * b] = t
-            agent.status[2 * b + 1] = trial_step
-            return True
-    if trial_step + 1 >= agent.time_limit_steps:
-        agent.status[2 * b + 1] = trial_step
+    if at_target(agent, b, trial_step, nx):
         return True
-    return False
+    return out_of_time(agent, b, trial_step)

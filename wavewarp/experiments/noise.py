@@ -31,19 +31,20 @@ def add_arguments(p) -> None:
     p.add_argument("--repeats", type=int, default=1, help="noise seeds per point (default: 1)")
 
 
-def _numbers(text: str, flag: str, hi: float) -> list[float]:
+def number_list(text: str, flag: str, hi: float, lo: float = 0.0) -> list[float]:
+    """The comma-separated numbers of option `flag`, each in [lo, hi]; ValueError otherwise."""
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise ValueError(f"{flag} must be comma-separated numbers, not {text!r}") from None
-    if not values or any(not 0.0 <= v <= hi for v in values):
-        raise ValueError(f"{flag} must be numbers between 0 and {hi:g}")
+    if not values or any(not lo <= v <= hi for v in values):
+        raise ValueError(f"{flag} must be numbers between {lo:g} and {hi:g}")
     return values
 
 
 def check_arguments(args) -> None:
-    args.level_values = _numbers(args.levels, "--levels", 1e3)
-    args.rate_values = _numbers(args.rates, "--rates", 1e3)
+    args.level_values = number_list(args.levels, "--levels", 1e3)
+    args.rate_values = number_list(args.rates, "--rates", 1e3)
     if not 1 <= args.repeats <= 100:
         raise ValueError("--repeats must be between 1 and 100")
 

@@ -39,19 +39,11 @@ def add_arguments(p) -> None:
     p.add_argument("--time-limit", type=float, default=8000.0, help="ms a trial may take (default: 8000)")
 
 
-def _numbers(text: str, flag: str, lo: float, hi: float) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise ValueError(f"{flag} must be comma-separated numbers, not {text!r}") from None
-    if not values or any(not lo <= v <= hi for v in values):
-        raise ValueError(f"{flag} must be numbers in [{lo:g}, {hi:g}]")
-    return values
-
-
 def check_arguments(args) -> None:
-    args.amplitude_values = _numbers(args.amplitudes, "--amplitudes", 0.0, 1.0)
-    args.noise_values = _numbers(args.noise_levels, "--noise-levels", 0.0, 100.0)
+    from .noise import number_list
+
+    args.amplitude_values = number_list(args.amplitudes, "--amplitudes", 1.0)
+    args.noise_values = number_list(args.noise_levels, "--noise-levels", 100.0)
     if not 1 <= args.repeats <= 100:
         raise ValueError("--repeats must be between 1 and 100")
     if not args.push_duration > 0 or args.push_every < 0 or not 0 < args.time_limit <= 600_000:

@@ -32,12 +32,9 @@ def add_arguments(p) -> None:
 
 
 def check_arguments(args) -> None:
-    try:
-        args.decay_values = [float(v) for v in args.decays.split(",") if v.strip()]
-    except ValueError:
-        raise ValueError(f"--decays must be comma-separated numbers, not {args.decays!r}") from None
-    if not args.decay_values or any(not -1.0 <= v <= 0.0 for v in args.decay_values):
-        raise ValueError("--decays must be numbers in [-1, 0] (nA per ms)")
+    from .noise import number_list
+
+    args.decay_values = number_list(args.decays, "--decays", 0.0, lo=-1.0)
     if not 0 < args.refresh_every <= 600_000 or not 0 < args.time_limit <= 600_000:
         raise ValueError("--refresh-every and --time-limit must be in (0, 600000] ms")
 

@@ -28,8 +28,9 @@ from ..phases.results import PlanResult
 from .provenance import versions
 
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz")
-SCHEMA_VERSION = 2
-"""Raised whenever a key of summary.json or svf.npz changes meaning (1: before it was recorded)."""
+SCHEMA_VERSION = 3
+"""Raised whenever a key of summary.json or svf.npz changes meaning or is added (1: before it was
+recorded; 3: summary.json's `changes` and `trials[].rehearsal`)."""
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     tmp = path.with_name(path.name + ".partial")
     with open(tmp, "wb") as f:
