@@ -23,9 +23,10 @@ from .phases.cost_calibration import speed_table
 from .phases.explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
 from .phases.explore_environments import Site, explore_environments, knn_environments
 from .phases.front import FrontDiagnostics, front_raster, wave_front
-from .phases.navigate import Event, Pause, Trial, navigate
-from .phases.replan import (AgentAtChange, ChangeReport, agent_raster, free_space, install_world, nearest_free)
-from .world.changes import World, WorldChange
+from .phases.navigate import Trial, navigate
+from .phases.replan import agent_raster, install_world
+from .replanning import Replanning
+from .world.changes import World
 from . import interrupt
 from .errors import PlanningError
 from .model.sheet import Sheet
@@ -40,10 +41,6 @@ from .model.spikes import SpikeCollector, SpikeFanout
 from .phases.svf import device_svf, synaptic_vector_field
 from .phases.wave import WaveResult, run_wave
 
-
-REPLAN_NOISE_KEY = 1 << 20
-"""Noise key of the first wave sent after a change of the world (the next ones count up): apart
-from the plan's own waves, which use small keys."""
 
 FIXED_ONCE_BUILT = (("neuron", "dt"), ("synapse", "inputs_per_cell"), ("synapse", "tau_syn"),
                     ("synapse", "active_fraction"), ("explore", "pair_tau"), ("explore", "pair_window"),
@@ -333,8 +330,9 @@ class Planner:
         """Every start reached by the wave navigates at once, as one batch of trials (trial k's
         noise is keyed to k, so it does not depend on which other starts run with it). The
         scenario's [[changes]] stop the batch at their times: the world changes and a new wave
-        runs from the targets (`replan_wave`), and the trials go on from where the agents stand;
-        `navigate.refresh_every` sends such a wave at its period without a change."""
+        runs from the targets, and the trials go on from where the agents stand;
+        `navigate.refresh_every` sends such a wave at its period without a change
+        (wavewarp/replanning.py)."""
         t = time.perf_counter()
         starts = [np.asarray(s, float) for s in self.scenario.starts]
         reachable = [k for k, s in enumerate(starts) if self.start_reached_by_wave(s)]
@@ -343,17 +341,16 @@ class Planner:
         trials = {}
         sample_steps = 1
         world = self.world or World(self.scenario.arena)
-        self.changes = []
-        wave_steps: list[tuple[int, int]] = []  # (trial step, the sheet's steps its wave took): the recording's clock
+        replanning = Replanning(self, reachable)
+        self.changes = replanning.reports
         if reachable:
-            events = self._events(wave_steps, reachable)
             raster = agent_raster(world, self.cells.spacing / 4.0) if world.polygons else None
             ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params,
-                           [starts[k] for k in reachable], keys=reachable, progress=self._tick(), events=events,
-                           raster=raster)
+                           [starts[k] for k in reachable], keys=reachable, progress=self._tick(),
+                           events=replanning.events(), raster=raster)
             trials = dict(zip(reachable, ran.trials))
             sample_steps = ran.sample_steps
-            self._measure_changes(world)
+            replanning.measure(world)
         out = []
         name = self.environment.name
         for k, s in enumerate(starts):
@@ -362,11 +359,8 @@ class Planner:
                 continue
             trial = trials[k]
             samples = trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory
-            steps = None
-            if wave_steps:  # a sample's step on the sheet's clock, after the waves sent before it
-                at = np.arange(len(samples)) * sample_steps
-                steps = first_step + at + sum(np.where(at >= when, took, 0) for when, took in wave_steps)
-            self.recorder.trial(k, first_step, sample_steps, samples, steps=steps)
+            self.recorder.trial(k, first_step, sample_steps, samples,
+                                steps=replanning.sample_steps(first_step, len(samples), sample_steps))
             if trial.rehearsal is not None:  # no agent moved: the clump's outcome is the trial's
                 self.recorder.rehearsal(k, first_step, sample_steps, trial.rehearsal.points)
                 out.append(TrialOutcome(trial, trial.rehearsal.outcome, name))
@@ -385,93 +379,6 @@ class Planner:
         if world.polygons or net.silenced_count or net.disabled is not None:
             install_world(net, self.cells.positions, self.exploration.pre, world)
         self.world = world
-
-    def _events(self, wave_steps: list, trial_index: list[int]) -> list[Event]:
-        """The events of navigation: each of the scenario's changes of the world, and a wave every
-        `navigate.refresh_every` ms (the moving agent's only)."""
-        dt, nav = self.params.neuron.dt, self.params.navigate
-        events = [Event(int(round(c.time_ms / dt)), self._event_action(c, wave_steps, trial_index))
-                  for c in self.scenario.changes]
-        every = int(round(nav.refresh_every / dt))
-        if every > 0 and nav.mode == "move":
-            events += [Event(k * every, self._event_action(None, wave_steps, trial_index))
-                       for k in range(1, int(nav.time_limit / dt) // every + 1)]
-        return events
-
-    def _event_action(self, change: WorldChange | None, wave_steps: list, trial_index: list[int]):
-        """The event of one change (None: a refresh): the world changes and every agent stands in
-        its free space, then a new wave runs from the targets."""
-        def act(pause: Pause):
-            dt = self.params.neuron.dt
-            report = ChangeReport(change, pause.trial_step * dt, self.sheet.step_index)
-            t = time.perf_counter()
-            space = None
-            was = pause.position.copy()
-            moved_to, moved = was, np.zeros(len(was), bool)
-            if change is not None:
-                self.set_world((self.world or World(self.scenario.arena)).after(change))
-                net = self.sheet.network
-                report.silenced_cells = net.silenced_count
-                report.disabled_synapses = 0 if net.disabled is None else int(net.disabled.sum())
-                raster = agent_raster(self.world, self.cells.spacing / 4.0)
-                moved_to, moved = nearest_free(raster, pause.position)
-                moved &= ~pause.done
-                if moved.any():
-                    pause.move(np.where(moved[:, None], moved_to, pause.position))
-                space = free_space(raster, self.sheet.device)
-                self.recorder.obstacles(self.sheet.step_index, self.world.polygons)
-            sample = (pause.trial_step - 1) // pause.sample_steps + 2
-            report.agents = [AgentAtChange([float(v) for v in pause.position[k]], bool(pause.done[k]),
-                                           float(np.linalg.norm(moved_to[k] - was[k])) if moved[k] else 0.0,
-                                           sample) for k in range(len(pause.position))]
-            report.trials = list(trial_index)
-            report.world_seconds = time.perf_counter() - t
-            before = self.sheet.step_index
-            self.replan_wave(report)
-            wave_steps.append((pause.trial_step, self.sheet.step_index - before))
-            self.changes.append(report)
-            return space
-        return act
-
-    def replan_wave(self, report: ChangeReport) -> WaveResult:
-        """A new wave from the targets, from the explored weights, on the sheet as the world is
-        now (mid-navigation: the trials wait); `report` gets its model and wall time."""
-        if self.spikes is not None:
-            self.spikes.phase = "wave"
-        self.recorder.phase("wave", self.sheet.step_index)
-        t = time.perf_counter()
-        self.sheet.network.restore_explored_weights()
-        key = REPLAN_NOISE_KEY + len(self.changes)
-        res = run_wave(self.sheet, self.cells, self.scenario.target_positions, self.params,
-                       start_ms=self.wave_result.start_ms if self.wave_result is not None else None,
-                       keep_weights=False, noise_key=key)
-        report.wave_seconds = time.perf_counter() - t
-        dt = self.params.neuron.dt
-        report.wave_ms = res.steps * dt
-        report.wave_front_ms = res.duration_ms
-        report.wave_fired_fraction = res.fired_fraction
-        report.wave_result = res
-        self.sheet.drain()
-        self.recorder.wave_done(self.sheet.step_index, res.first_spike_ms)
-        self.recorder.svf(self.sheet.step_index, self.cells.positions, res.svf)
-        if self.spikes is not None:
-            self.spikes.phase = "navigate"
-        self.recorder.phase("navigate", self.sheet.step_index)
-        return res
-
-    def _measure_changes(self, world: World) -> None:
-        """The exact geodesic from each agent's place at each change to the nearest target, in the
-        world after that change (`world`: the world navigation began in)."""
-        from .reference.accuracy import exact_geodesic
-
-        for report in self.changes:
-            if report.change is not None:
-                world = world.after(report.change)
-            exact = exact_geodesic(world.arena())
-            for a in report.agents:
-                if not a.finished:
-                    d = min(exact.distance(np.asarray(a.position), t) for t in self.scenario.target_positions)
-                    a.geodesic = float(d) if np.isfinite(d) else None
 
     def run(self) -> PlanResult:
         self.explore()
