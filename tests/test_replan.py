@@ -206,3 +206,17 @@ def test_cpu_and_cuda_replan_alike_without_noise(device):
     for s, t in zip(a.trials, b.trials):
         assert s.outcome == t.outcome and s.trial.reached_target == t.trial.reached_target
         np.testing.assert_allclose(s.trial.trajectory[-1], t.trial.trajectory[-1], atol=2 * a.cells.spacing)
+
+
+@pytest.mark.parametrize("body", ['changes = "door"', '[[changes]]\ntime = true\npolygon = [[0.2, 0.8], [0.3, 0.8], [0.3, 1.0]]',
+                                  '[[changes]]\ntime = 5.0\npolygon = 3', '[[changes]]\ntime = 5.0\nremove = 5',
+                                  '[[changes]]\ntime = 5.0', '[[changes]]\npolygon = [[0.2, 0.8], [0.3, 0.8], [0.3, 1.0]]',
+                                  '[[changes]]\ntime = 5.0\nremove = "obstacles[0]"\nname = "x"',
+                                  '[[changes]]\ntime = 5.0\npolygon = [[0.2, 0.8], [0.3, 0.8], [0.3, 1.0]]\ncolour = 1'])
+def test_malformed_changes_name_their_key(body):
+    from wavewarp.world.validation import ScenarioError
+
+    base = builtin_text("t-maze")
+    text = body + "\n" + base if body.startswith("changes =") else base.replace("[[targets]]", body + "\n\n[[targets]]", 1)
+    with pytest.raises(ScenarioError, match=r": changes"):
+        parse_scenario(text, "<bad>")
