@@ -6,6 +6,12 @@ per step: one wave serves every start, as the paper says. A trial's noise depend
 and its own step count, so a trial gives the same trajectory alone or in any batch.
 A trial ends when the agent is within the goal radius of a target, or at the time limit, when it
 is a timeout with `reached_target = None`, never a success.
+
+Beyond the paper: `Event`s stop the batch at set steps (a change of the world, a refreshing
+wave: wavewarp/replanning.py), after which the trials go on from where the agents stand; under
+pro-STDP the agent follows the reversed pull (`force_sign`); and in a rehearsal
+(`navigate.mode = "rehearse"`) no agent moves while the clump of activity that a cue started is
+read out as the rehearsed path (`Rehearsal`).
 """
 
 from __future__ import annotations
