@@ -36,7 +36,7 @@ def test_the_clump_reaches_the_target_from_every_start(rehearsing):
         r = t.trial.rehearsal
         assert t.outcome == r.outcome == "reached" and r.reached_target == 0
         assert np.linalg.norm(r.points[-1] - target) <= 3 * h + 1e-6
-        np.testing.assert_array_equal(t.trial.trajectory, [t.trial.start, t.trial.start])  # no agent moved
+        assert len(t.trial.trajectory) == len(r.points) and np.all(t.trial.trajectory == t.trial.start)  # it stood still
         assert r.path_length > 10 * h  # guard: the clump travelled
 
 
@@ -62,6 +62,6 @@ def test_the_summary_holds_each_rehearsal(rehearsing):
     for t in d["trials"]:
         r = t["rehearsal"]
         assert r["outcome"] == t["outcome"] == "reached" and len(r["points"]) >= 2 and r["time_s"] > 0
-        assert t["trajectory"][0] == t["trajectory"][-1]
+        assert t["trajectory"][0] == t["trajectory"][-1] and len(t["trajectory"]) == len(r["points"])
     assert all(v is not None for v in d["accuracy"]["path_ratio"])  # judged by the rehearsed path
     json.dumps(d)

@@ -251,7 +251,7 @@ class Navigator:
                 continue
             outcome = "reached" if reached is not None else "dissolved" if status[k, 0] == DISSOLVED else \
                 self._stalled_or_timeout(path)
-            still = np.vstack([starts[k], starts[k]])  # no agent moved
+            still = np.repeat(starts[k][None], len(path), axis=0)  # the agent stood still, sampled as it moves
             trials.append(Trial(starts[k].copy(), reached, end_step * dt, still, int(slot_spikes[k]),
                                 Rehearsal(path, outcome, end_step * dt, reached)))
         return trials
