@@ -24,7 +24,7 @@ from .phases.explore import Exploration, exploration_duration, explore, explored
 from .phases.explore_environments import Site, explore_environments, knn_environments
 from .phases.front import FrontDiagnostics, front_raster, wave_front
 from .phases.navigate import Trial, navigate
-from .phases.replan import agent_raster, install_world
+from .phases.replan import ChangeReport, agent_raster, install_world
 from .replanning import Replanning
 from .world.changes import World
 from . import interrupt
