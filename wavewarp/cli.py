@@ -1,10 +1,13 @@
-"""Command line: `wavewarp run`, `explore`, `check`, `list`, `show`, `figures`, `bench`, `sweep`,
-`experiment`, `compare`.
+"""Command line: `wavewarp run`, `explore`, `check`, `init`, `list`, `show`, `figures`, `bench`,
+`sweep`, `experiment`, `compare`.
 
 Exit status: 0 when at least one trial reached a target, 3 when none did (the plan failed, and
 says so), 2 for bad input (scenario, options) with a one-line message, 4 when the run cannot go
 on (a numerical blow-up, whose message names the phase, the step and the likely cause, or a
-limit of the sheet such as a front too small to measure), 130 when interrupted.
+limit of the sheet such as a front too small to measure), 130 when interrupted by Ctrl-C (SIGINT)
+and 143 by SIGTERM. On either signal `run`, `explore`, `sweep`, `compare` and `experiment` stop
+at the next step boundary, write what is complete and name it on stderr; a second signal stops
+at once.
 """
 
 from __future__ import annotations
@@ -60,7 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     exp.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--record", action="append", default=[], metavar="KEY=VALUE",
-                     help="recording option, e.g. adaptation_every_ms=2 or explore_spikes=false (repeatable)")
+                     help="recording option, e.g. adaptation_every_ms=2, explore_spikes=false or network=false "
+                          "(no network.npz) (repeatable)")
     fig = sub.add_parser("figures", help="figures in the paper's style (png, pdf or svg)")
     fig.add_argument("scenario", nargs="?", default=None,
                      help="a .toml file or a built-in name (default: t-maze; with --run, only checked against it)")
@@ -87,6 +91,12 @@ def build_parser() -> argparse.ArgumentParser:
                             "is --sizes")
     check = sub.add_parser("check", help="validate a scenario without running it")
     check.add_argument("scenario", help="a .toml file or a built-in name")
+    init = sub.add_parser("init", help="write a scenario for a map, with a target and a start to move")
+    init.add_argument("--map", type=Path, required=True, metavar="FILE",
+                      help="a ROS map_server .yaml or a Moving AI .map")
+    init.add_argument("--out", type=Path, default=None, metavar="SCENARIO.toml",
+                      help="the scenario to write (default: the map's name with .toml, in this folder)")
+    init.add_argument("--force", action="store_true", help="replace --out if it exists")
     sw = sub.add_parser("sweep", help="a parameter study: every point of a spec as a task, locally or on Ray")
     sw.add_argument("spec", type=Path, help="the sweep's TOML spec")
     sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="results.csv and figures go here")
@@ -118,31 +128,42 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+STOPPABLE = ("run", "explore", "sweep", "compare", "experiment")
+"""The commands that stop at the next step boundary on SIGINT or SIGTERM (wavewarp.interrupt)."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    from . import interrupt
+
+    if args.command not in STOPPABLE:
+        try:
+            return _command(args)
+        except KeyboardInterrupt:
+            print("wavewarp: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
     try:
-        if args.command == "list":
-            return cmd_list()
-        if args.command == "figures":
-            return cmd_figures(args)
-        if args.command == "bench":
-            return cmd_bench(args)
-        if args.command == "check":
-            return cmd_check(args)
-        if args.command == "show":
-            return cmd_show(args)
-        if args.command == "explore":
-            return cmd_explore(args)
-        if args.command == "sweep":
-            return cmd_sweep(args)
-        if args.command == "experiment":
-            return cmd_experiment(args)
-        if args.command == "compare":
-            return cmd_compare(args)
-        return cmd_run(args)
-    except KeyboardInterrupt:
-        print("wavewarp: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        with interrupt.handling():
+            status = _command(args)
+            if interrupt.requested() and status != interrupt.exit_status():
+                print(f"wavewarp: {interrupt.signal_name()} came after the last step; {args.command} finished",
+                      file=sys.stderr)
+    except interrupt.Interrupted:  # explore, compare, experiment, run --scen: their files are written when they end
+        where = "" if args.out is None else f" to {args.out}"
+        print(f"\nwavewarp: {args.command} interrupted ({interrupt.signal_name()}); nothing was written{where}",
+              file=sys.stderr)
+        return interrupt.exit_status()
+    except KeyboardInterrupt:  # a second signal
+        print(f"\nwavewarp: {args.command} stopped at once ({interrupt.signal_name()})", file=sys.stderr)
+        return interrupt.exit_status()
+    return status
+
+
+def _command(args) -> int:
+    commands = {"list": lambda _: cmd_list(), "figures": cmd_figures, "bench": cmd_bench, "check": cmd_check,
+                "init": cmd_init, "show": cmd_show, "explore": cmd_explore, "sweep": cmd_sweep, "experiment": cmd_experiment,
+                "compare": cmd_compare, "run": cmd_run}
+    return commands[args.command](args)
 
 
 def cmd_list() -> int:
@@ -240,7 +261,7 @@ def cmd_sweep(args) -> int:
     except SweepError as e:
         print(f"wavewarp: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from .sweep import run_sweep, summarize, write_parquet
+    from .sweep import missing_points, run_sweep, summarize, write_parquet
 
     echo = (lambda *a: None) if args.quiet else print
     try:
@@ -250,8 +271,12 @@ def cmd_sweep(args) -> int:
         print(f"wavewarp: sweep: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if interrupted:
-        print(f"wavewarp: sweep interrupted; {len(rows)} points are in {args.out / 'results.csv'}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        from . import interrupt
+
+        print(f"wavewarp: sweep interrupted ({interrupt.signal_name()}); {len(rows)} points are kept in "
+              f"{args.out / 'results.csv'}; the same command again runs the {len(missing_points(spec, rows))} "
+              "left", file=sys.stderr)
+        return interrupt.exit_status()
     write_parquet(args.out)
     summarize(spec, rows, args.out, echo=echo)
     return EXIT_OK
@@ -420,9 +445,50 @@ def cmd_check(args) -> int:
     for w in sc.warnings():
         print(f"wavewarp: warning: {sc.source}: {w}", file=sys.stderr)
     print(f"{sc.source}: ok: '{sc.name}', free area {sc.arena.area:.4g}, {len(sc.targets)} target(s), "
-          f"{len(sc.starts)} start(s), ~{sc.params.cells.cell_count} cells")
+          f"{len(sc.starts)} start(s), {sc.placed_cell_count} place cells")
     if sc.cell_note:
         print(f"{sc.name}: {sc.cell_note}")
+    for line in point_lines(sc):
+        print(f"  {line}")
+    return EXIT_OK
+
+
+def point_lines(sc) -> list[str]:
+    """Each target and start of a scenario, on a map as a position and as a pixel."""
+    several = len(sc.environments) > 1
+    lines = []
+    for k, e in enumerate(sc.environments):
+        where = f"{e.name}: " if several else ""
+        describe = getattr(e.arena, "place_text", lambda p: f"position {[float(v) for v in p]}")
+        lines += [f"{where}target {i}: {describe(t.position)}" for i, t in enumerate(e.targets)]
+        lines += [f"{where}start {i}: {describe(s)}" for i, s in enumerate(e.starts)]
+    return lines
+
+
+def cmd_init(args) -> int:
+    """`wavewarp init --map FILE [--out SCENARIO.toml]`: a scenario to start from on a map."""
+    from .template import write_template
+    from .world.scenario import ScenarioError
+
+    out = args.out if args.out is not None else Path(f"{args.map.stem}.toml")
+    if out.exists() and not args.force:
+        print(f"wavewarp: init: {out} exists; name another --out, or --force to replace it", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        sc = write_template(args.map, out)
+    except ScenarioError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ValueError as e:
+        print(f"wavewarp: init: {args.map}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as e:
+        print(f"wavewarp: init: cannot write {out}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"{out}: a scenario for {args.map}, {sc.placed_cell_count} place cells")
+    for line in point_lines(sc):
+        print(f"  {line}")
+    print(f"next: move the points in {out}, then `wavewarp run {out}`")
     return EXIT_OK
 
 
@@ -605,11 +671,10 @@ def cmd_run(args) -> int:
     out = args.out if args.out is not None else Path("runs") / scenario.name
     if not _made(out):
         return EXIT_BAD_INPUT
-    clear_outputs(out)
+    clear_outputs(out, keep=(args.network,) if args.network is not None else ())
     recorder = NullRecorder() if args.no_record else RerunRecorder(out / "recording.rrd", options=options,
                                                                    spawn=args.spawn)
     progress = Progress(enabled=False if args.quiet else None)
-    interrupt.install()
     planner = None
     try:
         planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress, cells=cells,
@@ -628,9 +693,11 @@ def cmd_run(args) -> int:
         if planner is not None:
             planner.sheet.drain()
         recorder.close()
-        kept = "" if args.no_record else f"; the recording up to step {step} is in {out / 'recording.rrd'}"
-        print(f"\nwavewarp: interrupted at step {step}{kept}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        progress.close()
+        kept = ("nothing was written" if args.no_record else
+                f"the recording up to step {step} is in {out / 'recording.rrd'}; nothing else was written")
+        print(f"\nwavewarp: interrupted ({interrupt.signal_name()}) at step {step}; {kept}", file=sys.stderr)
+        return interrupt.exit_status()
     except PlanningError as e:
         recorder.abort()
         print(f"wavewarp: {e}", file=sys.stderr)
@@ -638,7 +705,17 @@ def cmd_run(args) -> int:
     except BaseException:
         recorder.abort()
         raise
-    write_outputs(out, result)
+    network = None
+    if options.network:
+        from .api import PlanningNetwork
+        from .outputs.run_dir import NETWORK_NAME
+
+        try:
+            PlanningNetwork(planner).save(out / NETWORK_NAME)
+            network = NETWORK_NAME
+        except ValueError as e:  # a network that cannot be saved yet: the run stands without it
+            print(f"wavewarp: warning: no {NETWORK_NAME}: {e}", file=sys.stderr)
+    write_outputs(out, result, network)
     if planner.spikes is not None:
         from .outputs.run_dir import write_spikes
 
@@ -654,6 +731,8 @@ def cmd_run(args) -> int:
         for k, t in enumerate(result.trials):
             where = f" ({t.environment})" if several else ""
             print(f"  start {k}{where}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
+        if network is not None and args.network is None:
+            print(f"plan again without exploring: wavewarp run SCENARIO --network {out / network}")
     return EXIT_OK if reached else EXIT_NOT_REACHED
 
 

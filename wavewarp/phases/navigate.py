@@ -120,7 +120,7 @@ class Navigator:
         self.cue_steps = max(1, int(round(nav.rehearse_cue_ms / dt)))
         self.max_steps = int((nav.rehearse_time_limit if self.rehearse else nav.time_limit) / dt)
         self.targets = np.asarray(targets, np.float32).reshape(-1, 2)
-        self.goal_radius = nav.goal_radius * cells.spacing
+        self.goal_radius = nav.goal_reach(cells.spacing)
         self.spacing = cells.spacing
         self.raster_cell = cells.spacing / 4.0
         self.space = free_space(arena.raster(self.raster_cell) if raster is None else raster, sheet.device)
