@@ -21,13 +21,14 @@ from wavewarp.phases.explore import knn_connectivity
 from conftest import DEVICES
 
 
-@pytest.fixture(scope="module")
-def both_signs():
-    """The T-maze at 2000 cells with kNN synapses, noise off: one plan with each sign."""
+@pytest.fixture(scope="module", params=DEVICES)
+def both_signs(request):
+    """The T-maze at 2000 cells with kNN synapses, noise off: one plan with each sign, on each
+    device."""
     sc = load_scenario("t-maze")
     p = sc.params.replace(explore={"connectivity": "knn"}, cells={"cell_count": 2000}, wave={"noise": False},
                           navigate={"noise": False, "time_limit": 5000.0})
-    planner = Planner(dataclasses.replace(sc, params=p))
+    planner = Planner(dataclasses.replace(sc, params=p), device=request.param)
     planner.explore()
     out = {}
     for sign in ("anti", "pro"):

@@ -57,6 +57,28 @@ def test_a_change_silences_the_cells_inside_and_no_spike_comes_from_them(door_pl
     assert np.all(np.isnan(report.wave_result.first_spike_ms[silent]))
 
 
+def test_after_the_change_the_device_tables_hold_no_synapse_across_the_door(door_net, door_plan):
+    """The sheet as the plan left it, in the world after the change: every explored synapse whose
+    segment meets the door is out of the device's tables (no presynaptic cell, no weight, in no
+    cell's outgoing list), every other one is in, and the door's cells are marked silent."""
+    planner = door_net._planner
+    positions, pre = planner.cells.positions, planner.exploration.pre
+    crossing = crossing_synapses(positions, pre, [DOOR])
+    assert crossing.sum() > 100  # guard: exploration made synapses through the doorway
+    net = planner.sheet.network
+    s = net.synapses
+    on_device = s.pre.numpy().reshape(pre.shape)
+    assert np.all(on_device[crossing] == -1)
+    np.testing.assert_array_equal(on_device[~crossing], pre[~crossing])
+    assert np.all(s.w.numpy().reshape(pre.shape)[crossing] == 0.0)
+    out_start, out_synapse = s.out_start.numpy(), s.out_synapse.numpy()
+    listed = np.zeros(pre.size, bool)
+    listed[out_synapse[:out_start[-1]]] = True
+    assert not listed[crossing.reshape(-1)].any()
+    assert listed[(pre >= 0).reshape(-1) & ~crossing.reshape(-1)].all()
+    np.testing.assert_array_equal(net.cell_silenced.numpy() != 0, silenced_cells(positions, [DOOR]))
+
+
 def test_the_agents_never_stand_inside_the_new_obstacle_and_go_round(door_plan):
     (report,) = door_plan.changes
     under_way = [k for k, a in zip(report.trials, report.agents) if not a.finished]
