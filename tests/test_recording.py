@@ -121,3 +121,44 @@ def test_spikes_carry_their_cell_indices(recorded):
     np.testing.assert_array_equal(np.bincount(cells[wave], minlength=len(z["spike_count"])), z["spike_count"])
     first = np.array(_values(columns, "/arena/first_spike", "first_spike_ms"), dtype=float)
     np.testing.assert_array_equal(first, z["first_spike_ms"])
+
+
+def _read(path: Path) -> dict:
+    from rerun.chunk import RrdReader
+
+    columns: dict[str, list] = {}
+    for chunk in RrdReader(str(path)).stream().collect().stream():
+        batch = chunk.to_record_batch()
+        for name in batch.schema.names:
+            columns.setdefault((chunk.entity_path, name), []).append(batch.column(name))
+    return columns
+
+
+BUMP = [[0.5, 0.0], [0.6, 0.0], [0.6, 0.08], [0.5, 0.08]]
+
+
+@pytest.mark.parametrize("case", ["rehearse", "change"])
+def test_a_rehearsal_and_a_change_of_the_world_are_recorded(case, tmp_path):
+    """The clump's centre over time and the rehearsed path, or the obstacle a change adds, as
+    summary.json gives them (tiny.toml with kNN synapses)."""
+    extra = '\n[explore]\nconnectivity = "knn"\n'
+    extra += '[navigate]\nmode = "rehearse"\n' if case == "rehearse" else \
+        f"[[changes]]\ntime = 200.0\npolygon = {json.dumps(BUMP)}\n"
+    scenario = tmp_path / "tiny.toml"
+    scenario.write_text((DATA / "tiny.toml").read_text() + extra)
+    out = tmp_path / "out"
+    proc = wavewarp("run", str(scenario), "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    columns = _read(out / "recording.rrd")
+    if case == "rehearse":
+        points = np.array(summary["trials"][0]["rehearsal"]["points"])
+        clump = np.array(_values(columns, "/arena/clump", "Points2D:positions"))
+        np.testing.assert_allclose(clump, points, atol=1e-6)
+        (path,) = _values(columns, "/arena/rehearsals/0", "LineStrips2D:strips")
+        np.testing.assert_allclose(np.array(path), points, atol=1e-6)
+    else:
+        (change,) = summary["changes"]
+        assert change["kind"] == "add" and change["polygon"] == BUMP
+        (strip,) = _values(columns, "/arena/changes", "LineStrips2D:strips")
+        np.testing.assert_allclose(np.array(strip), np.vstack([BUMP, BUMP[:1]]), atol=1e-6)
