@@ -65,3 +65,24 @@ def test_the_summary_holds_each_rehearsal(rehearsing):
         assert t["trajectory"][0] == t["trajectory"][-1] and len(t["trajectory"]) == len(r["points"])
     assert all(v is not None for v in d["accuracy"]["path_ratio"])  # judged by the rehearsed path
     json.dumps(d)
+
+
+def test_the_api_gives_each_starts_rehearsal():
+    """`plan.rehearsals` (tests/data/tiny.toml with kNN synapses): the clump's path and outcome
+    of each start, which the plan's outcome and accuracy follow; None for a moving agent."""
+    import wavewarp
+    from pathlib import Path
+
+    from wavewarp.world.scenario import parse_scenario
+
+    text = (Path(__file__).parent / "data" / "tiny.toml").read_text() + '\n[explore]\nconnectivity = "knn"\n'
+    moving = wavewarp.build(parse_scenario(text, "<tiny>")).plan()
+    assert moving.rehearsals == [None] and moving.outcomes == ["reached"]
+    net = wavewarp.build(parse_scenario(text + '[navigate]\nmode = "rehearse"\n', "<tiny>"))
+    plan = net.plan()
+    (r,) = plan.rehearsals
+    assert r.outcome == plan.outcomes[0] == "reached" and r.reached_target == plan.reached_targets[0] == 0
+    start = np.asarray(plan.result.scenario.starts[0])
+    np.testing.assert_allclose(r.points[0], start, atol=3 * plan.result.cells.spacing)  # the cue's clump
+    assert np.all(plan.trajectories[0] == start)  # no agent moved
+    assert r.time_ms < moving.result.trials[0].trial.time_ms
