@@ -223,6 +223,9 @@ def test_cpu_and_cuda_replan_alike_without_noise(device):
     a, b = results["cpu"], results[device]
     (ra,), (rb,) = a.changes, b.changes
     assert (ra.silenced_cells, ra.disabled_synapses) == (rb.silenced_cells, rb.disabled_synapses)
+    for x, y in zip(ra.agents, rb.agents):  # where the door closed on each agent
+        assert x.finished == y.finished
+        np.testing.assert_allclose(x.position, y.position, atol=2 * a.cells.spacing)
     x, y = ra.wave_result.first_spike_ms, rb.wave_result.first_spike_ms
     assert np.mean((x == y) | (np.isnan(x) & np.isnan(y))) >= 0.99
     for s, t in zip(a.trials, b.trials):
