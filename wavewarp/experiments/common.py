@@ -105,6 +105,11 @@ def variability(profiles: np.ndarray) -> float:
     return float(1.0 - c[np.triu_indices(k, 1)].mean())
 
 
+def shown(value, spec: str) -> str:
+    """`value` formatted by `spec`, or "-" where it is None (not measured): a summary's cell."""
+    return "-" if value is None else format(value, spec)
+
+
 def write_json(out: Path, name: str, payload: dict) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     path = out / name

@@ -132,10 +132,11 @@ def halving(rows: list[dict]) -> list[dict]:
 
 
 def summary(result: dict) -> str:
+    from .common import shown
+
     lines = []
     for r in result["rows"]:
-        ratio = "-" if r["path_ratio_median"] is None else f"{r['path_ratio_median']:.3f}"
-        dist = "-" if r["distance_from_unperturbed"] is None else f"{r['distance_from_unperturbed']:.2f}"
+        ratio, dist = shown(r["path_ratio_median"], ".3f"), shown(r["distance_from_unperturbed"], ".2f")
         lines.append(f"{r['sign']:<4} noise {r['noise_std']:g} nA, push {r['push_amplitude']:g} h/ms^2: success "
                      f"{r['success']:.2f}, path {ratio}, {dist} spacings from the unperturbed path")
     for h in result["halving"]:

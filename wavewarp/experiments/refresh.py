@@ -65,10 +65,11 @@ def run(study: Study, args) -> dict:
 
 
 def summary(result: dict) -> str:
+    from .common import shown
+
     lines = []
     for r in result["rows"]:
-        ratio = "-" if r["path_ratio_median"] is None else f"{r['path_ratio_median']:.3f}"
-        worst = "-" if r["path_ratio_worst"] is None else f"{r['path_ratio_worst']:.3f}"
+        ratio, worst = shown(r["path_ratio_median"], ".3f"), shown(r["path_ratio_worst"], ".3f")
         refresh = f"refresh every {r['refresh_every_ms']:g} ms ({r['refresh_waves']} waves)" if r["refresh_every_ms"] \
             else "no refresh"
         lines.append(f"decay {r['decay']:g} nA/ms, {refresh}: success {r['success']:.2f}, path median {ratio}, "
