@@ -20,8 +20,9 @@ from wavewarp.world.map_generators import office
 from wavewarp.world.maps import write_movingai, write_ros
 from wavewarp.world.scenario import ScenarioError, load_scenario
 
+from contract_helpers import undefined_keys
+
 ROOT = Path(__file__).parent.parent
-CONTRACT = ROOT / "docs" / "output-contract.md"
 RING = ["@@@@@@@@", "@......@", "@.@@@@.@", "@.@..@.@", "@......@", "@@@@@@@@"]
 CORRIDOR_START = (100, 64)
 """A pixel in the office's corridor, far from both rooms' far corners: the replan's new start."""
@@ -125,31 +126,8 @@ def test_a_ros_run_is_in_metres_in_its_summary_and_figures(office_run, monkeypat
                                                        if label[:2] in ("x ", "y ")), labels
 
 
-def summary_paths(d: dict, prefix: str = "") -> set[str]:
-    """Dotted paths of a summary's keys (a list of tables as `key[]`), each environment's arena
-    and accuracy as the top level's, a table keyed by environment as its own key."""
-    out = set()
-    for key, value in d.items():
-        path = prefix + key
-        out.add(path)
-        if key in ("parameters", "svf_coherence", "svf_coherence_own_synapses"):
-            continue
-        if isinstance(value, dict):
-            out |= summary_paths(value, path + ".")
-        elif isinstance(value, list) and value and isinstance(value[0], dict):
-            out |= summary_paths(value[0], path + "[].")
-    return {re.sub(r"^environments\[\]\.(arena|accuracy)", r"\1", p) for p in out}
-
-
 def test_every_key_of_the_summary_is_defined_in_the_docs(office_run):
-    doc = CONTRACT.read_text()
-    defined = set(re.findall(r"`([a-z0-9_\[\].-]+)`", doc))
-
-    def named(path: str) -> bool:  # in its own row, or by its own name in its parent's
-        parent, _, leaf = path.rpartition(".")
-        return path in defined or (parent.rstrip("[]") in defined and leaf in defined)
-
-    missing = [p for p in sorted(summary_paths(office_run["summary"])) if not named(p)]
+    missing = undefined_keys(office_run["summary"])
     assert not missing, missing
     wave = office_run["summary"]["wave"]
     assert wave["unlabelled_cells"] == wave["never_reached"] >= round((1 - wave["fired_fraction"]) *

@@ -14,6 +14,7 @@ from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.world.scenario import load_scenario
 
 from conftest import DEVICES
+from contract_helpers import undefined_keys
 
 
 @pytest.fixture(scope="module", params=DEVICES)
@@ -65,6 +66,7 @@ def test_the_summary_holds_each_rehearsal(rehearsing):
         assert t["trajectory"][0] == t["trajectory"][-1] and len(t["trajectory"]) == len(r["points"])
     assert all(v is not None for v in d["accuracy"]["path_ratio"])  # judged by the rehearsed path
     json.dumps(d)
+    assert not undefined_keys(d), undefined_keys(d)  # docs/output-contract.md defines each key
 
 
 def test_the_api_gives_each_starts_rehearsal():

@@ -21,6 +21,7 @@ from wavewarp.world.changes import World
 from wavewarp.world.scenario import builtin_text, load_scenario, parse_scenario
 
 from conftest import DEVICES
+from contract_helpers import undefined_keys
 from sheet_helpers import PULSE_NA, SpikeRecorder, constant_exciters
 
 DOOR = np.array([[0.24, 0.8], [0.32, 0.8], [0.32, 1.0], [0.24, 1.0]])
@@ -104,6 +105,7 @@ def test_the_summary_lists_the_change_its_wave_and_each_agents_geodesic(door_pla
         if not a["finished"]:
             assert a["geodesic"] > 0.3  # round by the corridor, from the stem or the junction
     json.dumps(d)
+    assert not undefined_keys(d), undefined_keys(d)  # docs/output-contract.md defines each key
 
 
 def test_a_synapse_across_the_obstacle_carries_no_current(device):
