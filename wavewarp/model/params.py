@@ -307,6 +307,11 @@ class WaveParameters:
     largest burst and silenced the cells the front reached late]"""
     reward_cost: float = param(1.0, positive(1e6))
     """C, reward per unit path length, for delaying the fronts of lesser targets. [choice]"""
+    stdp_sign: str = "anti"
+    """The wave's STDP polarity: "anti" (d = -1, the paper's reverse STDP: the field points back
+    to the targets) or "pro" (d = +1, ordinary STDP: every vector reversed, up to the adaptation
+    the paper mentions; the agent then follows the reversed spike force). [paper: anti; the
+    Discussion weighs pro]"""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -354,6 +359,67 @@ class NavigateParameters:
     """Background noise during navigation. [paper]"""
     inhibition: bool = True
     """Global inhibition gate a_inh. [paper: weak inhibition on]"""
+    pro_damping: float = param(0.05, non_negative(1e3, "per ms"))
+    """c / M in place of `damping` when the field is pro-STDP's (wave.stdp_sign = "pro"), per ms.
+    [tuned: the reversed pull also reverses the pull of the agent's own bump of activity, which
+    lags behind a moving agent (a drag under anti, a thrust under pro) and is one-sided at a wall
+    (pulling the agent off it under anti, onto it under pro). At the defaults (0.03, drive_sigma
+    1.5) pro reached 2 of the T-maze's 5 starts without noise (4000 cells, kNN synapses), sliding
+    along the walls past the target; 0.05 with pro_drive_sigma 2.5 reached 4 of 5 (5 of 5 at 2000
+    cells), 0.07 was too slow for the 6 s allowed, drive_sigma 3.0 reached 3 of 5]"""
+    pro_drive_sigma: float = param(2.5, positive(100.0, "cell spacings"))
+    """drive_sigma in place of `drive_sigma` under pro-STDP, cell spacings. [tuned with pro_damping: a
+    wider bump's own pull holds the agent off the walls for longer]"""
+    refresh_every: float = param(0.0, non_negative(600_000.0, "ms"))
+    """A new wave from the same targets every this many ms of the trials (0: none), sent while
+    the trials wait and started from the explored weights, so a field that forgetting
+    (stdp.decay < 0) fades is made anew; the trials go on from where the agents stand.
+    [choice: the paper's Discussion, "rapidly refreshed by initiating another wavefront from the
+    same targets"; see `wavewarp experiment refresh`]"""
+    mode: str = "move"
+    """"move": the agent follows the spikes (Eq. 10-11); "rehearse": no agent moves, a cue at the
+    start makes a clump of activity that goes on by itself and drifts along the SVF, and its
+    centre is read out as the rehearsed path (the paper's Discussion, after Hopfield 2010).
+    [choice: move, the paper's navigation]"""
+    rehearse_cue_ms: float = param(20.0, positive(10_000.0, "ms"))
+    """How long the cue (the tonic drive at the start, `drive` and `drive_sigma`) is on, ms.
+    [tuned: long enough for ~300 spikes (4000 cells), a clump that outlives it]"""
+    rehearse_synaptic_gain: float = param(1.5, non_negative(100.0))
+    """Eq. 3's a_syn multiplier while rehearsing, in place of `synaptic_gain`. [tuned on the T-maze
+    (2000 cells, kNN synapses, noise off): at 1.0 the clump died within 10 ms of the cue's end,
+    at 2.0 (inhibition 0.1) within 100 ms, at 3.0 within 160 ms; 1.5 with inhibition 0.01 kept it
+    alive to the target; 2.0 with 0.01 did as well with 1.5 times the spikes]"""
+    rehearse_inhibition_gain: float = param(0.01, non_negative(1e3, "nA per unit of i_e"))
+    """Eq. 5's gain while rehearsing, in place of `inhibition.gain`. [tuned with rehearse_synaptic_gain:
+    0.1 (the moving agent's) or 0.02 ended the clump within 250 ms; 0.01 let it sustain itself]"""
+    rehearse_readout_ms: float = param(5.0, positive(1000.0, "ms"))
+    """Window of the population vector: the clump's centre is the mean place of the spikes, each
+    weighted by exp(-age / window). [choice: a few ms, against the clump's ~1 spacing per ms
+    drift]"""
+    rehearse_dissolve: float = param(1.0, non_negative(1e6, "spikes"))
+    """The clump has dissolved once the window's weighted spike count falls below this (after the
+    cue). [choice: under one spike in the last few ms]"""
+    rehearse_time_limit: float = param(4000.0, positive(600_000.0, "ms"))
+    """Longest rehearsal, ms. [choice: the moving agent's trials take up to 4 s on the T-maze]"""
+    rehearse_stall_ms: float = param(200.0, positive(600_000.0, "ms"))
+    """A rehearsal that ends alive but away from a target has stalled if its centre moved less than
+    a spacing over this last stretch (else it is a timeout). [choice]"""
+    push_amplitude: float = param(0.0, non_negative(1.0, "cell spacings per ms^2"))
+    """An external push, part of Eq. 11's F_ext: its force over the agent's mass, cell spacings
+    per ms^2; 0: none. [choice: beyond the paper, which names external forces; see `wavewarp
+    experiment perturbation`]"""
+    push_at: float = param(300.0, non_negative(600_000.0, "ms"))
+    """Onset of the first push, ms of the trial. [choice]"""
+    push_every: float = param(0.0, non_negative(600_000.0, "ms"))
+    """From one push's onset to the next, ms; 0: one push. [choice]"""
+    push_duration: float = param(20.0, positive(10_000.0, "ms"))
+    """How long a push lasts, ms (at most push_every). [choice: short against the agent's ~33 ms
+    memory of its pull, a shove]"""
+    push_direction: float = param(-1.0, Range(-1.0, 360.0, hi_open=True,
+                                              text="must be -1 (a direction drawn per trial and push from the "
+                                                   "seed) or an angle in degrees, 0 to 360"))
+    """The push's direction, degrees counter-clockwise from +x; -1: drawn for each trial and push
+    from the seed and the trial's key, so a rerun pushes alike. [choice]"""
 
     def goal_reach(self, spacing: float) -> float:
         """The distance within which a trial has reached a target, arena units: goal_distance,

@@ -228,7 +228,8 @@ class Stepper:
             self._seed_active_set()
         d = self.device
         integrate_threads = self.active_threads if self.lazy or not cuda else slots
-        nprm = neuron_params(p, phase, net.seed, self.device, net.inputs_per_cell)
+        nprm = neuron_params(p, phase, net.seed, self.device, net.inputs_per_cell,
+                             silenced=net.cell_silenced if net.silenced_count else None)
         self._catch_up = wp.launch(K.catch_up_cells, dim=slots, inputs=[nprm, st.cells, st.clock], device=d,
                                    record_cmd=True)
         launches = [wp.launch(
@@ -532,6 +533,8 @@ class Stepper:
         a.targets = wp.zeros(1, dtype=wp.vec2)
         a.status = wp.zeros(2, dtype=wp.int32)
         a.trajectory = wp.zeros(1, dtype=wp.vec2)
+        a.anchor = wp.zeros(1, dtype=wp.vec2)
+        a.readout = wp.zeros(3, dtype=float)
         a.samples = 1
         a.sample_steps = 1
         a.time_limit_steps = FAR_FUTURE

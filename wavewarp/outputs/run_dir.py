@@ -32,9 +32,10 @@ from .provenance import versions
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz", "network.npz")
 NETWORK_NAME = "network.npz"
 """The explored network of a run (`wavewarp run`; `--record network=false` leaves it out)."""
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """Raised whenever a key of summary.json or svf.npz changes meaning or is added (1: before it was
-recorded; 3 added `network`, `arena.units` and `wave.unlabelled_cells`)."""
+recorded; 3 added `network`, `arena.units` and `wave.unlabelled_cells`; 4 added `changes` and
+`trials[].rehearsal`)."""
 
 
 def finite_or_null(value):
@@ -155,6 +156,7 @@ def summary_dict(result: PlanResult, network: str | None = None) -> dict:
             "spike_count": tr.spike_count,
             "trajectory": traj.tolist(),
             "environment": t.environment,
+            "rehearsal": rehearsal_dict(tr.rehearsal),
         })
     return {
         "schema_version": SCHEMA_VERSION,
@@ -201,7 +203,46 @@ def summary_dict(result: PlanResult, network: str | None = None) -> dict:
         "environments": [environment_dict(p, a) for p, a in zip(result.plans, accuracies)],
         "parameters": dataclasses.asdict(sc.params),
         "versions": versions(result.device),
+        "changes": change_dicts(result),
     }
+
+
+def rehearsal_dict(r) -> dict | None:
+    """A trial's `rehearsal` (navigate.mode = "rehearse"; None when the agent moved): the clump's
+    centre every sample (`points`), `outcome` (reached, dissolved, stalled or timeout),
+    `reached_target`, `time_s` and `path_length`."""
+    if r is None:
+        return None
+    pts = np.round(r.points.astype(np.float64), 7)
+    return {"points": pts.tolist(), "outcome": r.outcome, "reached_target": r.reached_target,
+            "time_s": r.time_ms / 1000.0, "path_length": float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())}
+
+
+def change_dicts(result: PlanResult) -> list[dict]:
+    """summary.json's `changes`: each change of the world during navigation (or timed refresh),
+    the new wave's model and wall time (and its share of the exploration's wall time), and for
+    each trial that was under way its place, the exact geodesic from there in the changed world,
+    and the path it took from there: `path_after` (with the hop from the goal radius to the
+    target, as `accuracy.path_ratio`) and `ratio` = path_after / geodesic."""
+    out = []
+    by_start = {k: t for k, t in enumerate(result.trials)}
+    targets = result.scenario.target_positions
+    explore_s = result.exploration_seconds
+    for report in result.changes:
+        d = report.as_dict()
+        d["wave"]["fraction_of_exploration"] = report.wave_seconds / explore_s if explore_s else None
+        for a, agent in zip(d["agents"], report.agents):
+            t = by_start[a["trial"]].trial
+            if agent.finished or t.reached_target is None:
+                a["path_after"] = a["ratio"] = None
+                continue
+            rest = np.vstack([np.asarray(agent.position)[None], t.trajectory[agent.sample:],
+                              targets[t.reached_target][None]])
+            length = float(np.linalg.norm(np.diff(rest, axis=0), axis=1).sum())
+            a["path_after"] = length
+            a["ratio"] = length / agent.geodesic if agent.geodesic else None
+        out.append(d)
+    return out
 
 
 def write_spikes(out_dir: Path, arrays: dict, cell_count: int, rate_bin_ms: float = 1.0) -> None:
