@@ -48,6 +48,8 @@ class NeuronParams:
     noise_generator: int  # see noise.py
     injected_spike_probability: float  # per cell and step: Fig. 5's injected spike currents (0: off)
     synaptic: int  # 0: the phase transmits nothing, synaptic state stays untouched
+    silenced: wp.array(dtype=wp.int32)  # [N] 1: the cell lies inside an obstacle added after exploration; it never fires
+    silencing: int  # 1: some cell is silenced (`silenced` is read)
     seed: int
     osc_amplitude: float  # nA, subthreshold sinusoidal drive
     osc_omega: float  # rad per ms
@@ -69,6 +71,7 @@ class Drive:
     pull: int  # 1: each spike adds x_j - center[b] to its trial's force (Eq. 10)
     sight: FreeSpace  # the raster a receptive field's line of sight is tested on
     sight_gate: int  # 1: the bump drives a cell only in line of sight of the bump's centre
+    bump_steps: int  # the bump is on while its trial has run fewer steps than this (a cue that ends)
 
 
 @wp.func
@@ -200,7 +203,7 @@ def integrate_share(
                 cells.syn_trace[c] = y
                 cells.stdp_trace[c] = z * p.stdp_decay
 
-            if drive.amplitude != 0.0:
+            if drive.amplitude != 0.0 and trial_step < drive.bump_steps:
                 x = cell_position[i]
                 bump = bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2, x - centre)
                 if bump != 0.0 and drive.sight_gate != 0:  # a field does not reach through a wall
@@ -233,6 +236,10 @@ def integrate_share(
                 injected = False
                 if p.injected_spike_probability > 0.0:  # Fig. 5: a current pulse that fires the cell
                     injected = unit_uniform(cell_noise_bits(key ^ INJECTION_STREAM, i)) < p.injected_spike_probability
+                if p.silencing != 0:
+                    if p.silenced[i] != 0:  # inside a new obstacle: held at reset, never fires
+                        v = p.u_reset
+                        injected = False
                 if v >= p.threshold or injected:
                     v = p.u_reset
                     refractory = p.refractory_steps

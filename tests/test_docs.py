@@ -97,6 +97,10 @@ MOVED = {
     "Several targets and rewards": [("docs/scenarios.md", "Several targets and rewards")],
     "Costly regions": [("docs/scenarios.md", "Costly regions")],
     "Several environments": [("docs/environments.md", "Several environments")],
+    "Replanning": [("docs/replanning.md", "Replanning")],
+    "Anti- against pro-STDP, and pushes": [("docs/replanning.md", "Anti- against pro-STDP, and pushes")],
+    "Rehearsal": [("docs/replanning.md", "Rehearsal")],
+    "Forgetting and refresh": [("docs/replanning.md", "Forgetting and refresh")],
     "Model notes": [("docs/model.md", "Choices the paper leaves open")],
     "Devices, determinism and speed": [("docs/devices.md", "CPU and CUDA"), ("docs/devices.md", "Determinism")],
     "Layout": [("docs/layout.md", "Code layout")],
@@ -116,6 +120,10 @@ PHRASES = {
     "Model notes": ("docs/model.md", "Planning stops working reliably below ~10 %"),
     "Devices, determinism and speed": ("docs/devices.md", "Integer addition does not depend on order"),
     "Layout": ("docs/layout.md", "The package is in wings, lowest first."),
+    "Replanning": ("docs/replanning.md", "no agent ever stands in it"),
+    "Anti- against pro-STDP, and pushes": ("docs/replanning.md", "merely by reversing the sign of all motor"),
+    "Rehearsal": ("docs/replanning.md", "Rehearsal takes a recurrent gain of 1.5"),
+    "Forgetting and refresh": ("docs/replanning.md", "a refresh every 500 ms kept all five up to"),
 }
 
 

@@ -24,6 +24,9 @@ from .phases.explore import Exploration, exploration_duration, explore, explored
 from .phases.explore_environments import Site, explore_environments, knn_environments
 from .phases.front import FrontDiagnostics, front_raster, wave_front
 from .phases.navigate import Trial, navigate
+from .phases.replan import ChangeReport, agent_raster, install_world
+from .replanning import Replanning
+from .world.changes import World
 from . import interrupt
 from .errors import PlanningError
 from .model.sheet import Sheet
@@ -112,6 +115,13 @@ class Planner:
         self.front: FrontDiagnostics | None = None
         self._front_rasters: dict[tuple[int, float], tuple] = {}
         """(id(arena), spacing) -> (arena, front_raster): the diagnostics' graph, made once."""
+        self.obstacles: tuple = ()
+        """Polygons that are obstacles from the start of the next plan, beyond the arena's (the API's
+        `plan(obstacles=)`): their cells are silenced and the synapses across them disabled."""
+        self.world: World | None = None
+        """The world the sheet is set up for now (None: the scenario's arena as explored)."""
+        self.changes: list[ChangeReport] = []
+        """What each change of the world during the latest navigation did, in order."""
 
     @property
     def cells(self) -> PlaceCells:
@@ -318,7 +328,11 @@ class Planner:
 
     def navigate(self) -> list[TrialOutcome]:
         """Every start reached by the wave navigates at once, as one batch of trials (trial k's
-        noise is keyed to k, so it does not depend on which other starts run with it)."""
+        noise is keyed to k, so it does not depend on which other starts run with it). The
+        scenario's [[changes]] stop the batch at their times: the world changes and a new wave
+        runs from the targets, and the trials go on from where the agents stand;
+        `navigate.refresh_every` sends such a wave at its period without a change
+        (wavewarp/replanning.py)."""
         t = time.perf_counter()
         starts = [np.asarray(s, float) for s in self.scenario.starts]
         reachable = [k for k, s in enumerate(starts) if self.start_reached_by_wave(s)]
@@ -326,11 +340,17 @@ class Planner:
         first_step = self.sheet.step_index
         trials = {}
         sample_steps = 1
+        world = self.world or World(self.scenario.arena)
+        replanning = Replanning(self, reachable)
+        self.changes = replanning.reports
         if reachable:
+            raster = agent_raster(world, self.cells.spacing / 4.0) if world.polygons else None
             ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params,
-                           [starts[k] for k in reachable], keys=reachable, progress=self._tick())
+                           [starts[k] for k in reachable], keys=reachable, progress=self._tick(),
+                           events=replanning.events(), raster=raster)
             trials = dict(zip(reachable, ran.trials))
             sample_steps = ran.sample_steps
+            replanning.measure(world)
         out = []
         name = self.environment.name
         for k, s in enumerate(starts):
@@ -338,14 +358,27 @@ class Planner:
                 out.append(TrialOutcome(Trial(s, None, 0.0, np.vstack([s, s]), 0), "unreachable", name))
                 continue
             trial = trials[k]
-            self.recorder.trial(k, first_step, sample_steps,
-                                trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory)
+            samples = trial.trajectory[1:-1] if len(trial.trajectory) > 2 else trial.trajectory
+            self.recorder.trial(k, first_step, sample_steps, samples,
+                                steps=replanning.sample_steps(first_step, len(samples), sample_steps))
+            if trial.rehearsal is not None:  # no agent moved: the clump's outcome is the trial's
+                self.recorder.rehearsal(k, first_step, sample_steps, trial.rehearsal.points)
+                out.append(TrialOutcome(trial, trial.rehearsal.outcome, name))
+                continue
             out.append(TrialOutcome(trial, "reached" if trial.reached_target is not None else "timeout", name))
         self.sheet.drain()
         summary = ", ".join(f"start {k}: {o.outcome}" for k, o in enumerate(out))
         self.progress.end(f"({summary})")
         self.phase_seconds["navigate"] = time.perf_counter() - t
         return out
+
+    def set_world(self, world: World) -> None:
+        """Set the sheet up for `world`: silence the cells inside its added obstacles and disable
+        the synapses across them (and give back those of obstacles gone)."""
+        net = self.sheet.network
+        if world.polygons or net.silenced_count or net.disabled is not None:
+            install_world(net, self.cells.positions, self.exploration.pre, world)
+        self.world = world
 
     def run(self) -> PlanResult:
         self.explore()
@@ -373,8 +406,21 @@ class Planner:
 
     def plan_active(self) -> PlanResult:
         """Wave and navigation in the active environment, from `self.scenario`'s targets to its
-        starts (a caller may have set others there)."""
+        starts (a caller may have set others there), in the scenario's arena with `obstacles`
+        added; the scenario's [[changes]] come during navigation."""
+        given = self.scenario
+        world = World(given.arena).with_obstacles(self.obstacles)
+        self.set_world(world)
+        if world.changed:  # the plan is made, and measured, in the arena with the obstacles
+            self.scenario = dataclasses.replace(given, arena=world.arena())
+        try:
+            return self._plan_in_world(world)
+        finally:
+            self.scenario = given
+
+    def _plan_in_world(self, world: World) -> PlanResult:
         self.wave()
+        self.world = world
         trials = self.navigate()
         names = self.scenario.environment_names
         return PlanResult(
@@ -401,4 +447,6 @@ class Planner:
             svf_own_synapses=self.svf_own_synapses,
             svf_coherence_own_synapses=self.svf_coherence_own_synapses,
             crosstalk_spikes=self.crosstalk_spikes,
+            changes=list(self.changes),
+            exploration_seconds=self.phase_seconds.get("explore"),
         )
