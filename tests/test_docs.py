@@ -205,8 +205,9 @@ def test_the_docs_build_strictly_with_no_warning(tmp_path):
     r = sphinx(DOCS, tmp_path)
     assert r.returncode == 0 and "WARNING" not in r.stderr and "ERROR" not in r.stderr, r.stderr[-4000:]
     html = tmp_path / "html"
-    for page in ("index", "getting-started", "tutorial", "model", "scenarios", "environments", "experiments",
-                 "devices", "output-contract", "cli", "api", "changelog", "compare", "sweeps", "layout", "results"):
+    for page in ("index", "getting-started", "tutorial", "model", "scenarios", "environments", "replanning",
+                 "experiments", "devices", "output-contract", "cli", "api", "changelog", "compare", "sweeps", "layout",
+                 "results"):
         assert (html / f"{page}.html").is_file(), page
     api = (html / "api.html").read_text(encoding="utf-8")
     for name in ("wavewarp.api.build", "wavewarp.api.PlanningNetwork.plan", "wavewarp.params.NeuronParameters.tau_ca",
