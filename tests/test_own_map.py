@@ -86,7 +86,10 @@ def test_a_template_moved_to_pixels_reaches_every_start_and_replans_fast(office_
     assert r.returncode == 0, r.stderr
     again = json.loads((folder / "again" / "summary.json").read_text())
     assert [t["outcome"] for t in again["trials"]] == ["reached"] and "explore" not in again["phase_seconds"]
-    assert replan_s <= 0.1 * office_run["run_s"], (replan_s, office_run["run_s"])
+    # the work of each run, from its own phase clock: a fresh process's fixed start (imports, Warp's
+    # kernel cache), the same for both, would swamp the replan's second of work on a loaded machine
+    first_s, planning_s = sum(summary["phase_seconds"].values()), sum(again["phase_seconds"].values())
+    assert planning_s <= 0.1 * first_s, (planning_s, first_s, replan_s, office_run["run_s"])
 
 
 def test_check_prints_both_forms_and_the_cells_the_run_places(office_run, capsys):
