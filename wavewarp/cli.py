@@ -654,7 +654,22 @@ def cmd_run(args) -> int:
         for k, t in enumerate(result.trials):
             where = f" ({t.environment})" if several else ""
             print(f"  start {k}{where}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
+    report_health(result, reached)
     return EXIT_OK if reached else EXIT_NOT_REACHED
+
+
+def report_health(result, reached: int) -> None:
+    """The wave's problems on stderr, one line each (wavewarp/phases/health.py), whatever --quiet
+    says; a plan that reached no target says so even when every wave was healthy."""
+    problems = result.health_problems()
+    for p in problems:
+        print(f"wavewarp: {p['message']}", file=sys.stderr)
+    if not reached and not problems:
+        from .phases.health import HEALTH_SECTION
+
+        print(f"wavewarp: {result.scenario.name}: no trial reached a target, though every wave was healthy (it "
+              f"swept no sheet, did not die and started no extra source): the trials failed, not the wave; read "
+              f"README, '{HEALTH_SECTION}'", file=sys.stderr)
 
 
 if __name__ == "__main__":

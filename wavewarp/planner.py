@@ -23,6 +23,7 @@ from .phases.cost_calibration import speed_table
 from .phases.explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
 from .phases.explore_environments import Site, explore_environments, knn_environments
 from .phases.front import FrontDiagnostics, front_raster, wave_front
+from .phases.health import wave_health
 from .phases.navigate import Trial, navigate
 from . import interrupt
 from .errors import PlanningError
@@ -110,6 +111,8 @@ class Planner:
         """The front-speed table those costs' factors were mapped by (None: no costs)."""
         self.wave_result: WaveResult | None = None
         self.front: FrontDiagnostics | None = None
+        self.health: tuple = ()
+        """The latest wave's problems (wavewarp/phases/health.py; empty: healthy)."""
         self._front_rasters: dict[tuple[int, float], tuple] = {}
         """(id(arena), spacing) -> (arena, front_raster): the diagnostics' graph, made once."""
 
@@ -262,6 +265,7 @@ class Planner:
             self.wave_speed = float("nan")  # only reported; nothing depends on it
         self.front = wave_front(res, self.cells, self.scenario.arena, targets, self.wave_speed, own,
                                 self._front_raster(self.scenario.arena))
+        self.health = wave_health(res, self.front, self.cells.spacing, len(self.scenario.environments))
         self.svf = res.svf
         self._measure_crosstalk(res)
         self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf,
@@ -394,6 +398,7 @@ class Planner:
             probe_speed=self.probe_speed,
             probe_spikes=self.probe_spikes,
             front=self.front,
+            health=self.health,
             environment=self.environment.name,
             positions_by_environment={name: self.layouts[k].positions for k, name in enumerate(names)},
             svf_by_environment=self.svf_by_environment,

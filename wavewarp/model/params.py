@@ -378,6 +378,139 @@ synapse.weight, the arena, the targets and the seed): a saved network is reused 
 match."""
 
 
+SINGLE_ENVIRONMENT_DEFAULTS = "single-environment"
+SEVERAL_ENVIRONMENT_DEFAULTS = "several-environments"
+
+
+@dataclass(frozen=True)
+class Default:
+    """A field's default for one kind of scenario, and where that value came from (the field's
+    unit and range are those of its dataclass field above)."""
+
+    value: float | int | bool | str
+    note: str
+
+
+SEVERAL_ENVIRONMENTS: dict[str, dict[str, Default]] = {
+    "synapse": {
+        "inputs_per_cell": Default(64, "[tuned on two-environments at 3000 cells: m per environment "
+                                       "(explore.partners = \"per_environment\"), 128 slots for two; 64 strongest "
+                                       "overall (32 an environment) left the waves dead near their targets]"),
+        "active_fraction": Default(0.75, "[tuned on two-environments: an input counts in Eq. 3 for 7.2 ms, not "
+                                         "58, so the other environments' inputs, spread over time, rarely coincide "
+                                         "with a front's; 0.70 let the '∞' wave sweep (paths timed out), 0.72 held]"),
+        "b_syn": Default(0.05, "[tuned on two-environments: Eq. 3's gain keeps growing with the inputs active "
+                               "together instead of saturating, so a front's near-simultaneous inputs get much more "
+                               "gain than the sparse crosstalk]"),
+        "weight": Default(0.33, "[tuned on two-environments: 0.31 stopped the '∞' wave at 75 % of the cells, "
+                                "0.37 let it sweep the sheet in 32 ms]"),
+    },
+    "stdp": {
+        "amplitude_causal": Default(0.3, "[tuned on two-environments with amplitude_anticausal and tau]"),
+        "amplitude_anticausal": Default(0.28, "[tuned on two-environments: just below A_ji, so a wave's net "
+                                              "change of a cell's synapses is near zero and the other environments' "
+                                              "synapses add no pull towards their arena's centroid to Eq. 9: "
+                                              "coherence in the inactive environment 0.35-0.36 against 0.56-0.58 "
+                                              "with 0.2]"),
+        "tau": Default(25.0, "[tuned on two-environments with the amplitudes]"),
+    },
+    "explore": {
+        "partner_reach": Default(0.0, "[tuned on two-environments: the paper's m strongest partners wherever "
+                                      "they are; the single-environment reach of 3.4 spacings holds ~36 cells, "
+                                      "fewer than 64 partners, and the waves died where they started]"),
+    },
+    "navigate": {
+        "force_gain": Default(0.002, "[tuned on two-environments with damping]"),
+        "damping": Default(0.02, "[tuned on two-environments with force_gain: the agent averages ~50 ms of "
+                                 "spikes, and the crosstalk spikes among them]"),
+    },
+    "wave": {
+        "inhibition": Default(True, "[tuned on two-environments: a global inhibition during the wave, in "
+                                    "proportion to the network's activity as the crosstalk is, offsets much of "
+                                    "it; without it the front sped up into a sweep of the whole sheet in ~20 ms]"),
+        "inhibition_tau": Default(8.0, "[tuned on two-environments: near the 7.2 ms an input counts in Eq. 3; "
+                                       "at 25 ms the inhibition of the front's largest burst outlasted it and "
+                                       "left corner cells silent]"),
+    },
+}
+"""The defaults of a scenario of several environments that differ from one environment's: a
+cell's inputs from the other environments (its partners there, at random places in this one)
+are crosstalk, and these make the cells coincidence detectors and cancel the mean of it
+(README, Several environments). A scenario's own tables override any of them. The fields that
+follow the environment count and the cell count are in `derived_defaults`."""
+
+ADAPTATION_PER_SPIKE = 0.8004
+"""nA: the adaptation jump per spike while exploring and navigating, as the single-environment
+defaults give it (0.050025 x 16 nA). [tuned: see ExploreParameters.adaptation_scale]"""
+CA_INCREMENT_PER_SLOT = 60.0 / 128
+"""nA per synapse slot: neuron.ca_increment with several environments. [tuned on
+two-environments: 60 nA, above the largest drive of its 128 inputs after a cell's spike, so no
+cell fires twice; the drive's bound grows with the slots]"""
+INHIBITION_PER_CROSSTALK = 0.0055 * 3000 / (64 * 0.33)
+"""wave.inhibition_gain x cell count / (crosstalk inputs of a cell x synapse.weight), where a cell's
+crosstalk inputs are m x (environments - 1). [tuned on two-environments: gain 0.0055 at 3000
+cells, m = 64, weight 0.33 (0.005 let the SVF grow 1.5-3.5 degrees worse, 0.006 lost branches
+at seeds 2-3). The crosstalk a cell gets is the weight x its inputs from the other
+environments x the fraction of the cells active, and the inhibition counts the active cells, so
+the gain that offsets it grows with those inputs and falls as 1 / cell count]"""
+
+
+def derived_defaults(params: ModelParameters, environments: int) -> dict[str, dict]:
+    """The several-environment defaults that follow other values: the adaptation jump above the
+    drive of every synapse slot (exploration and navigation keeping ADAPTATION_PER_SPIKE), and
+    the wave's inhibition in proportion to the mean crosstalk."""
+    from .sizes import synapse_slots
+
+    s = params.synapse
+    slots = synapse_slots(s.inputs_per_cell, environments, params.explore.partners)
+    ca = CA_INCREMENT_PER_SLOT * slots
+    crosstalk = s.inputs_per_cell * (environments - 1) * s.weight
+    return {"neuron": {"ca_increment": ca},
+            "explore": {"adaptation_scale": ADAPTATION_PER_SPIKE / ca},
+            "navigate": {"adaptation_scale": ADAPTATION_PER_SPIKE / ca},
+            "wave": {"inhibition_gain": INHIBITION_PER_CROSSTALK * crosstalk / params.cells.cell_count}}
+
+
+@dataclass(frozen=True)
+class AppliedDefaults:
+    """Which defaults a scenario's parameters started from (summary.json's `parameters.defaults`)."""
+
+    name: str = SINGLE_ENVIRONMENT_DEFAULTS
+    """SINGLE_ENVIRONMENT_DEFAULTS or SEVERAL_ENVIRONMENT_DEFAULTS."""
+    environments: int = 1
+    fields: tuple[tuple[str, float | int | bool | str], ...] = ()
+    """("group.field", value) of every several-environment default in use (not overridden)."""
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "environments": self.environments, "fields": dict(self.fields)}
+
+
+def default_parameters(environments: int = 1) -> ModelParameters:
+    """The defaults of a scenario of `environments` environments before its own tables: exactly
+    ModelParameters() for one, with SEVERAL_ENVIRONMENTS for more (then `complete_defaults`)."""
+    if environments < 2:
+        return ModelParameters()
+    return ModelParameters().replace(**{g: {f: d.value for f, d in fields.items()}
+                                        for g, fields in SEVERAL_ENVIRONMENTS.items()})
+
+
+def complete_defaults(params: ModelParameters, environments: int,
+                      overrides: dict[str, dict]) -> tuple[ModelParameters, AppliedDefaults]:
+    """`params` (default_parameters(environments) with the scenario's `overrides` applied, its
+    cell count settled) with each `derived_defaults` field the scenario did not set, and which
+    defaults are in use. One environment: `params` unchanged."""
+    if environments < 2:
+        return params, AppliedDefaults()
+    given = {g: set(v) for g, v in overrides.items()}
+    derived = {g: {f: v for f, v in fields.items() if f not in given.get(g, ())}
+               for g, fields in derived_defaults(params, environments).items()}
+    params = params.replace(**derived)
+    used = [(f"{g}.{f}", d.value) for g, fields in SEVERAL_ENVIRONMENTS.items() for f, d in fields.items()
+            if f not in given.get(g, ())]
+    used += [(f"{g}.{f}", v) for g, fields in derived.items() for f, v in fields.items()]
+    return params, AppliedDefaults(SEVERAL_ENVIRONMENT_DEFAULTS, environments, tuple(sorted(used)))
+
+
 FRONT_SPEED = ((1.0, 1.0), (0.9, 0.891), (0.8, 0.777), (0.7, 0.658), (0.6, 0.552), (0.55, 0.488), (0.5, 0.436),
                (0.45, 0.381))
 """(weight scale s, front speed v(s) / v(1)): the synapses onto the cells of a band 15 spacings

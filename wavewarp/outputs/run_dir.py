@@ -170,14 +170,22 @@ def summary_dict(result: PlanResult) -> dict:
             "never_reached": int(np.sum(result.basin < 0)),
             "extra_sources": result.front.extra_sources,
             "extinct_cells": result.front.extinct_cells,
+            "health": health_dict(result),
         },
         "phase_seconds": result.phase_seconds,
         "trials": trials,
         "accuracy": accuracies[0],
         "environments": [environment_dict(p, a) for p, a in zip(result.plans, accuracies)],
-        "parameters": dataclasses.asdict(sc.params),
+        "parameters": {**dataclasses.asdict(sc.params), "defaults": sc.defaults.as_dict()},
         "versions": versions(result.device),
     }
+
+
+def health_dict(result: PlanResult) -> dict:
+    """summary.json's `wave.health`: whether every environment's wave was healthy, and each
+    problem seen (wavewarp/phases/health.py), naming its environment (null for one)."""
+    problems = result.health_problems()
+    return {"healthy": not problems, "problems": problems}
 
 
 def write_spikes(out_dir: Path, arrays: dict, cell_count: int, rate_bin_ms: float = 1.0) -> None:

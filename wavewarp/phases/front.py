@@ -66,6 +66,9 @@ class FrontDiagnostics:
     """[N] bool: reachable by a front, yet fired no spike."""
     reachable: np.ndarray
     """[N] bool: see the module docstring."""
+    distance: np.ndarray | None = None
+    """[N] geodesic distance of each cell from the nearest target, plus that target's start delay
+    times the front's speed where it is known, arena units (inf: no free path)."""
 
     @property
     def extinct_cells(self) -> int:
@@ -143,12 +146,12 @@ def front_diagnostics(*, spike_cell: np.ndarray, spike_ms: np.ndarray, positions
     fired[cell] = True
     if not known:
         return FrontDiagnostics(None, np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64), reachable & ~fired,
-                                reachable)
+                                reachable, distance)
     radius = RADIUS * spacing
     arrival = front_arrival(cell, ms, positions, radius, sources, start_ms, exciter_ms, radius / speed + WINDOW_MS)
     arrival = np.where(np.isfinite(arrival), arrival, distance / speed)
     xy, onset_ms, size = early_groups(positions[cell], ms, arrival[cell], targets, spacing)
-    return FrontDiagnostics(len(size), xy, onset_ms, size, reachable & ~fired, reachable)
+    return FrontDiagnostics(len(size), xy, onset_ms, size, reachable & ~fired, reachable, distance)
 
 
 def front_arrival(cell: np.ndarray, ms: np.ndarray, positions: np.ndarray, radius: float, sources: list[np.ndarray],

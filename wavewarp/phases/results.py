@@ -13,6 +13,7 @@ from ..world.cost import SpeedTable
 from ..world.scenario import SINGLE_ENVIRONMENT, Scenario
 from .explore import Exploration
 from .front import FrontDiagnostics
+from .health import WaveProblem
 from .navigate import Trial
 from .wave import WaveResult
 
@@ -47,6 +48,8 @@ class PlanResult:
     probe_spikes: int = 0
     front: FrontDiagnostics | None = None
     """Extra sources and extinct cells of the wave (wavewarp/phases/front.py)."""
+    health: tuple[WaveProblem, ...] = ()
+    """What went wrong with the wave (wavewarp/phases/health.py; empty: healthy)."""
     environment: str = SINGLE_ENVIRONMENT
     """The environment the wave ran in; `scenario` has it active."""
     positions_by_environment: dict[str, np.ndarray] = field(default_factory=dict)
@@ -74,3 +77,10 @@ class PlanResult:
     def plans(self) -> list["PlanResult"]:
         """The plan in each environment: `environment_plans`, or this one alone."""
         return self.environment_plans or [self]
+
+    def health_problems(self) -> list[dict]:
+        """Every environment's wave problems, each naming its environment (null for one) and
+        carrying its one-line `message`."""
+        several = len(self.plans) > 1
+        return [problem.as_dict(self.scenario.name, p.environment if several else None)
+                for p in self.plans for problem in p.health]

@@ -18,7 +18,8 @@ Keys (see README for a full example):
                    [[environments.starts]] ...  (the same keys, per environment; no costs)
   [[costs]]   polygon = [[x, y], ...], factor = C   (cost per unit length there; wavewarp/world/cost.py)
   [neuron] [synapse] [stdp] [inhibition] [oscillation] [cells] [explore] [wave] [navigate]:
-      overrides of the fields of the same-named groups in wavewarp.model.params
+      overrides of the fields of the same-named groups in wavewarp.model.params, over the
+      defaults for one environment or for several (`default_parameters` there)
 
 What an accepted scenario guarantees is listed in `wavewarp.world.validation`. Starts whose connected
 region of free space holds no target are not an error: `Scenario.warnings()` names them, and the
@@ -46,7 +47,7 @@ from .cost import CostMap, CostRegion
 from .cost_image import parse_cost_image
 from .map_arena import MapArena
 from .maps import read_map
-from ..model.params import GROUPS, CostParameters, ModelParameters
+from ..model.params import GROUPS, AppliedDefaults, CostParameters, ModelParameters, complete_defaults, default_parameters
 from ..model.ranges import ranges_of
 from .record_options import RecordOptions
 from .scenario_tables import check_keys, checked_parameters, group_overrides, require, require_list
@@ -113,6 +114,9 @@ class Scenario:
     """Every environment the network stores, in the scenario's order (one for a plain [arena])."""
     active: int = 0
     """Index of the environment that `arena`, `targets` and `starts` are taken from."""
+    defaults: AppliedDefaults = AppliedDefaults()
+    """Which defaults `params` started from: one environment's, or several environments' (the
+    fields of those in use), before the scenario's own tables."""
 
     @property
     def environment_names(self) -> list[str]:
@@ -276,9 +280,11 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
     environments = parse_environments(data, source, base, arena)
     costs = parse_cost_map(data, environments[0].arena, source, base, cost_image)
 
-    params, overrides = checked_parameters(ModelParameters(), {g: data[g] for g in GROUPS if g in data}, source)
+    params, overrides = checked_parameters(default_parameters(len(environments)),
+                                           {g: data[g] for g in GROUPS if g in data}, source)
     wheres = environment_keys(data, len(environments))
     params, cell_note = count_cells(environments, wheres, params, overrides, source)
+    params, defaults = complete_defaults(params, len(environments), overrides)
     for e, where in zip(environments, wheres):
         check_cells_fit(e.arena, params.cells.cell_count, source, where=where)
     record = RecordOptions()
@@ -286,7 +292,7 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
         record = dataclasses.replace(record, **group_overrides(data["record"], "record", record, source))
     first = environments[0]
     scenario = Scenario(name, description, seed, first.arena, first.targets, first.starts, params, source, record,
-                        text, cell_note, costs=costs, environments=tuple(environments))
+                        text, cell_note, costs=costs, environments=tuple(environments), defaults=defaults)
     try:
         check_budget(params, [e.arena for e in environments], sum(len(e.starts) for e in environments),
                      any(np.ptp(scenario.in_environment(k).rewards) > 0 for k in range(len(environments))), source,
