@@ -36,6 +36,12 @@ def test_summary_has_every_environment_and_each_trial_names_its_own(run_dir):
     for key in ("arena", "targets", "wave", "cell_spacing", "exploration"):  # the first environment's, as before
         assert key in s
     assert s["arena"] == s["environments"][0]["arena"]
+    defaults = s["parameters"]["defaults"]  # the several-environment defaults the file left in place
+    assert defaults["name"] == "several-environments" and defaults["environments"] == 2
+    assert defaults["fields"]["synapse.active_fraction"] == s["parameters"]["synapse"]["active_fraction"]
+    assert "cells.cell_count" not in defaults["fields"]
+    health = s["wave"]["health"]
+    assert set(health) == {"healthy", "problems"} and health["healthy"] == (health["problems"] == [])
 
 
 def test_svf_npz_keeps_its_keys_and_adds_each_environments(run_dir):
