@@ -2,15 +2,14 @@
 paper's two. For each cell count N and each k, a network stores k random environments (rooms and
 mazes, `capacity_arenas`), a wave runs in each in turn, and its trials follow. Reported per
 (N, k): navigation success, the median SVF angle error in the active environment, the SVF's
-local coherence there and in the other environments, and the crosstalk spikes of a wave.
+local coherence there and in the other environments, the crosstalk spikes of a wave, and the
+waves' health problems (wavewarp/phases/health.py).
 
-The model's parameters are the scenario's (default: two-environments, tuned for two at its cell
-count). With k environments a cell has more synapse slots, so the adaptation jump grows with the
-slots (it must stay above the largest synaptic drive a cell can see after its spike) while
-exploration and navigation keep the same jump per spike (their adaptation scales shrink by the
-same factor); and the wave's inhibition, which offsets the mean drive of the other environments'
-synapses, grows with their number and shrinks with the cell count (the drive per cell is
-~ weight x m x (k - 1) x tau_syn x activity / N).
+Each network has the parameters a scenario of k environments and N cells gets: the defaults for
+one environment or for several (wavewarp/model/params.py; with several, the adaptation jump
+follows the synapse slots and the wave's inhibition the crosstalk, so both follow k and N),
+under the parameter tables of the experiment's scenario (default: two-environments, which has
+only its cell count, replaced by N).
 """
 
 from __future__ import annotations
@@ -27,14 +26,13 @@ if TYPE_CHECKING:  # the CLI lists experiments without starting Warp
 DEFAULT_SCENARIO = "two-environments"
 EXPLORES_SCENARIO = False
 """This experiment builds its own networks; the scenario gives their parameters only."""
-TUNED_FOR = 2
-"""Environments the scenario's parameters were set for (two-environments)."""
 SUCCESS_LINE = 0.9
 """The capacity of N cells: the most environments at which navigation success stays at least this."""
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--cells", default="2000,4000,8000", help="comma-separated cell counts (default: 2000,4000,8000)")
+    p.add_argument("--cells", default="2000,4000,8000,16000",
+                   help="comma-separated cell counts (default: 2000,4000,8000,16000)")
     p.add_argument("--environments", default="1..4", metavar="K",
                    help="environment counts: 1..K, or a comma-separated list (default: 1..4)")
     p.add_argument("--knn", action="store_true",
@@ -61,37 +59,23 @@ def check_arguments(args) -> None:
         raise ValueError("--environments must be between 1 and 32")
 
 
-def network_parameters(base, cells: int, k: int, knn: bool):
-    """The scenario's parameters for N cells storing k environments (see the module's note)."""
-    from ..model.sizes import synapse_slots
-
-    m, partners = base.synapse.inputs_per_cell, base.explore.partners
-    factor = synapse_slots(m, k, partners) / synapse_slots(m, TUNED_FOR, partners)
-    crosstalk = (k - 1) / (TUNED_FOR - 1) * base.cells.cell_count / cells
-    groups = {
-        "cells": {"cell_count": cells},
-        "neuron": {"ca_increment": base.neuron.ca_increment * factor},
-        "explore": {"adaptation_scale": base.explore.adaptation_scale / factor},
-        "navigate": {"adaptation_scale": base.navigate.adaptation_scale / factor},
-        "wave": {"inhibition_gain": base.wave.inhibition_gain * crosstalk,
-                 "inhibition": base.wave.inhibition and k > 1},  # one environment: no crosstalk to cancel
-    }
-    if knn:
-        groups["explore"]["connectivity"] = "knn"
-    return base.replace(**groups)
-
-
 def scenario_of(study: Study, cells: int, k: int, knn: bool):
-    """A scenario of k generated environments with the study's parameters at `cells` cells."""
-    import dataclasses
+    """A scenario of k generated environments and `cells` cells, with the study scenario's own
+    parameter tables."""
+    import tomllib
 
+    from ..model.params import GROUPS
     from ..world.scenario import scenario_from_data
     from .capacity_arenas import environment_tables
 
-    seed = study.scenario.seed
-    sc = scenario_from_data({"name": f"capacity-{cells}-{k}", "seed": seed,
-                             "environments": environment_tables(k, seed)}, f"<capacity {cells} cells, {k}>")
-    return dataclasses.replace(sc, params=network_parameters(study.base, cells, k, knn))
+    own = tomllib.loads(study.scenario.text) if study.scenario.text else {}
+    tables = {g: dict(own[g]) for g in GROUPS if isinstance(own.get(g), dict)}
+    tables.setdefault("cells", {})["cell_count"] = cells
+    if knn:
+        tables.setdefault("explore", {})["connectivity"] = "knn"
+    arenas = environment_tables(k, study.scenario.seed)  # the same arenas whatever --seed says
+    return scenario_from_data({"name": f"capacity-{cells}-{k}", "seed": study.seed, "environments": arenas, **tables},
+                              f"<capacity {cells} cells, {k}>")
 
 
 def score_plan(plan) -> dict:
@@ -117,6 +101,8 @@ def score_plan(plan) -> dict:
         "coherence_other": float(np.mean(others)) if others else math.nan,
         "crosstalk_spikes": plan.crosstalk_spikes,
         "fired_fraction": wave.fired_fraction,
+        "outcomes": [o.outcome for o in plan.trials],
+        "health": [p.kind for p in plan.health],
     }
 
 
@@ -128,7 +114,7 @@ def run(study: Study, args) -> dict:
     for cells in args.cell_values:
         for k in args.environment_values:
             sc = scenario_of(study, cells, k, args.knn)
-            planner = Planner(sc, device=study.device, seed=study.seed, progress=Progress(enabled=not study.quiet))
+            planner = Planner(sc, device=study.device, progress=Progress(enabled=not study.quiet))
             result = planner.run()
             plans = [score_plan(p) for p in result.plans]
             reached, trials = sum(p["reached"] for p in plans), sum(p["trials"] for p in plans)
@@ -139,16 +125,22 @@ def run(study: Study, args) -> dict:
                 "coherence_own": float(np.nanmean([p["coherence_own"] for p in plans])),
                 "coherence_other": float(np.nanmean([p["coherence_other"] for p in plans])) if k > 1 else math.nan,
                 "crosstalk_spikes": float(np.mean([p["crosstalk_spikes"] for p in plans])),
+                "defaults": sc.defaults.name,
+                "inhibition_gain": sc.params.wave.inhibition_gain,
                 "per_environment": plans,
             })
             if not study.quiet:
                 r = rows[-1]
+                health = sorted({h for p in plans for h in p["health"]})
                 print(f"capacity: {cells} cells, {k} environment(s): success {r['success']:.0%}, SVF angle "
                       f"{r['svf_angle_median_deg']:.1f} deg, coherence own {r['coherence_own']:.2f} other "
-                      f"{r['coherence_other']:.2f}, crosstalk {r['crosstalk_spikes']:.0f} spikes")
+                      f"{r['coherence_other']:.2f}, crosstalk {r['crosstalk_spikes']:.0f} spikes"
+                      + (f", waves: {', '.join(health)}" if health else ""), flush=True)
     return {
         "scenario": study.scenario.name,
         "partners": study.base.explore.partners,
+        "cells": args.cell_values,
+        "environments": args.environment_values,
         "connectivity": "knn" if args.knn else study.base.explore.connectivity,
         "success_line": SUCCESS_LINE,
         "capacity": capacity(rows),
