@@ -6,7 +6,8 @@ import tomllib
 
 import pytest
 
-from wavewarp.model.params import (GROUPS, SEVERAL_ENVIRONMENT_DEFAULTS, SEVERAL_ENVIRONMENTS,
+from wavewarp.model.params import (GROUPS, INHIBITION_CELL_EXPONENT, INHIBITION_ENVIRONMENT_EXPONENT,
+                                   SEVERAL_ENVIRONMENT_DEFAULTS, SEVERAL_ENVIRONMENTS,
                                    SINGLE_ENVIRONMENT_DEFAULTS, ModelParameters, default_parameters,
                                    derived_defaults)
 from wavewarp.world.scenario import builtin_names, builtin_text, load_scenario, parse_scenario
@@ -56,11 +57,14 @@ def test_the_derived_defaults_follow_the_environments_and_the_cells():
     three = default_parameters(3).replace(cells={"cell_count": two.cells.cell_count})
     d2, d3 = derived_defaults(two, 2), derived_defaults(three, 3)
     assert d3["neuron"]["ca_increment"] == pytest.approx(1.5 * d2["neuron"]["ca_increment"])  # 3 of 2 slot sets
-    assert d3["wave"]["inhibition_gain"] == pytest.approx(2 * d2["wave"]["inhibition_gain"])  # 2 of 1 crosstalk sets
+    assert d3["wave"]["inhibition_gain"] == pytest.approx(2 ** INHIBITION_ENVIRONMENT_EXPONENT
+                                                          * d2["wave"]["inhibition_gain"])  # 2 of 1 crosstalk sets
     for p, d in ((two, d2), (three, d3)):  # exploring and navigating keep one jump per spike
         assert d["neuron"]["ca_increment"] * d["explore"]["adaptation_scale"] == pytest.approx(0.8004)
     double = derived_defaults(two.replace(cells={"cell_count": 2 * two.cells.cell_count}), 2)
-    assert double["wave"]["inhibition_gain"] == pytest.approx(d2["wave"]["inhibition_gain"] / 2)
+    assert double["wave"]["inhibition_gain"] == pytest.approx(d2["wave"]["inhibition_gain"]
+                                                              / 2 ** INHIBITION_CELL_EXPONENT)
+    assert 1 / 2 < 1 / 2 ** INHIBITION_CELL_EXPONENT < 1  # it falls with the cells, more slowly than 1 / N
 
 
 def test_a_scenario_overrides_any_single_value_and_the_derived_ones_follow():

@@ -446,29 +446,44 @@ CA_INCREMENT_PER_SLOT = 60.0 / 128
 """nA per synapse slot: neuron.ca_increment with several environments. [tuned on
 two-environments: 60 nA, above the largest drive of its 128 inputs after a cell's spike, so no
 cell fires twice; the drive's bound grows with the slots]"""
-INHIBITION_PER_CROSSTALK = 0.0055 * 3000 / (64 * 0.33)
-"""wave.inhibition_gain x cell count / (crosstalk inputs of a cell x synapse.weight), where a cell's
-crosstalk inputs are m x (environments - 1). [tuned on two-environments: gain 0.0055 at 3000
-cells, m = 64, weight 0.33 (0.005 let the SVF grow 1.5-3.5 degrees worse, 0.006 lost branches
-at seeds 2-3). The crosstalk a cell gets is the weight x its inputs from the other
+INHIBITION_GAIN = 0.0055
+"""wave.inhibition_gain of two environments of 3000 cells with m = 64 and weight 0.33, the values
+it was tuned at. [tuned on two-environments: 0.005 let the SVF grow 1.5-3.5 degrees worse, 0.006
+lost branches of 62-67 cells at seeds 2-3 (benchmarks/RESULTS.md)]"""
+INHIBITION_REFERENCE = (3000, 2, 64 * 0.33)
+"""(cells, environments, m x weight) of INHIBITION_GAIN."""
+INHIBITION_CELL_EXPONENT = 0.75
+"""The gain falls as cells^-0.75. [measured on the capacity experiment's room and maze, two
+environments: the gains that neither swept nor killed the wave were 0.7-1.5 x a 1 / N law's at
+2000 cells, 0.75-1.3 x at 4000 and 1.05-2 x at 8000 (benchmarks/RESULTS.md, "Capacity that grows
+with the sheet"). The mean crosstalk a cell gets is the weight x its inputs from the other
 environments x the fraction of the cells active, and the inhibition counts the active cells, so
-the gain that offsets it grows with those inputs and falls as 1 / cell count]"""
+the gain that offsets the mean falls as 1 / N; a wave sweeps when the rarest excursions above
+the mean start fronts of their own, and with more cells, over a longer wave, there are more of
+them: the margin above the mean grows with N]"""
+INHIBITION_ENVIRONMENT_EXPONENT = 1.25
+"""The gain grows as (environments - 1)^1.25. [measured: three environments of 2000 cells needed
+more than twice the gain of two (Eq. 3's gain grows with the crosstalk inputs too, so their
+current grows faster than their number)]"""
 
 
 def derived_defaults(params: ModelParameters, environments: int) -> dict[str, dict]:
     """The several-environment defaults that follow other values: the adaptation jump above the
     drive of every synapse slot (exploration and navigation keeping ADAPTATION_PER_SPIKE), and
-    the wave's inhibition in proportion to the mean crosstalk."""
+    the wave's inhibition following the crosstalk (INHIBITION_GAIN and its exponents)."""
     from .sizes import synapse_slots
 
     s = params.synapse
     slots = synapse_slots(s.inputs_per_cell, environments, params.explore.partners)
     ca = CA_INCREMENT_PER_SLOT * slots
-    crosstalk = s.inputs_per_cell * (environments - 1) * s.weight
+    cells, others, drive = INHIBITION_REFERENCE
+    gain = (INHIBITION_GAIN * (s.inputs_per_cell * s.weight / drive)
+            * ((environments - 1) / (others - 1)) ** INHIBITION_ENVIRONMENT_EXPONENT
+            * (cells / params.cells.cell_count) ** INHIBITION_CELL_EXPONENT)
     return {"neuron": {"ca_increment": ca},
             "explore": {"adaptation_scale": ADAPTATION_PER_SPIKE / ca},
             "navigate": {"adaptation_scale": ADAPTATION_PER_SPIKE / ca},
-            "wave": {"inhibition_gain": INHIBITION_PER_CROSSTALK * crosstalk / params.cells.cell_count}}
+            "wave": {"inhibition_gain": gain}}
 
 
 @dataclass(frozen=True)
