@@ -12,7 +12,9 @@ from wavewarp.planner import Planner
 from wavewarp.world.scenario import parse_scenario
 
 TWO = parse_scenario((Path(__file__).parent / "data" / "two-rooms-envs.toml").read_text()
-                     + "[cells]\ncell_count = 400\n")
+                     + "[cells]\ncell_count = 400\n[synapse]\ninputs_per_cell = 30\n")
+"""400 cells with m = 30 of each environment: the several-environment defaults' 64 are more
+co-active partners than a cell of so small a sheet finds (a median of 50)."""
 
 
 def pairs(*rows):
@@ -52,8 +54,8 @@ def test_each_environment_is_explored_and_its_inputs_are_neighbours_there(explor
     post = np.repeat(np.arange(400), 2 * m).reshape(ex.pre.shape)
     for k, cells in enumerate(planner.layouts):
         mine = ex.environment == k
-        count = mine.sum(axis=1)  # every cell has partners in both; explore.partner_reach leaves
-        assert count.min() >= 4 and np.median(count) == m  # fewer at walls and corners
+        count = mine.sum(axis=1)  # every cell has partners in both; cells at walls and corners
+        assert count.min() >= 4 and np.median(count) == m  # are active with fewer
         d = np.linalg.norm(cells.positions[post[mine]] - cells.positions[ex.pre[mine]], axis=1) / cells.spacing
         other = planner.layouts[1 - k]
         far = np.linalg.norm(other.positions[post[mine]] - other.positions[ex.pre[mine]], axis=1) / other.spacing

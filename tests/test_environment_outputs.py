@@ -83,7 +83,9 @@ def test_the_capacity_experiment_writes_a_table_and_a_figure(tmp_path):
                  str(tmp_path), "--quiet"]) == 0
     result = json.loads((tmp_path / "capacity.json").read_text())
     assert [(r["cells"], r["environments"]) for r in result["rows"]] == [(400, 1), (400, 2)]
-    assert [r["synapse_slots"] for r in result["rows"]] == [64, 128]
+    # one environment gets one environment's defaults (m = 30), two the several-environment ones
+    assert [r["synapse_slots"] for r in result["rows"]] == [30, 128]
+    assert [r["defaults"] for r in result["rows"]] == ["single-environment", "several-environments"]
     for r in result["rows"]:
         assert 0.0 <= r["success"] <= 1.0 and len(r["per_environment"]) == r["environments"]
     assert set(result["capacity"]) == {"400"}
