@@ -79,9 +79,9 @@ def wave_health(wave: WaveResult, front: FrontDiagnostics, spacing: float, envir
     problems = []
     swept = sweep_seen(wave, front, spacing)
     if swept:
-        cause = ("the other environments' synapses drive the front (crosstalk): a parameter of one "
-                 "environment's defaults overrides the several-environment defaults (summary.json's "
-                 "parameters.defaults)" if several else
+        cause = ("the other environments' synapses drive the front (crosstalk): more environments than the "
+                 "cells hold, or one environment's values overriding the several-environment defaults "
+                 "(summary.json's parameters.defaults)" if several else
                  "synapses too strong for the sheet (synapse.weight, wave.synaptic_gain) or too much noise "
                  "(neuron.noise_std)")
         problems.append(WaveProblem("swept", swept, cause, ENVIRONMENTS_SECTION if several else HEALTH_SECTION))
