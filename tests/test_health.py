@@ -156,3 +156,17 @@ def test_no_built_in_scenario_has_a_problem_at_its_seed_or_two_others(name):
             planner.use_environment(k)
             planner.wave()
             assert planner.health == (), (name, sc.seed + offset, [p.seen for p in planner.health])
+
+
+def test_a_run_that_reaches_nothing_with_healthy_waves_says_so(capsys):
+    from types import SimpleNamespace
+
+    from wavewarp.cli import report_health
+
+    healthy = SimpleNamespace(scenario=SimpleNamespace(name="box"), health_problems=lambda: [])
+    report_health(healthy, reached=1)
+    assert capsys.readouterr().err == ""  # a healthy wave says nothing
+    report_health(healthy, reached=0)
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("wavewarp: box: no trial reached a target, though every wave was healthy")
+    assert "read README, 'Wave health'" in line
