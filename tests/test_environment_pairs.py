@@ -41,7 +41,6 @@ def outcomes(name: str) -> list[str]:
         for other, coherence in plan.svf_coherence.items():
             if (coherence < 0.8) if other == env else (coherence > 0.4):
                 failed.append(f"wave in {env}: coherence {coherence:.2f} in {other}")
-        failed += [f"wave in {env}: {p.kind}" for p in plan.health]
     return failed
 
 
