@@ -44,7 +44,8 @@ def plan_spikes(monkeypatch, scenario, device: str, fused: bool):
 def short_exploration(name: str):
     """A built-in scenario with noise off and a short exploration, so both loops fit in CI."""
     sc = load_scenario(name)
-    p = sc.params.replace(explore={"coverage": 1.5, "max_coverage": 1.5}, navigate={"time_limit": 1500.0})
+    p = sc.params.replace(explore={"coverage": 1.5, "max_coverage": 1.5},
+                          navigate={"time_limit": 1500.0, "time_per_spacing": 0.0})
     return dataclasses.replace(sc, params=p)
 
 

@@ -31,7 +31,7 @@ from .model.sheet import Sheet
 from .outputs.progress import Progress
 from .outputs.recorder import NullRecorder
 from .phases.results import PlanResult, TrialOutcome
-from .model.params import GROUPS, ModelParameters
+from .model.params import GROUPS, TIME_LIMIT_MOST, ModelParameters
 from .outputs.provenance import versions
 from .world.scenario import SINGLE_ENVIRONMENT, Environment, Scenario
 from .model.sizes import synapse_slots
@@ -320,6 +320,20 @@ class Planner:
         near = np.argsort(d)[:5]
         return bool(np.isfinite(self.wave_result.first_spike_ms[near]).any())
 
+    def trial_time_limit(self, starts) -> float:
+        """The trials' time limit, ms: navigate.time_limit, or navigate.time_per_spacing per cell
+        spacing of the farthest start's geodesic (the wave's front diagnostics' distance at the
+        cell nearest to it) where that is more, up to the longest time_limit allowed."""
+        nav = self.params.navigate
+        distance = None if self.front is None else self.front.distance
+        if nav.time_per_spacing <= 0 or distance is None or not starts:
+            return nav.time_limit
+        nearest = [int(np.argmin(np.linalg.norm(self.cells.positions - np.asarray(s, np.float32), axis=1)))
+                   for s in starts]
+        far = distance[nearest]
+        far = float(far[np.isfinite(far)].max()) if np.isfinite(far).any() else 0.0
+        return min(max(nav.time_limit, nav.time_per_spacing * far / self.cells.spacing), TIME_LIMIT_MOST)
+
     def navigate(self) -> list[TrialOutcome]:
         """Every start reached by the wave navigates at once, as one batch of trials (trial k's
         noise is keyed to k, so it does not depend on which other starts run with it)."""
@@ -331,7 +345,8 @@ class Planner:
         trials = {}
         sample_steps = 1
         if reachable:
-            ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params,
+            params = self.params.replace(navigate={"time_limit": self.trial_time_limit([starts[k] for k in reachable])})
+            ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, params,
                            [starts[k] for k in reachable], keys=reachable, progress=self._tick())
             trials = dict(zip(reachable, ran.trials))
             sample_steps = ran.sample_steps

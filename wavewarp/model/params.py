@@ -309,6 +309,10 @@ class WaveParameters:
     """C, reward per unit path length, for delaying the fronts of lesser targets. [choice]"""
 
 
+TIME_LIMIT_MOST = 600_000.0
+"""The longest trial any scenario may ask for, ms (ten minutes of model time)."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class NavigateParameters:
     """Phase 3 (d = 0): tonic input at the agent; spikes pull it (Eq. 10-11)."""
@@ -340,10 +344,17 @@ class NavigateParameters:
     """A trial has reached a target within this distance of it, in the arena's own units
     (metres on a ROS map, map cells on a Moving AI map); above 0 it wins over goal_radius.
     [choice: 0, so that the default is set in spacings and fits an arena of any size]"""
-    time_limit: float = param(12000.0, positive(600_000.0, "ms: ten minutes of model time"))
-    """Longest trial, ms of model time; then the trial is a timeout. [choice: the agent's speed
-    is set in cell spacings, so a denser sheet makes trials longer; at 4000 cells one spiral
-    start needed 8.0 s of 8]"""
+    time_limit: float = param(12000.0, positive(TIME_LIMIT_MOST, "ms: ten minutes of model time"))
+    """Longest trial, ms of model time, unless `time_per_spacing` gives a start more; then the
+    trial is a timeout. [choice: the agent's speed is set in cell spacings, so a denser sheet
+    makes trials longer; at 4000 cells one spiral start needed 8.0 s of 8]"""
+    time_per_spacing: float = param(100.0, non_negative(1e4, "ms per cell spacing"))
+    """A start gets at least this many ms per cell spacing of its geodesic to the nearest
+    target (as the wave's front diagnostics measure it), when that is more than `time_limit`; 0
+    leaves `time_limit` alone. [choice: about three times the agent's pace on the T-maze, 35 ms
+    a spacing of path at its own seed (1.049 in 3.90 s at a spacing of 0.0095), so a start 250
+    spacings along a corridor is not cut off at 12 s while on its way; the T-maze's starts, at
+    most ~110 spacings away, keep 12 s and their runs are unchanged]"""
     sample_every: float = param(1.0, positive(5.0, "ms: the output contract asks for a trajectory point every 5 ms "
                                                    "or less"))
     """Trajectory sampling interval, ms. [choice: the output contract asks for <= 5 ms]"""
