@@ -94,3 +94,24 @@ def test_the_capacity_experiment_writes_a_table_and_a_figure(tmp_path):
 
 def test_capacity_rejects_bad_counts(tmp_path):
     assert main(["experiment", "capacity", "--environments", "0..2", "--out", str(tmp_path), "--quiet"]) == 2
+
+
+def test_capacity_reports_k_against_n_up_to_16000_cells_on_the_defaults_for_each():
+    import argparse
+    from types import SimpleNamespace
+
+    from wavewarp.experiments import capacity
+    from wavewarp.model.params import INHIBITION_CELL_EXPONENT, derived_defaults
+    from wavewarp.world.scenario import load_scenario
+
+    p = argparse.ArgumentParser()
+    capacity.add_arguments(p)
+    args = p.parse_args([])
+    capacity.check_arguments(args)
+    assert args.cell_values == [2000, 4000, 8000, 16000] and args.environment_values == [1, 2, 3, 4]
+    base = load_scenario(capacity.DEFAULT_SCENARIO)
+    big = capacity.scenario_of(SimpleNamespace(scenario=base, seed=base.seed), 16000, 2, knn=False)
+    assert big.params.cells.cell_count == 16000 and len(big.environments) == 2
+    assert big.defaults.name == "several-environments"
+    small = derived_defaults(big.params.replace(cells={"cell_count": 2000}), 2)["wave"]["inhibition_gain"]
+    assert big.params.wave.inhibition_gain == pytest.approx(small * 8 ** -INHIBITION_CELL_EXPONENT)
