@@ -5,6 +5,7 @@ sweeps, a synaptic gain too low dies, and the built-in scenarios stay healthy.""
 
 import dataclasses
 import json
+import re
 import subprocess
 import sys
 
@@ -97,6 +98,35 @@ def test_a_cluster_ahead_of_the_front_is_an_extra_source():
     assert kinds(sheet.problems()) == ["extra_sources"]
 
 
+def built_problems():
+    """One front of each kind a problem names, built here: (kind, its problems)."""
+    fast = Sheet(speed=4 * SWEEP_SPEED)
+    dying = Sheet()
+    dead = dying.distance > 0.4
+    dying.first[dead], dying.total[dead] = np.nan, 0
+    early = Sheet()
+    ahead = np.flatnonzero(np.linalg.norm(early.positions - [0.8, 0.25], axis=1) < 1.5 * H)
+    early.first[ahead] = 10.0 + 0.2 * np.arange(len(ahead))
+    return [("swept", fast.problems()), ("died", dying.problems()), ("extra_sources", early.problems()),
+            ("swept", fast.problems(environments=2))]
+
+
+def assert_one_line(line: str, scenario: str, read: str):
+    """The shape every health message has: one line, the scenario first, numbers, where to read."""
+    assert "\n" not in line and line.startswith(f"{scenario}") and re.search(r"\d", line), line
+    assert line.endswith(f"read README, '{read}'"), line
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_each_message_is_one_line_with_the_scenario_the_numbers_and_where_to_read(case):
+    kind, problems = built_problems()[case]
+    (problem,) = problems
+    assert problem.kind == kind
+    assert_one_line(problem.line("box"), "box: ", problem.read)
+    assert_one_line(problem.line("box", "A"), "box, environment 'A': ", problem.read)
+    assert problem.as_dict("box", "A")["message"] == problem.line("box", "A")
+
+
 def explored(scenario, **groups):
     planner = Planner(dataclasses.replace(scenario, params=scenario.params.replace(**groups)))
     planner.explore()
@@ -112,6 +142,10 @@ def test_two_environments_on_one_environments_parameters_sweep_the_sheet():
     planner.explore()
     planner.wave()
     assert "swept" in kinds(planner.health), [p.seen for p in planner.health]
+    swept = next(p for p in planner.health if p.kind == "swept")
+    env = planner.environment.name
+    assert_one_line(swept.line(sc.name, env), f"{sc.name}, environment '{env}': the front swept the sheet: ",
+                    "Several environments")
 
 
 def test_a_synaptic_gain_too_low_lets_the_front_die():
