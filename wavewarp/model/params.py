@@ -475,17 +475,19 @@ INHIBITION_REFERENCE = (3000, 2, 64 * 0.33)
 """(cells, environments, m x weight) of INHIBITION_GAIN."""
 INHIBITION_CELL_EXPONENT = 0.75
 """The gain falls as cells^-0.75. [measured on the capacity experiment's room and maze, two
-environments: the gains that neither swept nor killed the wave were 0.7-1.5 x a 1 / N law's at
-2000 cells, 0.75-1.3 x at 4000 and 1.05-2 x at 8000 (benchmarks/RESULTS.md, "Capacity that grows
-with the sheet"). The mean crosstalk a cell gets is the weight x its inputs from the other
+environments: of 0.7, 1, 1.5 and 2 x a 1 / N law's gain, 1 kept both waves healthy at 2000 and
+4000 cells, and 1.5 at 8000, where 1 let the crosstalk start 27 fronts of its own in the room
+and 2 killed both (benchmarks/RESULTS.md, "Several environments out of the box"). The mean crosstalk a cell gets is the weight x its inputs from the other
 environments x the fraction of the cells active, and the inhibition counts the active cells, so
 the gain that offsets the mean falls as 1 / N; a wave sweeps when the rarest excursions above
 the mean start fronts of their own, and with more cells, over a longer wave, there are more of
 them: the margin above the mean grows with N]"""
 INHIBITION_ENVIRONMENT_EXPONENT = 1.25
 """The gain grows as (environments - 1)^1.25. [measured: three environments of 2000 cells needed
-more than twice the gain of two (Eq. 3's gain grows with the crosstalk inputs too, so their
-current grows faster than their number)]"""
+more than twice the gain of two: at twice it the crosstalk started fronts of its own in all
+three waves, and no gain kept all three healthy (benchmarks/RESULTS.md, "Several environments
+out of the box"); Eq. 3's gain grows with the crosstalk inputs too, so their current grows
+faster than their number]"""
 
 
 def derived_defaults(params: ModelParameters, environments: int) -> dict[str, dict]:
