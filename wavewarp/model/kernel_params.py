@@ -31,6 +31,8 @@ class PhaseSettings:
     bump_sigma: float = 1.0
     bump_on_path: bool = False
     """The bump follows a path (one point per step of the trial) instead of one point per trial."""
+    bump_steps: int | None = None
+    """The bump is on for this many steps of each trial, then off (None: throughout)."""
     lazy: bool = True
     """Let quiet cells be updated lazily where the phase allows it (see `allows_lazy`)."""
     inhibition_gain: float | None = None
@@ -66,9 +68,13 @@ def allows_lazy(phase: PhaseSettings, params: ModelParameters) -> bool:
 
 
 def neuron_params(params: ModelParameters, phase: PhaseSettings, seed: int, device,
-                  slots: int | None = None) -> K.NeuronParams:
+                  slots: int | None = None, silenced=None) -> K.NeuronParams:
+    """`silenced` ([N] int32, or None: no cell) marks the cells that never fire (inside an
+    obstacle added after exploration, `Network.silence_cells`)."""
     n, s, dt = params.neuron, params.synapse, params.neuron.dt
     p = K.NeuronParams()
+    p.silencing = 1 if silenced is not None else 0
+    p.silenced = silenced if silenced is not None else wp.zeros(1, dtype=wp.int32, device=device)
     # Eq. 3's gain for each possible count of active inputs (at most the cell's `slots`, m by
     # default), in float32 as the kernel would compute it
     k = np.arange((s.inputs_per_cell if slots is None else slots) + 1, dtype=np.float32)
@@ -116,6 +122,7 @@ def drive_params(phase: PhaseSettings, spacing: float, center, exciter_amplitude
     d.pull = 1 if pull else 0
     d.sight = sight
     d.sight_gate = 1 if sight_gate else 0
+    d.bump_steps = (1 << 31) - 1 if phase.bump_steps is None else int(phase.bump_steps)
     return d
 
 
