@@ -116,7 +116,7 @@ def test_blocks_of_many_threads_emulated_on_the_cpu(monkeypatch):
     run on the CPU with Warp's cooperative fibers: the same wave and trials as one thread."""
     monkeypatch.setattr(wp.config, "enable_cpu_blocks", True)
     params = ModelParameters().replace(cells={"cell_count": 500}, wave={"noise": False},
-                                       navigate={"time_limit": 400.0})
+                                       navigate={"time_limit": 400.0, "time_per_spacing": 0.0})
     runs = []
     for width in (1, 48):
         cells, sheet = square_sheet(params, "cpu", fused=True)

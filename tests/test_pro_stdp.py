@@ -27,7 +27,7 @@ def both_signs(request):
     device."""
     sc = load_scenario("t-maze")
     p = sc.params.replace(explore={"connectivity": "knn"}, cells={"cell_count": 2000}, wave={"noise": False},
-                          navigate={"noise": False, "time_limit": 5000.0})
+                          navigate={"noise": False, "time_limit": 5000.0, "time_per_spacing": 0.0})
     planner = Planner(dataclasses.replace(sc, params=p), device=request.param)
     planner.explore()
     out = {}

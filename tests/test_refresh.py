@@ -21,7 +21,7 @@ TINY = Path(__file__).parent / "data" / "tiny.toml"
 def tiny(device, **navigate):
     sc = load_scenario(TINY)
     p = sc.params.replace(explore={"connectivity": "knn"}, stdp={"decay": -0.002},
-                          navigate={"time_limit": 1500.0, **navigate})
+                          navigate={"time_limit": 1500.0, "time_per_spacing": 0.0, **navigate})
     planner = Planner(dataclasses.replace(sc, params=p), device=device)
     planner.explore()
     return planner

@@ -30,7 +30,7 @@ DOOR = np.array([[0.24, 0.8], [0.32, 0.8], [0.32, 1.0], [0.24, 1.0]])
 def small_door(**navigate) -> str:
     """t-maze-door with 1500 cells, kNN synapses and short trials: the door closes at 300 ms."""
     text = builtin_text("t-maze-door").replace("time = 800.0", "time = 300.0")
-    nav = {"time_limit": 900.0, **navigate}
+    nav = {"time_limit": 900.0, "time_per_spacing": 0.0, **navigate}
     return text + "\n[cells]\ncell_count = 1500\n[explore]\nconnectivity = \"knn\"\n[navigate]\n" + \
         "".join(f"{k} = {json.dumps(v)}\n" for k, v in nav.items())
 
