@@ -36,6 +36,12 @@ def test_summary_has_every_environment_and_each_trial_names_its_own(run_dir):
     for key in ("arena", "targets", "wave", "cell_spacing", "exploration"):  # the first environment's, as before
         assert key in s
     assert s["arena"] == s["environments"][0]["arena"]
+    defaults = s["parameters"]["defaults"]  # the several-environment defaults the file left in place
+    assert defaults["name"] == "several-environments" and defaults["environments"] == 2
+    assert defaults["fields"]["synapse.active_fraction"] == s["parameters"]["synapse"]["active_fraction"]
+    assert "cells.cell_count" not in defaults["fields"]
+    health = s["wave"]["health"]
+    assert set(health) == {"healthy", "problems"} and health["healthy"] == (health["problems"] == [])
 
 
 def test_svf_npz_keeps_its_keys_and_adds_each_environments(run_dir):
@@ -77,7 +83,9 @@ def test_the_capacity_experiment_writes_a_table_and_a_figure(tmp_path):
                  str(tmp_path), "--quiet"]) == 0
     result = json.loads((tmp_path / "capacity.json").read_text())
     assert [(r["cells"], r["environments"]) for r in result["rows"]] == [(400, 1), (400, 2)]
-    assert [r["synapse_slots"] for r in result["rows"]] == [64, 128]
+    # one environment gets one environment's defaults (m = 30), two the several-environment ones
+    assert [r["synapse_slots"] for r in result["rows"]] == [30, 128]
+    assert [r["defaults"] for r in result["rows"]] == ["single-environment", "several-environments"]
     for r in result["rows"]:
         assert 0.0 <= r["success"] <= 1.0 and len(r["per_environment"]) == r["environments"]
     assert set(result["capacity"]) == {"400"}
@@ -86,3 +94,24 @@ def test_the_capacity_experiment_writes_a_table_and_a_figure(tmp_path):
 
 def test_capacity_rejects_bad_counts(tmp_path):
     assert main(["experiment", "capacity", "--environments", "0..2", "--out", str(tmp_path), "--quiet"]) == 2
+
+
+def test_capacity_reports_k_against_n_up_to_16000_cells_on_the_defaults_for_each():
+    import argparse
+    from types import SimpleNamespace
+
+    from wavewarp.experiments import capacity
+    from wavewarp.model.params import INHIBITION_CELL_EXPONENT, derived_defaults
+    from wavewarp.world.scenario import load_scenario
+
+    p = argparse.ArgumentParser()
+    capacity.add_arguments(p)
+    args = p.parse_args([])
+    capacity.check_arguments(args)
+    assert args.cell_values == [2000, 4000, 8000, 16000] and args.environment_values == [1, 2, 3, 4]
+    base = load_scenario(capacity.DEFAULT_SCENARIO)
+    big = capacity.scenario_of(SimpleNamespace(scenario=base, seed=base.seed), 16000, 2, knn=False)
+    assert big.params.cells.cell_count == 16000 and len(big.environments) == 2
+    assert big.defaults.name == "several-environments"
+    small = derived_defaults(big.params.replace(cells={"cell_count": 2000}), 2)["wave"]["inhibition_gain"]
+    assert big.params.wave.inhibition_gain == pytest.approx(small * 8 ** -INHIBITION_CELL_EXPONENT)

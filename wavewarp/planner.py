@@ -23,6 +23,7 @@ from .phases.cost_calibration import speed_table
 from .phases.explore import Exploration, exploration_duration, explore, explored_weights, knn_connectivity
 from .phases.explore_environments import Site, explore_environments, knn_environments
 from .phases.front import FrontDiagnostics, front_raster, wave_front
+from .phases.health import wave_health
 from .phases.navigate import Trial, navigate
 from .phases.replan import ChangeReport, agent_raster, install_world
 from .replanning import Replanning
@@ -33,7 +34,7 @@ from .model.sheet import Sheet
 from .outputs.progress import Progress
 from .outputs.recorder import NullRecorder
 from .phases.results import PlanResult, TrialOutcome
-from .model.params import GROUPS, ModelParameters
+from .model.params import GROUPS, TIME_LIMIT_MOST, ModelParameters
 from .outputs.provenance import versions
 from .world.scenario import SINGLE_ENVIRONMENT, Environment, Scenario
 from .model.sizes import synapse_slots
@@ -113,6 +114,8 @@ class Planner:
         """The front-speed table those costs' factors were mapped by (None: no costs)."""
         self.wave_result: WaveResult | None = None
         self.front: FrontDiagnostics | None = None
+        self.health: tuple = ()
+        """The latest wave's problems (wavewarp/phases/health.py; empty: healthy)."""
         self._front_rasters: dict[tuple[int, float], tuple] = {}
         """(id(arena), spacing) -> (arena, front_raster): the diagnostics' graph, made once."""
         self.obstacles: tuple = ()
@@ -272,6 +275,7 @@ class Planner:
             self.wave_speed = float("nan")  # only reported; nothing depends on it
         self.front = wave_front(res, self.cells, self.scenario.arena, targets, self.wave_speed, own,
                                 self._front_raster(self.scenario.arena))
+        self.health = wave_health(res, self.front, self.cells.spacing, len(self.scenario.environments))
         self.svf = res.svf
         self._measure_crosstalk(res)
         self.recorder.svf(self.sheet.step_index, self.cells.positions, self.svf,
@@ -326,6 +330,20 @@ class Planner:
         near = np.argsort(d)[:5]
         return bool(np.isfinite(self.wave_result.first_spike_ms[near]).any())
 
+    def trial_time_limit(self, starts) -> float:
+        """The trials' time limit, ms: navigate.time_limit, or navigate.time_per_spacing per cell
+        spacing of the farthest start's geodesic (the wave's front diagnostics' distance at the
+        cell nearest to it) where that is more, up to the longest time_limit allowed."""
+        nav = self.params.navigate
+        distance = None if self.front is None else self.front.distance
+        if nav.time_per_spacing <= 0 or distance is None or not starts:
+            return nav.time_limit
+        nearest = [int(np.argmin(np.linalg.norm(self.cells.positions - np.asarray(s, np.float32), axis=1)))
+                   for s in starts]
+        far = distance[nearest]
+        far = float(far[np.isfinite(far)].max()) if np.isfinite(far).any() else 0.0
+        return min(max(nav.time_limit, nav.time_per_spacing * far / self.cells.spacing), TIME_LIMIT_MOST)
+
     def navigate(self) -> list[TrialOutcome]:
         """Every start reached by the wave navigates at once, as one batch of trials (trial k's
         noise is keyed to k, so it does not depend on which other starts run with it). The
@@ -345,7 +363,8 @@ class Planner:
         self.changes = replanning.reports
         if reachable:
             raster = agent_raster(world, self.cells.spacing / 4.0) if world.polygons else None
-            ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, self.params,
+            params = self.params.replace(navigate={"time_limit": self.trial_time_limit([starts[k] for k in reachable])})
+            ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, params,
                            [starts[k] for k in reachable], keys=reachable, progress=self._tick(),
                            events=replanning.events(), raster=raster)
             trials = dict(zip(reachable, ran.trials))
@@ -440,6 +459,7 @@ class Planner:
             probe_speed=self.probe_speed,
             probe_spikes=self.probe_spikes,
             front=self.front,
+            health=self.health,
             environment=self.environment.name,
             positions_by_environment={name: self.layouts[k].positions for k, name in enumerate(names)},
             svf_by_environment=self.svf_by_environment,

@@ -314,6 +314,10 @@ class WaveParameters:
     Discussion weighs pro]"""
 
 
+TIME_LIMIT_MOST = 600_000.0
+"""The longest trial any scenario may ask for, ms (ten minutes of model time)."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class NavigateParameters:
     """Phase 3 (d = 0): tonic input at the agent; spikes pull it (Eq. 10-11)."""
@@ -345,10 +349,17 @@ class NavigateParameters:
     """A trial has reached a target within this distance of it, in the arena's own units
     (metres on a ROS map, map cells on a Moving AI map); above 0 it wins over goal_radius.
     [choice: 0, so that the default is set in spacings and fits an arena of any size]"""
-    time_limit: float = param(12000.0, positive(600_000.0, "ms: ten minutes of model time"))
-    """Longest trial, ms of model time; then the trial is a timeout. [choice: the agent's speed
-    is set in cell spacings, so a denser sheet makes trials longer; at 4000 cells one spiral
-    start needed 8.0 s of 8]"""
+    time_limit: float = param(12000.0, positive(TIME_LIMIT_MOST, "ms: ten minutes of model time"))
+    """Longest trial, ms of model time, unless `time_per_spacing` gives a start more; then the
+    trial is a timeout. [choice: the agent's speed is set in cell spacings, so a denser sheet
+    makes trials longer; at 4000 cells one spiral start needed 8.0 s of 8]"""
+    time_per_spacing: float = param(100.0, non_negative(1e4, "ms per cell spacing"))
+    """A start gets at least this many ms per cell spacing of its geodesic to the nearest
+    target (as the wave's front diagnostics measure it), when that is more than `time_limit`; 0
+    leaves `time_limit` alone. [choice: about three times the agent's pace on the T-maze, 35 ms
+    a spacing of path at its own seed (1.049 in 3.90 s at a spacing of 0.0095), so a start 250
+    spacings along a corridor is not cut off at 12 s while on its way; the T-maze's starts, at
+    most ~110 spacings away, keep 12 s and their runs are unchanged]"""
     sample_every: float = param(1.0, positive(5.0, "ms: the output contract asks for a trajectory point every 5 ms "
                                                    "or less"))
     """Trajectory sampling interval, ms. [choice: the output contract asks for <= 5 ms]"""
@@ -452,6 +463,156 @@ EXPLORATION_GROUPS = ("neuron", "inhibition", "oscillation", "cells", "explore")
 """Parameter groups a spiking exploration depends on (with synapse.inputs_per_cell and
 synapse.weight, the arena, the targets and the seed): a saved network is reused only where they
 match."""
+
+
+SINGLE_ENVIRONMENT_DEFAULTS = "single-environment"
+SEVERAL_ENVIRONMENT_DEFAULTS = "several-environments"
+
+
+@dataclass(frozen=True)
+class Default:
+    """A field's default for one kind of scenario, and where that value came from (the field's
+    unit and range are those of its dataclass field above)."""
+
+    value: float | int | bool | str
+    note: str
+
+
+SEVERAL_ENVIRONMENTS: dict[str, dict[str, Default]] = {
+    "synapse": {
+        "inputs_per_cell": Default(64, "[tuned on two-environments at 3000 cells: m per environment "
+                                       "(explore.partners = \"per_environment\"), 128 slots for two; 64 strongest "
+                                       "overall (32 an environment) left the waves dead near their targets]"),
+        "active_fraction": Default(0.75, "[tuned on two-environments: an input counts in Eq. 3 for 7.2 ms, not "
+                                         "58, so the other environments' inputs, spread over time, rarely coincide "
+                                         "with a front's; 0.70 let the '∞' wave sweep (paths timed out), 0.72 held]"),
+        "b_syn": Default(0.05, "[tuned on two-environments: Eq. 3's gain keeps growing with the inputs active "
+                               "together instead of saturating, so a front's near-simultaneous inputs get much more "
+                               "gain than the sparse crosstalk]"),
+        "weight": Default(0.33, "[tuned on two-environments: 0.31 stopped the '∞' wave at 75 % of the cells, "
+                                "0.37 let it sweep the sheet in 32 ms]"),
+    },
+    "stdp": {
+        "amplitude_causal": Default(0.3, "[tuned on two-environments with amplitude_anticausal and tau]"),
+        "amplitude_anticausal": Default(0.28, "[tuned on two-environments: just below A_ji, so a wave's net "
+                                              "change of a cell's synapses is near zero and the other environments' "
+                                              "synapses add no pull towards their arena's centroid to Eq. 9: "
+                                              "coherence in the inactive environment 0.35-0.36 against 0.56-0.58 "
+                                              "with 0.2]"),
+        "tau": Default(25.0, "[tuned on two-environments with the amplitudes]"),
+    },
+    "explore": {
+        "partner_reach": Default(0.0, "[tuned on two-environments: the paper's m strongest partners wherever "
+                                      "they are; the single-environment reach of 3.4 spacings holds ~36 cells, "
+                                      "fewer than 64 partners, and the waves died where they started]"),
+    },
+    "navigate": {
+        "force_gain": Default(0.002, "[tuned on two-environments with damping]"),
+        "damping": Default(0.02, "[tuned on two-environments with force_gain: the agent averages ~50 ms of "
+                                 "spikes, and the crosstalk spikes among them]"),
+    },
+    "wave": {
+        "inhibition": Default(True, "[tuned on two-environments: a global inhibition during the wave, in "
+                                    "proportion to the network's activity as the crosstalk is, offsets much of "
+                                    "it; without it the front sped up into a sweep of the whole sheet in ~20 ms]"),
+        "inhibition_tau": Default(8.0, "[tuned on two-environments: near the 7.2 ms an input counts in Eq. 3; "
+                                       "at 25 ms the inhibition of the front's largest burst outlasted it and "
+                                       "left corner cells silent]"),
+    },
+}
+"""The defaults of a scenario of several environments that differ from one environment's: a
+cell's inputs from the other environments (its partners there, at random places in this one)
+are crosstalk, and these make the cells coincidence detectors and cancel the mean of it
+(README, Several environments). A scenario's own tables override any of them. The fields that
+follow the environment count and the cell count are in `derived_defaults`."""
+
+ADAPTATION_PER_SPIKE = 0.8004
+"""nA: the adaptation jump per spike while exploring and navigating, as the single-environment
+defaults give it (0.050025 x 16 nA). [tuned: see ExploreParameters.adaptation_scale]"""
+CA_INCREMENT_PER_SLOT = 60.0 / 128
+"""nA per synapse slot: neuron.ca_increment with several environments. [tuned on
+two-environments: 60 nA, above the largest drive of its 128 inputs after a cell's spike, so no
+cell fires twice; the drive's bound grows with the slots]"""
+INHIBITION_GAIN = 0.0055
+"""wave.inhibition_gain of two environments of 3000 cells with m = 64 and weight 0.33, the values
+it was tuned at. [tuned on two-environments: 0.005 let the SVF grow 1.5-3.5 degrees worse, 0.006
+lost branches of 62-67 cells at seeds 2-3 (benchmarks/RESULTS.md)]"""
+INHIBITION_REFERENCE = (3000, 2, 64 * 0.33)
+"""(cells, environments, m x weight) of INHIBITION_GAIN."""
+INHIBITION_CELL_EXPONENT = 0.75
+"""The gain falls as cells^-0.75. [measured on the capacity experiment's room and maze, two
+environments: of 0.7, 1, 1.5 and 2 x a 1 / N law's gain, 1 kept both waves healthy at 2000 and
+4000 cells, and 1.5 at 8000, where 1 let the crosstalk start 27 fronts of its own in the room
+and 2 killed both (benchmarks/RESULTS.md, "Several environments out of the box"). The mean crosstalk a cell gets is the weight x its inputs from the other
+environments x the fraction of the cells active, and the inhibition counts the active cells, so
+the gain that offsets the mean falls as 1 / N; a wave sweeps when the rarest excursions above
+the mean start fronts of their own, and with more cells, over a longer wave, there are more of
+them: the margin above the mean grows with N]"""
+INHIBITION_ENVIRONMENT_EXPONENT = 1.25
+"""The gain grows as (environments - 1)^1.25. [measured: three environments of 2000 cells needed
+more than twice the gain of two: at twice it the crosstalk started fronts of its own in all
+three waves, and no gain kept all three healthy (benchmarks/RESULTS.md, "Several environments
+out of the box"); Eq. 3's gain grows with the crosstalk inputs too, so their current grows
+faster than their number]"""
+
+
+def derived_defaults(params: ModelParameters, environments: int) -> dict[str, dict]:
+    """The several-environment defaults that follow other values: the adaptation jump above the
+    drive of every synapse slot (exploration and navigation keeping ADAPTATION_PER_SPIKE), and
+    the wave's inhibition following the crosstalk (INHIBITION_GAIN and its exponents)."""
+    from .sizes import synapse_slots
+
+    s = params.synapse
+    slots = synapse_slots(s.inputs_per_cell, environments, params.explore.partners)
+    ca = CA_INCREMENT_PER_SLOT * slots
+    cells, others, drive = INHIBITION_REFERENCE
+    gain = (INHIBITION_GAIN * (s.inputs_per_cell * s.weight / drive)
+            * ((environments - 1) / (others - 1)) ** INHIBITION_ENVIRONMENT_EXPONENT
+            * (cells / params.cells.cell_count) ** INHIBITION_CELL_EXPONENT)
+    return {"neuron": {"ca_increment": ca},
+            "explore": {"adaptation_scale": ADAPTATION_PER_SPIKE / ca},
+            "navigate": {"adaptation_scale": ADAPTATION_PER_SPIKE / ca},
+            "wave": {"inhibition_gain": gain}}
+
+
+@dataclass(frozen=True)
+class AppliedDefaults:
+    """Which defaults a scenario's parameters started from (summary.json's `parameters.defaults`)."""
+
+    name: str = SINGLE_ENVIRONMENT_DEFAULTS
+    """SINGLE_ENVIRONMENT_DEFAULTS or SEVERAL_ENVIRONMENT_DEFAULTS."""
+    environments: int = 1
+    fields: tuple[tuple[str, float | int | bool | str], ...] = ()
+    """("group.field", value) of every several-environment default in use (not overridden)."""
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "environments": self.environments, "fields": dict(self.fields)}
+
+
+def default_parameters(environments: int = 1) -> ModelParameters:
+    """The defaults of a scenario of `environments` environments before its own tables: exactly
+    ModelParameters() for one, with SEVERAL_ENVIRONMENTS for more (then `complete_defaults`)."""
+    if environments < 2:
+        return ModelParameters()
+    return ModelParameters().replace(**{g: {f: d.value for f, d in fields.items()}
+                                        for g, fields in SEVERAL_ENVIRONMENTS.items()})
+
+
+def complete_defaults(params: ModelParameters, environments: int,
+                      overrides: dict[str, dict]) -> tuple[ModelParameters, AppliedDefaults]:
+    """`params` (default_parameters(environments) with the scenario's `overrides` applied, its
+    cell count settled) with each `derived_defaults` field the scenario did not set, and which
+    defaults are in use. One environment: `params` unchanged."""
+    if environments < 2:
+        return params, AppliedDefaults()
+    given = {g: set(v) for g, v in overrides.items()}
+    derived = {g: {f: v for f, v in fields.items() if f not in given.get(g, ())}
+               for g, fields in derived_defaults(params, environments).items()}
+    params = params.replace(**derived)
+    used = [(f"{g}.{f}", d.value) for g, fields in SEVERAL_ENVIRONMENTS.items() for f, d in fields.items()
+            if f not in given.get(g, ())]
+    used += [(f"{g}.{f}", v) for g, fields in derived.items() for f, v in fields.items()]
+    return params, AppliedDefaults(SEVERAL_ENVIRONMENT_DEFAULTS, environments, tuple(sorted(used)))
 
 
 FRONT_SPEED = ((1.0, 1.0), (0.9, 0.891), (0.8, 0.777), (0.7, 0.658), (0.6, 0.552), (0.55, 0.488), (0.5, 0.436),
