@@ -116,7 +116,7 @@ PHRASES = {
     "Maps": ("docs/scenarios.md", "two free cells that touch only at a corner are not joined"),
     "Several targets and rewards": ("docs/scenarios.md", "Basins are labelled from the spikes"),
     "Costly regions": ("docs/scenarios.md", "s(c) interpolates this table linearly in c"),
-    "Several environments": ("docs/environments.md", "A wave inhibition that follows each wave's own activity"),
+    "Several environments": ("docs/environments.md", "the gain that neither lets the crosstalk start waves nor kills the front"),
     "Model notes": ("docs/model.md", "Planning stops working reliably below ~10 %"),
     "Devices, determinism and speed": ("docs/devices.md", "Integer addition does not depend on order"),
     "Layout": ("docs/layout.md", "The package is in wings, lowest first."),

@@ -78,7 +78,7 @@ def test_most_cells_firing_twice_swept_the_sheet():
     sheet.total[: len(sheet.total) * 2 // 3] = 2
     (problem,) = sheet.problems(environments=2)
     assert problem.kind == "swept" and "fired more than once" in problem.seen
-    assert problem.read == "Several environments"
+    assert problem.read == "docs/environments.md, 'Several environments'"
     assert "environment 'A'" in problem.line("two", "A")
 
 
@@ -156,7 +156,7 @@ def test_two_environments_on_one_environments_parameters_sweep_the_sheet():
     swept = next(p for p in planner.health if p.kind == "swept")
     env = planner.environment.name
     assert_one_line(swept.line(sc.name, env), f"{sc.name}, environment '{env}': the front swept the sheet: ",
-                    "Several environments")
+                    "docs/environments.md, 'Several environments'")
 
 
 def test_a_synaptic_gain_too_low_lets_the_front_die():
