@@ -33,7 +33,7 @@ class ArgumentParser(argparse.ArgumentParser):
 DOCS_PAGES: dict[str, tuple[str, str]] = {
     "run": ("getting-started.md", "what a run does"),
     "explore": ("api.md", "planning on a saved network"),
-    "figures": ("experiments.md", "the figure of each of the paper's"),
+    "figures": ("experiments.md", "a section for each of the paper's figures"),
     "bench": ("devices.md", "wavewarp bench"),
     "check": ("scenarios.md", "input checks"),
     "init": ("scenarios.md", "your own map"),
