@@ -36,7 +36,7 @@ def add_arguments(p) -> None:
     p.add_argument("--repeats", type=int, default=2, help="trials per start and condition (default: 2)")
     p.add_argument("--push-every", type=float, default=400.0, help="ms from one push to the next (default: 400)")
     p.add_argument("--push-duration", type=float, default=20.0, help="ms a push lasts (default: 20)")
-    p.add_argument("--time-limit", type=float, default=8000.0, help="ms a trial may take (default: 8000)")
+    p.add_argument("--time-limit", type=float, default=8000.0, help="ms every trial may take, however far its start (navigate.time_per_spacing is 0; default: 8000)")
 
 
 def check_arguments(args) -> None:
@@ -87,7 +87,7 @@ def run(study: Study, args) -> dict:
     rows = []
     for sign in SIGNS:
         wave = {"stdp_sign": sign}
-        nav = {"time_limit": args.time_limit, "push_every": args.push_every, "push_duration": args.push_duration,
+        nav = {"time_limit": args.time_limit, "time_per_spacing": 0.0, "push_every": args.push_every, "push_duration": args.push_duration,
                "push_at": min(args.push_every or 300.0, 300.0)}
         study.use(wave=wave, navigate=nav)
         study.wave()

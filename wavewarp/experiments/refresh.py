@@ -28,7 +28,7 @@ def add_arguments(p) -> None:
                    help="Eq. 7's a, nA per ms, each <= 0 (default: 0,-0.0001,-0.0003,-0.001)")
     p.add_argument("--refresh-every", type=float, default=500.0,
                    help="ms between the refreshing waves (default: 500)")
-    p.add_argument("--time-limit", type=float, default=8000.0, help="ms a trial may take (default: 8000)")
+    p.add_argument("--time-limit", type=float, default=8000.0, help="ms every trial may take, however far its start (navigate.time_per_spacing is 0; default: 8000)")
 
 
 def check_arguments(args) -> None:
@@ -46,7 +46,8 @@ def run(study: Study, args) -> dict:
     pl = study.planner
     for decay in args.decay_values:
         for refresh in (0.0, args.refresh_every):
-            study.use(stdp={"decay": decay}, navigate={"time_limit": args.time_limit, "refresh_every": refresh})
+            study.use(stdp={"decay": decay}, navigate={"time_limit": args.time_limit, "time_per_spacing": 0.0,
+                                                        "refresh_every": refresh})
             study.wave()
             explored = pl.sheet.network.synapses.w_explored.numpy()
             field = float(np.abs(pl.sheet.network.synapses.w.numpy() - explored).sum())
