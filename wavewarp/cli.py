@@ -194,10 +194,22 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _command(args) -> int:
+    """One command; a bad scenario anywhere in it is exit status 2 and a planning failure 4, each
+    a one-line message (commands catch only what they word otherwise)."""
+    from .errors import PlanningError
+    from .world.scenario import ScenarioError
+
     commands = {"list": lambda _: cmd_list(), "figures": cmd_figures, "bench": cmd_bench, "check": cmd_check,
                 "init": cmd_init, "show": cmd_show, "explore": cmd_explore, "sweep": cmd_sweep, "experiment": cmd_experiment,
                 "compare": cmd_compare, "run": cmd_run}
-    return commands[args.command](args)
+    try:
+        return commands[args.command](args)
+    except ScenarioError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PlanningError as e:
+        print(f"wavewarp: {e}", file=sys.stderr)
+        return EXIT_CANNOT_GO_ON
 
 
 def cmd_list() -> int:
@@ -323,7 +335,6 @@ def cmd_explore(args) -> int:
     import os
 
     from .api import PlanningNetwork
-    from .errors import PlanningError
     from .planner import Planner
     from .outputs.progress import Progress
 
@@ -334,11 +345,7 @@ def cmd_explore(args) -> int:
         print(f"wavewarp: --out: cannot write into {folder}", file=sys.stderr)
         return EXIT_BAD_INPUT
     planner = Planner(scenario, device=device, seed=args.seed, progress=Progress(enabled=False if args.quiet else None))
-    try:
-        planner.explore()
-    except PlanningError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_CANNOT_GO_ON
+    planner.explore()
     try:
         PlanningNetwork(planner).save(args.out)
     except OSError as e:
@@ -378,7 +385,6 @@ def _experiment_folder(args) -> int | None:
 def _experiment_written(args, m, run) -> int:
     """Run the experiment (`run()` gives its result), then write its JSON and figure; bad input
     and a run that cannot go on end in one line and their exit status."""
-    from .errors import PlanningError
     from .experiments.common import write_json
 
     try:
@@ -386,9 +392,6 @@ def _experiment_written(args, m, run) -> int:
     except ValueError as e:
         print(f"wavewarp: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except PlanningError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_CANNOT_GO_ON
     path = write_json(args.out, f"{args.experiment}.json", result)
     m.figure(result, args.out / f"{args.experiment}.png")
     if not args.quiet:
@@ -426,7 +429,6 @@ def cmd_compare(args) -> int:
         print("wavewarp: --pairs must not be negative", file=sys.stderr)
         return EXIT_BAD_INPUT
     from .compare import compared_network, run_compare, table
-    from .errors import PlanningError
     from .outputs.progress import Progress
     from .reference.queries import QueryError
 
@@ -438,18 +440,12 @@ def cmd_compare(args) -> int:
     except (OSError, ValueError, KeyError) as e:  # only a --network file raises these
         print(f"wavewarp: --network: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except PlanningError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_CANNOT_GO_ON
     try:
         doc = run_compare(net, explore_s, args.out, args.pairs, net.seed,
                           echo=(lambda *a: None) if args.quiet else print)
     except QueryError as e:
         print(f"wavewarp: --pairs: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except PlanningError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_CANNOT_GO_ON
     if not args.quiet:
         print(f"{scenario.name}: {len(doc['rows']) // len(doc['summary'])} queries; {args.out / 'compare.json'} "
               f"and {args.out / 'compare.png'}")
@@ -575,15 +571,10 @@ def cmd_figures(args) -> int:
     from .outputs.progress import Progress
 
     out = args.out if args.out is not None else Path("runs") / scenario.name / "figures"
-    from .errors import PlanningError
 
     progress = Progress(enabled=False if args.quiet else None)
     planner = Planner(scenario, device=device, seed=args.seed, progress=progress)
-    try:
-        result = planner.run()
-    except PlanningError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_CANNOT_GO_ON
+    result = planner.run()
     with tempfile.TemporaryDirectory() as tmp:
         write_outputs(Path(tmp), result)
         written = render_run(scenario.arena, Path(tmp), out, sources=result.wave.source_cells,
@@ -635,7 +626,6 @@ def cmd_scen(args) -> int:
     """`wavewarp run --scen FILE.scen [--bucket K]`: a plan per line of a Moving AI scenario file."""
     import numpy as np
 
-    from .errors import PlanningError
     from .scen_run import run_scen
     from .world.scenario import ScenarioError
 
@@ -652,9 +642,6 @@ def cmd_scen(args) -> int:
     except ScenarioError as e:
         print(f"wavewarp: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except PlanningError as e:
-        print(f"wavewarp: {e}", file=sys.stderr)
-        return EXIT_CANNOT_GO_ON
     except OSError as e:
         print(f"wavewarp: --out: cannot write into {out}: {e.strerror}", file=sys.stderr)
         return EXIT_BAD_INPUT
