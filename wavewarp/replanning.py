@@ -114,10 +114,12 @@ class Replanning:
         from .reference.accuracy import exact_geodesic
 
         targets = self.planner.scenario.target_positions
+        exact = None  # a refresh leaves the world as it was: its geodesic is built once per world
         for report in self.reports:
             if report.change is not None:
-                world = world.after(report.change)
-            exact = exact_geodesic(world.arena())
+                world, exact = world.after(report.change), None
+            if exact is None:
+                exact = exact_geodesic(world.arena())
             for a in report.agents:
                 if not a.finished:
                     d = min(exact.distance(np.asarray(a.position), t) for t in targets)
