@@ -17,6 +17,8 @@ the JSON is rewritten after each, so a cut-off run keeps what it measured):
   scaling  the bench's kNN sheets (noise off), with scipy Dijkstra over the same graphs on this
            machine's CPU, and the captured loop at the largest of them for the ratio
   big      the 10M-cell sheet: build (host seconds and peak memory), wave, peak device memory
+  capacity `wavewarp experiment capacity` on CUDA at --capacity-cells and --capacity-environments
+           (not run unless named), each (cells, k) line kept as it is printed
 Runs on a CPU-only machine too (the CUDA parts are skipped), so it can be debugged there.
 
   python benchmarks/gpu_check.py --out $OUT [--sections tests,compare,...] [--sizes 65536,262144,1048576]
@@ -366,7 +368,35 @@ def big(log: Log, device: str, n: int) -> dict:
     return res
 
 
+def capacity(log: Log, cuda: bool, cells: str, environments: str, timeout: float, device: str = "cuda") -> dict:
+    """The capacity experiment in a child process (it inherits the smoke test's fallback): its
+    printed lines are kept as they come, so a run cut off by the time limit keeps the rows it
+    finished."""
+    if not cuda:
+        return {"rows": [], "note": "no CUDA device"}
+    out = Path(log.path).parent / "capacity"
+    cmd = [sys.executable, "-m", "wavewarp", "experiment", "capacity", "--device", device, "--cells", cells,
+           "--environments", environments, "--out", str(out)]
+    lines, t = [], time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        for line in proc.stdout:
+            if line.startswith("capacity:") or "Error" in line:
+                lines.append(line.strip())
+                log(line.strip(), f"({time.perf_counter() - t:.0f} s)")
+            if time.perf_counter() - t > timeout:
+                proc.kill()
+                log(f"capacity: stopped after {timeout:.0f} s")
+                break
+    finally:
+        proc.wait()
+    table = next(out.rglob("*.json"), None) if out.exists() else None
+    return {"command": " ".join(cmd[1:]), "lines": lines, "seconds": time.perf_counter() - t,
+            "result": json.loads(table.read_text()) if table else None}
+
+
 SECTIONS = ("smoke", "tests", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
+OPTIONAL_SECTIONS = ("capacity",)
 
 
 def main() -> None:
@@ -379,6 +409,9 @@ def main() -> None:
     ap.add_argument("--compare", default="tests/data/tiny.toml,t-maze,three-targets")
     ap.add_argument("--run-devices", default="cuda,cuda,cpu",
                     help="devices of the `runs` section's T-maze runs, in order (cuda: the GPU, where there is one)")
+    ap.add_argument("--capacity-cells", default="16000")
+    ap.add_argument("--capacity-environments", default="1..4")
+    ap.add_argument("--capacity-timeout", type=float, default=400.0, help="seconds the capacity run may take")
     ap.add_argument("--budget", type=float, default=540.0, help="seconds after which no new section starts")
     ap.add_argument("--commit", default=None, help="the commit under test (where the copy has no git history)")
     ap.add_argument("--name", default=None, help="the JSON's file name (default YYYYMMDD-HHMM-<card>.json)")
@@ -418,9 +451,12 @@ def main() -> None:
         "blocks": lambda: block_sweep(log, dev, [int(b) for b in args.blocks.split(",")]),
         "scaling": lambda: scaling(log, dev, sizes),
         "big": lambda: big(log, dev, args.big),
+        "capacity": lambda: capacity(log, cuda, args.capacity_cells, args.capacity_environments,
+                                     args.capacity_timeout),
     }
     keys = {"smoke": "fused_smoke", "tests": "tests", "compare": "compare", "fused": "fused_vs_captured", "runs": "t_maze_runs",
-            "query": "query", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big"}
+            "query": "query", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big",
+            "capacity": "capacity"}
     for section in args.sections.split(","):
         if time.perf_counter() - began > args.budget:
             log(f"{section}: skipped, the budget of {args.budget:.0f} s is spent")
