@@ -507,9 +507,12 @@ SEVERAL_ENVIRONMENTS: dict[str, dict[str, Default]] = {
                                       "fewer than 64 partners, and the waves died where they started]"),
     },
     "navigate": {
-        "force_gain": Default(0.002, "[tuned on two-environments with damping]"),
-        "damping": Default(0.02, "[tuned on two-environments with force_gain: the agent averages ~50 ms of "
-                                 "spikes, and the crosstalk spikes among them]"),
+        "force_gain": Default(0.002, "[tuned on two-environments; with one environment's 0.0015 and its damping "
+                                     "0.03 together the agent, slower through the crosstalk spikes, timed out 4 "
+                                     "of 6 starts in the halls pair. The damping is one environment's 0.03: with 0.02 (tuned with this gain "
+                                     "on two-environments alone) the agent overshot a door 0.1 wide and looped "
+                                     "in the room beyond, 1.54 x the geodesic, where 0.03 gave 1.06, and "
+                                     "two-environments' worst path fell from 1.075 to 1.068 (benchmarks/RESULTS.md)]"),
     },
     "wave": {
         "inhibition": Default(True, "[tuned on two-environments: a global inhibition during the wave, in "
