@@ -62,6 +62,7 @@ def test_oscillation_makes_the_wave_reproducible(oscillation_study):
     v = result["variability"]
     assert v["oscillation_on"] < 0.8 * v["oscillation_off"], v
     assert all(f >= 0.95 for runs in result["fired_fraction"].values() for f in runs)
+    assert result["health"]["oscillation_on"] == [[]] * args.trials  # a front, not a sheet firing at once
 
 
 def test_variability_is_zero_for_identical_profiles_and_grows_with_jitter():

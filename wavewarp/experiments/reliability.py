@@ -1,6 +1,8 @@
 """`wavewarp experiment reliability`: the paper's Fig. 6. The same wave K times, identical
 initial conditions, different noise, with and without the background oscillation; lower
-`variability` (1 - mean pairwise correlation of the population rate profiles) is more reliable."""
+`variability` (1 - mean pairwise correlation of the population rate profiles) is more reliable.
+Each wave's health is reported too: a sheet that fires all at once is reproducible for the wrong
+reason (wavewarp/phases/health.py)."""
 
 from __future__ import annotations
 
@@ -46,10 +48,13 @@ def run(study: Study, args) -> dict:
     if amplitude <= 0.0:
         raise ValueError(f"{study.scenario.name} has no oscillation: give --amplitude")
     conditions = {"oscillation_on": amplitude, "oscillation_off": 0.0}
-    waves = {}
+    waves, health = {}, {}
     for name, amp in conditions.items():
         study.use(oscillation={"amplitude": amp}, wave={"noise": True})
-        waves[name] = [study.wave(noise_key=k + 1) for k in range(args.trials)]
+        waves[name], health[name] = [], []
+        for k in range(args.trials):
+            waves[name].append(study.wave(noise_key=k + 1))
+            health[name].append([p.kind for p in study.planner.health])
     duration = max(r.duration_ms for runs in waves.values() for r in runs)
     profiles = {name: np.stack([rate_profile(r.spike_ms, args.bin_ms, duration) for r in runs])
                 for name, runs in waves.items()}
@@ -62,6 +67,7 @@ def run(study: Study, args) -> dict:
         "variability": {name: variability(p) for name, p in profiles.items()},
         "measure": "1 - mean pairwise Pearson correlation of the trials' population rate profiles",
         "fired_fraction": {name: [float(r.fired_fraction) for r in runs] for name, runs in waves.items()},
+        "health": health,
         "profiles": {name: p.tolist() for name, p in profiles.items()},
     }
 
