@@ -63,3 +63,18 @@ def test_a_refresh_sends_a_wave_at_its_period_and_makes_the_field_anew():
     assert not plain.changes
     without = np.abs(planner.sheet.network.synapses.w.numpy() - explored).sum()
     assert with_refresh > 2 * without
+
+
+def test_refresh_waves_go_on_for_as_long_as_the_trials_do():
+    """A far start's trials run past navigate.time_limit (navigate.time_per_spacing): the
+    refreshes follow the limit the trials get, not the shorter one the scenario wrote."""
+    from types import SimpleNamespace
+
+    from wavewarp.model.params import ModelParameters
+    from wavewarp.replanning import Replanning
+
+    params = ModelParameters().replace(navigate={"refresh_every": 1000.0, "time_limit": 3000.0})
+    planner = SimpleNamespace(params=params, scenario=SimpleNamespace(changes=()))
+    every = int(round(1000.0 / params.neuron.dt))
+    assert [e.trial_step for e in Replanning(planner, [0]).events(3000.0)] == [every, 2 * every, 3 * every]
+    assert len(Replanning(planner, [0]).events(7500.0)) == 7

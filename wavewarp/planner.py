@@ -363,10 +363,11 @@ class Planner:
         self.changes = replanning.reports
         if reachable:
             raster = agent_raster(world, self.cells.spacing / 4.0) if world.polygons else None
-            params = self.params.replace(navigate={"time_limit": self.trial_time_limit([starts[k] for k in reachable])})
+            limit = self.trial_time_limit([starts[k] for k in reachable])
+            params = self.params.replace(navigate={"time_limit": limit})
             ran = navigate(self.sheet, self.scenario.arena, self.cells, self.scenario.target_positions, params,
                            [starts[k] for k in reachable], keys=reachable, progress=self._tick(),
-                           events=replanning.events(), raster=raster)
+                           events=replanning.events(limit), raster=raster)
             trials = dict(zip(reachable, ran.trials))
             sample_steps = ran.sample_steps
             replanning.measure(world)

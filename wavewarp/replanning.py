@@ -20,6 +20,7 @@ from .phases.navigate import Event, Pause
 from .phases.replan import AgentAtChange, ChangeReport, agent_raster, free_space, nearest_free
 from .phases.wave import WaveResult, run_wave
 from .world.changes import World, WorldChange
+from .world.scenario import refresh_count
 
 REPLAN_NOISE_KEY = 1 << 20
 """Noise key of the first wave sent during navigation (the next ones count up): apart from the
@@ -38,15 +39,17 @@ class Replanning:
         self.wave_steps: list[tuple[int, int]] = []
         """(trial step, the sheet's steps the event's wave took), for the recording's clock."""
 
-    def events(self) -> list[Event]:
+    def events(self, time_limit: float) -> list[Event]:
         """Each of the scenario's changes of the world, and a wave every `navigate.refresh_every`
-        ms (the moving agent's only)."""
+        ms up to the trials' `time_limit` (the moving agent's only; the limit a far start
+        extends, Planner.trial_time_limit, not navigate.time_limit alone)."""
         pl = self.planner
         dt, nav = pl.params.neuron.dt, pl.params.navigate
         events = [Event(int(round(c.time_ms / dt)), self._action(c)) for c in pl.scenario.changes]
         every = int(round(nav.refresh_every / dt))
         if every > 0 and nav.mode == "move":
-            events += [Event(k * every, self._action(None)) for k in range(1, int(nav.time_limit / dt) // every + 1)]
+            count = refresh_count(time_limit, nav.refresh_every)
+            events += [Event(k * every, self._action(None)) for k in range(1, count + 1)]
         return events
 
     def _action(self, change: WorldChange | None):

@@ -329,9 +329,15 @@ def scenario_from_data(data: dict, source: str, text: str = "", base: Path | Non
 
 
 def refresh_waves(params: ModelParameters) -> int:
-    """The waves `navigate.refresh_every` sends during the trials, at most."""
-    nav = params.navigate
-    return int(nav.time_limit // nav.refresh_every) if nav.refresh_every > 0 else 0
+    """The waves `navigate.refresh_every` sends during trials of `navigate.time_limit` (the
+    budget check's count, before any wave: a far start's longer limit, which only its wave can
+    tell, may send more)."""
+    return refresh_count(params.navigate.time_limit, params.navigate.refresh_every)
+
+
+def refresh_count(time_limit: float, refresh_every: float) -> int:
+    """The refresh waves of trials `time_limit` ms long, one every `refresh_every` ms (0: none)."""
+    return int(time_limit // refresh_every) if refresh_every > 0 else 0
 
 
 def at(where: str, key: str) -> str:
