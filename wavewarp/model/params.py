@@ -381,7 +381,7 @@ class NavigateParameters:
     pro_drive_sigma: float = param(2.5, positive(100.0, "cell spacings"))
     """drive_sigma in place of `drive_sigma` under pro-STDP, cell spacings. [tuned with pro_damping: a
     wider bump's own pull holds the agent off the walls for longer]"""
-    refresh_every: float = param(0.0, non_negative(600_000.0, "ms"))
+    refresh_every: float = param(0.0, non_negative(TIME_LIMIT_MOST, "ms"))
     """A new wave from the same targets every this many ms of the trials (0: none), sent while
     the trials wait and started from the explored weights, so a field that forgetting
     (stdp.decay < 0) fades is made anew; the trials go on from where the agents stand.
@@ -410,18 +410,18 @@ class NavigateParameters:
     rehearse_dissolve: float = param(1.0, non_negative(1e6, "spikes"))
     """The clump has dissolved once the window's weighted spike count falls below this (after the
     cue). [choice: under one spike in the last few ms]"""
-    rehearse_time_limit: float = param(4000.0, positive(600_000.0, "ms"))
+    rehearse_time_limit: float = param(4000.0, positive(TIME_LIMIT_MOST, "ms"))
     """Longest rehearsal, ms. [choice: the moving agent's trials take up to 4 s on the T-maze]"""
-    rehearse_stall_ms: float = param(200.0, positive(600_000.0, "ms"))
+    rehearse_stall_ms: float = param(200.0, positive(TIME_LIMIT_MOST, "ms"))
     """A rehearsal that ends alive but away from a target has stalled if its centre moved less than
     a spacing over this last stretch (else it is a timeout). [choice]"""
     push_amplitude: float = param(0.0, non_negative(1.0, "cell spacings per ms^2"))
     """An external push, part of Eq. 11's F_ext: its force over the agent's mass, cell spacings
     per ms^2; 0: none. [choice: beyond the paper, which names external forces; see `wavewarp
     experiment perturbation`]"""
-    push_at: float = param(300.0, non_negative(600_000.0, "ms"))
+    push_at: float = param(300.0, non_negative(TIME_LIMIT_MOST, "ms"))
     """Onset of the first push, ms of the trial. [choice]"""
-    push_every: float = param(0.0, non_negative(600_000.0, "ms"))
+    push_every: float = param(0.0, non_negative(TIME_LIMIT_MOST, "ms"))
     """From one push's onset to the next, ms; 0: one push. [choice]"""
     push_duration: float = param(20.0, positive(10_000.0, "ms"))
     """How long a push lasts, ms (at most push_every). [choice: short against the agent's ~33 ms
@@ -529,9 +529,9 @@ are crosstalk, and these make the cells coincidence detectors and cancel the mea
 (docs/environments.md). A scenario's own tables override any of them. The fields that
 follow the environment count and the cell count are in `derived_defaults`."""
 
-ADAPTATION_PER_SPIKE = 0.8004
+ADAPTATION_PER_SPIKE = ExploreParameters().adaptation_scale * NeuronParameters().ca_increment
 """nA: the adaptation jump per spike while exploring and navigating, as the single-environment
-defaults give it (0.050025 x 16 nA). [tuned: see ExploreParameters.adaptation_scale]"""
+defaults give it (0.050025 x 16 nA = 0.8004). [tuned: see ExploreParameters.adaptation_scale]"""
 CA_INCREMENT_PER_SLOT = 60.0 / 128
 """nA per synapse slot: neuron.ca_increment with several environments. [tuned on
 two-environments: 60 nA, above the largest drive of its 128 inputs after a cell's spike, so no
