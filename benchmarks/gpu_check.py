@@ -34,6 +34,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -369,34 +370,42 @@ def big(log: Log, device: str, n: int) -> dict:
 
 
 def capacity(log: Log, cuda: bool, cells: str, environments: str, timeout: float, device: str = "cuda") -> dict:
-    """The capacity experiment in a child process (it inherits the smoke test's fallback): its
-    printed lines are kept as they come, so a run cut off by the time limit keeps the rows it
-    finished."""
+    """The capacity experiment in a child process (it inherits the smoke test's fallback where
+    `smoke` ran first in the same call): its printed lines are kept as they come, so a run cut
+    off by the time limit keeps the rows it finished; the exit status and the output's tail say
+    why one failed."""
     if not cuda:
         return {"rows": [], "note": "no CUDA device"}
     out = Path(log.path).parent / "capacity"
     cmd = [sys.executable, "-m", "wavewarp", "experiment", "capacity", "--device", device, "--cells", cells,
            "--environments", environments, "--out", str(out)]
-    lines, t = [], time.perf_counter()
+
+    lines, tail, t = [], [], time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    watchdog = threading.Timer(timeout, proc.kill)  # also while the child prints nothing
+    watchdog.start()
     try:
         for line in proc.stdout:
-            if line.startswith("capacity:") or "Error" in line:
+            tail = (tail + [line.rstrip()])[-20:]
+            if line.startswith("capacity:"):
                 lines.append(line.strip())
                 log(line.strip(), f"({time.perf_counter() - t:.0f} s)")
-            if time.perf_counter() - t > timeout:
-                proc.kill()
-                log(f"capacity: stopped after {timeout:.0f} s")
-                break
     finally:
         proc.wait()
+        timed_out = not watchdog.is_alive() and proc.returncode != 0
+        watchdog.cancel()
+    if timed_out:
+        log(f"capacity: stopped after {timeout:.0f} s")
+    elif proc.returncode != 0:
+        log("capacity failed:", *tail[-5:])
     table = next(out.rglob("*.json"), None) if out.exists() else None
     return {"command": " ".join(cmd[1:]), "lines": lines, "seconds": time.perf_counter() - t,
+            "returncode": proc.returncode, "timed_out": timed_out, "output_tail": tail,
             "result": json.loads(table.read_text()) if table else None}
 
 
 SECTIONS = ("smoke", "tests", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
-OPTIONAL_SECTIONS = ("capacity",)
+"""The default sections; `capacity` runs only when named."""
 
 
 def main() -> None:
