@@ -299,7 +299,9 @@ class WaveParameters:
     with several environments the other environments' synapses drive every cell in proportion
     to the network's activity; a global inhibition, also in proportion to it, offsets much of
     that drive, which otherwise speeds the front up into a near-synchronous sweep. Tuned per
-    scenario: two-environments sets 0.0055 (benchmarks/RESULTS.md, "Several environments")]"""
+    scenario: two-environments sets 0.0055 (benchmarks/RESULTS.md, "Several environments"); the
+    oscillation scenario 0.014, against the noise's random spikes at the sinusoid's peaks
+    (benchmarks/RESULTS.md, "The oscillation's wave")]"""
     inhibition_tau: float = param(0.0, non_negative(TIME_CONSTANT_LIMIT, "ms; 0 uses inhibition.tau"))
     """Eq. 4's tau_e while the wave runs (0: inhibition.tau). [tuned on two-environments: 8 ms,
     near the 7.2 ms an input counts in Eq. 3 there (active_fraction 0.75), so the inhibition
