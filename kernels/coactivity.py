@@ -10,9 +10,10 @@ the device's exp either: CPU and CUDA build the same table from the same spikes.
 
 import warp as wp
 
+from .options import MODULE_OPTIONS
 from .state import SpikeLog, event_cell, step_event_range
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 EMPTY = wp.constant(wp.int64(-1))
 

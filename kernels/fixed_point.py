@@ -3,6 +3,10 @@ so a run is bit-identical from launch to launch on CUDA as it is on the CPU."""
 
 import warp as wp
 
+from .options import MODULE_OPTIONS
+
+wp.set_module_options(MODULE_OPTIONS)
+
 FIXED_SCALE = wp.constant(4294967296.0)  # 2^32 units per 1.0
 FIXED_TO_FLOAT = wp.constant(1.0 / 4294967296.0)
 

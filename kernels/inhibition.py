@@ -2,9 +2,10 @@
 
 import warp as wp
 
+from .options import MODULE_OPTIONS
 from .state import Trials
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.struct

@@ -15,9 +15,10 @@ import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT
 from .noise import mix64, trial_noise_key, unit_uniform
+from .options import MODULE_OPTIONS
 from .state import Trials
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.struct

@@ -17,10 +17,11 @@ import warp as wp
 from .fixed_point import FIXED_TO_FLOAT, to_fixed
 from .navigation import FreeSpace
 from .noise import INJECTION_STREAM, cell_noise_bits, trial_noise_key, unit_normal, unit_uniform
+from .options import MODULE_OPTIONS
 from .sight import in_sight
 from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, list_slot, trial_of
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 MEMBRANE_LIMIT = wp.constant(1.0e4)  # mV: far beyond any physiological drive; signals a blow-up
 

@@ -16,7 +16,9 @@ CUDA draw the same numbers.
 
 import warp as wp
 
-wp.set_module_options({"enable_backward": False})
+from .options import MODULE_OPTIONS
+
+wp.set_module_options(MODULE_OPTIONS)
 
 UNIFORM4 = wp.constant(0)
 BOX_MULLER = wp.constant(1)

@@ -24,12 +24,13 @@ from .coactivity import PairTable, coactivity_share
 from .inhibition import Inhibition
 from .navigation import Agent, FreeSpace
 from .neuron import Drive, NeuronParams, integrate_share
+from .options import MODULE_OPTIONS
 from .state import ActiveSet, CellState, SpikeLog, Trials
 from .stdp import StdpParams
 from .step import Control, end_share
 from .synapse import Synapses, Transmission, decay_share, propagate_share
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.func_native("""
@@ -147,4 +148,5 @@ def make_run_steps(block_dim: int, blocks_per_sm: int):
                        blocks * width)
 
     return wp.kernel(run_steps, enable_backward=False, launch_bounds=(block_dim, blocks_per_sm),
-                     module="unique", name=f"run_steps_{block_dim}_{blocks_per_sm}")
+                     module="unique", module_options=dict(MODULE_OPTIONS),
+                     name=f"run_steps_{block_dim}_{blocks_per_sm}")

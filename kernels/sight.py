@@ -9,8 +9,9 @@ raster cell thick is never skipped.
 import warp as wp
 
 from .navigation import FreeSpace
+from .options import MODULE_OPTIONS
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 FAR = wp.constant(1.0e30)
 

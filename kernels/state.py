@@ -7,7 +7,9 @@ Cells are addressed by *slot* c = b * cell_count + i: cell i of trial b. A phase
 
 import warp as wp
 
-wp.set_module_options({"enable_backward": False})
+from .options import MODULE_OPTIONS
+
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.struct

@@ -15,7 +15,9 @@ target will see it next step (including a spike in this step).
 
 import warp as wp
 
-wp.set_module_options({"enable_backward": False})
+from .options import MODULE_OPTIONS
+
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.struct

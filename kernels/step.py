@@ -10,9 +10,10 @@ import warp as wp
 
 from .inhibition import Inhibition, update_inhibition
 from .navigation import Agent, FreeSpace, move_agent
+from .options import MODULE_OPTIONS
 from .state import SpikeLog, Trials
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.struct

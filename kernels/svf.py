@@ -9,8 +9,9 @@ do not depend on thread order.
 import warp as wp
 
 from .fixed_point import FIXED_TO_FLOAT, to_fixed
+from .options import MODULE_OPTIONS
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.kernel

@@ -15,11 +15,12 @@ spike, which is i_j above exp(-T_active / tau_syn) of one jump.
 import warp as wp
 
 from .fixed_point import to_fixed
+from .options import MODULE_OPTIONS
 from .state import ActiveSet, CellState, SpikeLog, event_cell, list_slot, step_event_range, trial_of
 from .stdp import StdpParams, on_post_spike, on_pre_spike
 from .step import Control
 
-wp.set_module_options({"enable_backward": False})
+wp.set_module_options(MODULE_OPTIONS)
 
 
 @wp.struct
@@ -205,6 +206,9 @@ def propagate_spikes(
 
 
 @wp.kernel
-def decay_weights(clock: wp.array(dtype=wp.int32), syn: Synapses, cells: CellState, sp: StdpParams):
+def decay_weights(clock: wp.array(dtype=wp.int32), syn: Synapses, cells: CellState, sp: StdpParams,
+                  live: wp.array(dtype=wp.int32)):
     """Eq. 7's decay term as its own launch, one thread per synapse."""
+    if live[0] == 0:
+        return  # the run ended earlier in this captured block: no step, so no decay
     decay_share(clock[0], syn, cells, sp, wp.tid(), syn.pre.shape[0])

@@ -133,6 +133,26 @@ def test_blocks_of_many_threads_emulated_on_the_cpu(monkeypatch):
 
 
 @pytest.mark.parametrize("device", DEVICES)
+def test_steps_after_the_stop_in_an_unrolled_captured_loop_change_nothing(device):
+    """A captured loop replays several steps an iteration (CUDA's unroll); those after the wave's
+    stop must be no-ops in every launch, Eq. 7's decay of every weight included: the captured
+    loop, unrolled 4 steps on either device, leaves the weights and spikes of eager stepping."""
+    params = ModelParameters().replace(cells={"cell_count": 500}, wave={"noise": False}, stdp={"decay": -1e-4})
+    out = {}
+    for mode in ("eager", "captured"):
+        cells, sheet = square_sheet(params, device, fused=False)
+        sheet.stepper.graph_mode = mode == "captured"
+        sheet.stepper.steps_per_iteration = 4
+        out[mode] = run_wave(sheet, cells, np.array([[0.5, 0.5]]), params), sheet.step_index
+    (eager, se), (captured, sc) = out["eager"], out["captured"]
+    assert se % 4 != 0  # guard: the stop falls inside an iteration, so its later steps are replayed
+    assert not np.array_equal(eager.weights_after, eager.weights_before)  # the decay acted
+    assert se == sc
+    np.testing.assert_array_equal(eager.first_spike_ms, captured.first_spike_ms)
+    np.testing.assert_array_equal(eager.weights_after, captured.weights_after)
+
+
+@pytest.mark.parametrize("device", DEVICES)
 def test_the_forgetting_term_runs_after_the_synapses_of_a_step(device):
     """With Eq. 7's a != 0 the fused loop puts a barrier between the spikes' synapse work and the
     decay of every weight, as the launches are ordered: the same weights."""

@@ -247,7 +247,8 @@ class Stepper:
                 device=d, record_cmd=True))
             if p.stdp.decay != 0.0:
                 launches.append(wp.launch(K.decay_weights, dim=net.cell_count * net.inputs_per_cell,
-                                          inputs=[st.clock, syn, st.cells, sp], device=d, record_cmd=True))
+                                          inputs=[st.clock, syn, st.cells, sp, ctl.live], device=d,
+                                          record_cmd=True))
         if coactivity is not None:
             threads = min(self.threads, 1 << 12)
             launches.append(wp.launch(
