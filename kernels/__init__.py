@@ -16,6 +16,7 @@ from .step import Control, end_step
 from .stdp import StdpParams
 from .svf import accumulate_svf, finish_svf
 from .synapse import Synapses, Transmission, decay_weights, propagate_spikes
+from .work import WorkCounters
 
 __all__ = [
     "BOX_MULLER",
@@ -34,6 +35,7 @@ __all__ = [
     "Synapses",
     "Transmission",
     "Trials",
+    "WorkCounters",
     "accumulate_coactivity",
     "accumulate_svf",
     "catch_up_cells",

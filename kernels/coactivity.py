@@ -11,6 +11,7 @@ the device's exp either: CPU and CUDA build the same table from the same spikes.
 import warp as wp
 
 from .state import SpikeLog, event_cell, step_event_range
+from .work import COACTIVITY, WorkCounters, add_work
 
 wp.set_module_options({"enable_backward": False})
 
@@ -34,16 +35,19 @@ def slot_of(key: wp.int64, mask: wp.int64):
 
 @wp.func
 def pair_table_add(t: PairTable, key: wp.int64, amount: wp.int64):
+    """Add `amount` to `key`'s entry (made on first use); returns the probes it took, each a
+    compare-and-swap, after which one add (the amount, or the overflow count) follows."""
     h = slot_of(key, t.mask)
     probes = wp.int64(0)
     while probes <= t.mask:
         old = wp.atomic_cas(t.keys, int(h), EMPTY, key)
         if old == EMPTY or old == key:
             wp.atomic_add(t.values, int(h), amount)
-            return
+            return int(probes) + 1
         h = (h + wp.int64(1)) & t.mask
         probes += wp.int64(1)
     wp.atomic_add(t.overflow, 0, 1)
+    return int(probes)
 
 
 @wp.func
@@ -56,25 +60,37 @@ def coactivity_share(
     since: int,
     tid: int,
     threads: int,
+    work: WorkCounters,
 ):
     """Thread `tid`'s share of step `step`'s spikes, out of `threads`: each pairs with the
     window's earlier spikes."""
     first, count = step_event_range(log, step, step)
     oldest = wp.max(step - window_steps, since)  # spikes of this phase only
     window_first = log.step_start[oldest % log.ring_steps]
+    n_scanned = int(0)  # work counted (kernels/work.py)
+    n_probes = int(0)
+    n_atomics = int(0)
+    n_bytes = wp.int64(0)
     for k in range(tid, count, threads):
         me = first + wp.int64(k)
         i = event_cell(log, me)
+        n_bytes += wp.int64(4)
         e = window_first
         while e < me:
             j = event_cell(log, e)
+            n_scanned += 1
+            n_bytes += wp.int64(4)
             if j != i:
                 lag = step - log.step[int(e % wp.int64(log.capacity))]
                 lo = wp.min(i, j)
                 hi = wp.max(i, j)
                 key = wp.int64(lo) * wp.int64(table.cell_count) + wp.int64(hi)
-                pair_table_add(table, key, amount_by_lag[lag])
+                probes = pair_table_add(table, key, amount_by_lag[lag])
+                n_probes += probes
+                n_atomics += probes + 1
+                n_bytes += wp.int64(12 + 16 * probes + 16)
             e += wp.int64(1)
+    add_work(work, step, COACTIVITY, 0, 0, n_atomics, n_bytes, n_scanned, n_probes)
 
 
 @wp.kernel
@@ -87,8 +103,9 @@ def accumulate_coactivity(
     since: int,
     live: wp.array(dtype=wp.int32),
     threads: int,
+    work: WorkCounters,
 ):
     """One step's pairs as its own launch."""
     if live[0] == 0:
         return  # the run ended earlier in this captured block
-    coactivity_share(clock[0], log, table, window_steps, amount_by_lag, since, wp.tid(), threads)
+    coactivity_share(clock[0], log, table, window_steps, amount_by_lag, since, wp.tid(), threads, work)

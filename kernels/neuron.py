@@ -19,6 +19,7 @@ from .navigation import FreeSpace
 from .noise import INJECTION_STREAM, cell_noise_bits, trial_noise_key, unit_normal, unit_uniform
 from .sight import in_sight
 from .state import ActiveSet, CellState, SpikeLog, Trials, append_spike, list_slot, trial_of
+from .work import INTEGRATE, WorkCounters, add_work
 
 wp.set_module_options({"enable_backward": False})
 
@@ -120,10 +121,12 @@ def integrate_share(
     health: wp.array(dtype=wp.int32),
     tid: int,
     threads: int,
+    work: WorkCounters,
 ):
     """Step `step` of thread `tid`'s share of the slots (dense) or of the active set (lazy), out
     of `threads`: the whole of a step's integration, whether one launch or one phase of
-    `run_steps` runs it. The loop over cells is inside, so the structs are passed once."""
+    `run_steps` runs it. The loop over cells is inside, so the structs are passed once. `work`
+    counts what it touches (kernels/work.py)."""
     n = cells.cell_count
     inv_n = wp.float64(1.0) / wp.float64(n)
     lazy = act.enabled != 0
@@ -150,36 +153,51 @@ def integrate_share(
     key = wp.uint64(0)
     done = int(0)
     centre = wp.vec2(0.0, 0.0)  # the trial's sensory bump, read once per trial
+    n_cells = int(0)  # work counted (kernels/work.py)
+    n_spikes = int(0)
+    n_catch_ups = int(0)
+    n_atomics = int(0)
+    n_bytes = wp.int64(0)
     for j in range(j_first, lists, j_step):
         r = cur * lists + j
         total = trials.count * n
         if lazy:
             total = act.count[r]
+            n_bytes += wp.int64(4)
         for k in range(k_first, total, k_stride):
             c = k
             if lazy:
                 c = act.cells[r * act.sub_capacity + k]
+                n_bytes += wp.int64(4)
             b = trial_of(c, n, inv_n)
             if b != known_b:
                 known_b = b
                 done = trials.done[b]
                 trial_step = trials.steps[b]
                 inhibition = trials.inhibition_current[b]
+                n_bytes += wp.int64(12)
                 if p.noise_std > 0.0 or p.injected_spike_probability > 0.0:
                     key = trial_noise_key(p.seed, trials.key[b], trial_step)
+                    n_bytes += wp.int64(4)
                 if drive.amplitude != 0.0:
                     on = b
                     if drive.center_on_path != 0:
                         on = trial_step % drive.center.shape[0]
                     centre = drive.center[on]
+                    n_bytes += wp.int64(8)
             if done != 0:
                 continue
             i = c - b * n
+            n_cells += 1
+            n_bytes += wp.int64(24)
             if lazy:
                 last = cells.last_update[c]
                 if last < step - 1:
                     catch_up(p, cells, c, step - 1 - last)
+                    n_catch_ups += 1
+                    n_bytes += wp.int64(40)
                 cells.last_update[c] = step
+                n_bytes += wp.int64(8)
 
             current = float(0.0)
             if p.synaptic != 0:
@@ -187,9 +205,11 @@ def integrate_share(
                 s = cells.syn_sum[c] * p.syn_decay + float(cells.syn_arrival[c]) * FIXED_TO_FLOAT
                 cells.syn_arrival[c] = wp.int64(0)
                 cells.syn_sum[c] = s
+                n_bytes += wp.int64(44)
                 if s != 0.0:  # Eq. 3: a_syn tanh(b_syn #active inputs) sum_j w_j i_j
                     if p.supralinear != 0:
                         current = p.gain_table[wp.min(cells.active_inputs[c], p.gain_table.shape[0] - 1)] * s
+                        n_bytes += wp.int64(8)
                     else:
                         current = p.a_syn * s
                 # Traces of this cell's own spikes before this step. syn_trace is the current i_j its
@@ -205,14 +225,17 @@ def integrate_share(
 
             if drive.amplitude != 0.0 and trial_step < drive.bump_steps:
                 x = cell_position[i]
+                n_bytes += wp.int64(8)
                 bump = bump_current(drive.amplitude, drive.inv_two_sigma2, drive.cutoff2, x - centre)
                 if bump != 0.0 and drive.sight_gate != 0:  # a field does not reach through a wall
                     if not in_sight(drive.sight, x, centre):
                         bump = 0.0
                 current += bump
             if exciters_on:
+                n_bytes += wp.int64(8)
                 if step >= drive.cell_on_step[i] and step < drive.cell_off_step[i]:
                     current += drive.cell_amplitude[i]
+                    n_bytes += wp.int64(4)
             current -= inhibition  # Eq. 6
             ca = cells.ca[c]
             current -= ca  # adaptation, Eq. 1
@@ -232,11 +255,14 @@ def integrate_share(
                 v = u_inf + (cells.u[c] - u_inf) * p.membrane_decay
                 if not wp.isfinite(v) or wp.abs(v) > MEMBRANE_LIMIT:
                     wp.atomic_cas(health, 0, 0, step + 1)  # the first bad step; the host stops the run there
+                    n_atomics += 1
+                    n_bytes += wp.int64(8)
                     v = p.u_reset
                 injected = False
                 if p.injected_spike_probability > 0.0:  # Fig. 5: a current pulse that fires the cell
                     injected = unit_uniform(cell_noise_bits(key ^ INJECTION_STREAM, i)) < p.injected_spike_probability
                 if p.silencing != 0:
+                    n_bytes += wp.int64(4)
                     if p.silenced[i] != 0:  # inside a new obstacle: held at reset, never fires
                         v = p.u_reset
                         injected = False
@@ -249,23 +275,35 @@ def integrate_share(
                     if cells.spike_total[c] == 0:
                         cells.first_spike_step[c] = step
                         wp.atomic_add(trials.first_spikes, b, 1)
+                        n_atomics += 1
+                        n_bytes += wp.int64(12)
                     cells.spike_total[c] = cells.spike_total[c] + 1
                     append_spike(log, c, step)
                     wp.atomic_add(trials.spikes, b, 1)
+                    n_spikes += 1
+                    n_atomics += 2
+                    n_bytes += wp.int64(52)
                     if drive.pull != 0:
                         d = cell_position[i] - drive.center[b]  # Eq. 10
                         wp.atomic_add(trials.force, 2 * b, to_fixed(d[0]))
                         wp.atomic_add(trials.force, 2 * b + 1, to_fixed(d[1]))
+                        n_atomics += 2
+                        n_bytes += wp.int64(48)
             cells.refractory[c] = refractory
             cells.ca[c] = ca
             cells.u[c] = v
             if lazy:
                 # listed for the next step while refractory or with an active input; only this
                 # thread lists c during integration, so no compare-and-swap is needed
+                n_bytes += wp.int64(4)
                 if refractory > 0 or cells.active_inputs[c] > 0:
                     list_slot(act, c, nxt)
+                    n_atomics += 1
+                    n_bytes += wp.int64(12)
                 else:
                     act.flag[c] = 0
+                    n_bytes += wp.int64(4)
+    add_work(work, step, INTEGRATE, n_cells, 0, n_atomics, n_bytes, n_spikes, n_catch_ups)
 
 
 @wp.kernel
@@ -282,6 +320,7 @@ def integrate_cells(
     running: wp.array(dtype=wp.int32),
     live: wp.array(dtype=wp.int32),
     threads: int,
+    work: WorkCounters,
 ):
     """One step's integration as its own launch (a captured loop replays it). `running` is the
     block's loop condition; the rest of this step reads `live`, its copy, since end_step clears
@@ -293,7 +332,7 @@ def integrate_cells(
         return  # the run ended earlier in this captured block
     if tid == 0:
         live[0] = 1
-    integrate_share(p, drive, cells, trials, act, clock[0], cell_position, log, health, tid, threads)
+    integrate_share(p, drive, cells, trials, act, clock[0], cell_position, log, health, tid, threads, work)
 
 
 @wp.kernel

@@ -91,15 +91,15 @@ def run_steps_body(
 ):
     step = clock[0]
     while ctl.running[0] != 0:
-        integrate_share(p, drive, cells, trials, act, step, cell_position, log, health, tid, threads)
+        integrate_share(p, drive, cells, trials, act, step, cell_position, log, health, tid, threads, ctl.work)
         step_barrier(barrier, blocks)
         if transmit != 0:
             propagate_share(step, log, syn, cells, act, sp, tr, ctl, exciter_on, exciter_off, tid, threads, lanes)
             if decay != 0:  # decay reads every weight the spikes' synapses have just changed
                 step_barrier(barrier, blocks)
-                decay_share(step, syn, cells, sp, tid, threads)
+                decay_share(step, syn, cells, sp, tid, threads, ctl.work)
         if coactivity != 0:
-            coactivity_share(step, log, table, window_steps, amount_by_lag, since, tid, threads)
+            coactivity_share(step, log, table, window_steps, amount_by_lag, since, tid, threads, ctl.work)
         end_share(step, clock, log, trials, inh, agent, space, ctl, tid, threads)
         step_barrier(barrier, blocks)
         step += 1

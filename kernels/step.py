@@ -11,6 +11,7 @@ import warp as wp
 from .inhibition import Inhibition, update_inhibition
 from .navigation import Agent, FreeSpace, move_agent
 from .state import SpikeLog, Trials
+from .work import END, WorkCounters, add_work
 
 wp.set_module_options({"enable_backward": False})
 
@@ -33,6 +34,7 @@ class Control:
     exciter_cells: wp.array(dtype=wp.int32)  # [N] cells with an exciter (propagate_spikes lists them when on)
     exciter_count: wp.array(dtype=wp.int32)  # [1] how many of exciter_cells are used
     exciter_window: wp.array(dtype=wp.int32)  # [2] first step any exciter is on, first step none is
+    work: WorkCounters  # what each step touches, counted when enabled (kernels/work.py)
 
 
 @wp.func
@@ -72,14 +74,23 @@ def end_share(
     agree and give the parity."""
     trial_step0 = int(0)
     fresh = int(0)
+    n_trials = int(0)  # work counted (kernels/work.py)
+    n_atomics = int(0)
+    n_bytes = wp.int64(0)
     for b in range(tid, trials.count, threads):
         trial_step = trials.steps[b]
+        n_trials += 1
+        n_bytes += wp.int64(16)
         if trials.done[b] == 0:
             update_inhibition(inh, trials, b, trials.spikes[b])
+            n_bytes += wp.int64(16)
             if agent.enabled != 0:
+                n_bytes += wp.int64(64 + 8 * agent.targets.shape[0])
                 if move_agent(agent, space, trials, b, trial_step):
                     trials.done[b] = 1
                     wp.atomic_add(ctl.finished, trial_step % 2, 1)
+                    n_atomics += 1
+                    n_bytes += wp.int64(12)
         trials.steps[b] = trial_step + 1
         trials.spikes[b] = 0
         if b == 0:
@@ -87,6 +98,7 @@ def end_share(
             fresh = trials.first_spikes[0]
         trials.first_spikes[b] = 0
     if tid == 0:
+        n_bytes += wp.int64(56)
         head = log.head[0]
         if head > log.step_start[step % log.ring_steps]:
             ctl.last_activity[0] = step
@@ -104,6 +116,7 @@ def end_share(
         if left <= 0:
             ctl.running[0] = 0
         clock[0] = step + 1
+    add_work(ctl.work, step, END, 0, 0, n_atomics, n_bytes, n_trials, 0)
 
 
 @wp.kernel

@@ -9,6 +9,8 @@ One step, in order (the schedule every phase shares):
   3. end_step              per trial: inhibition (Eq. 4-6), the agent (Eq. 10-11); then the clock,
                            the log's step ring, the active set and the stop condition
 Every kernel reads this step's spike count from the device, so no step needs the host.
+Counting (`Stepper.count_work`, off by default) adds what each stage touches into a small
+device array (kernels/work.py); the host reads it after each run of steps into a `WorkTally`.
 
 Three drivers, the same step and bit-identical results:
 - fused (the default): a block of steps runs inside one launch of `run_steps`, the three
@@ -35,6 +37,7 @@ import warp as wp
 from .. import kernels as K
 from ..kernels.fixed_point import FIXED_SCALE
 from ..kernels.run_steps import make_run_steps
+from ..kernels.work import COLUMNS as WORK_COLUMNS
 from ..errors import NumericalError, PlanningError
 from .kernel_params import (
     PhaseSettings,
@@ -47,6 +50,7 @@ from .kernel_params import (
 )
 from .network import Network
 from .state import SheetState
+from .work import WorkTally
 
 FAR_FUTURE = (1 << 31) - 1
 CUDA_EVENT_THREADS = 1 << 16
@@ -64,6 +68,9 @@ device kind; both give the same spikes. Fused on the CPU too: no launch per phas
 T-maze exploration took ~14 % and navigation ~30 % less time there (benchmarks/RESULTS.md).
 `WAVEWARP_FUSED=0` in the environment makes CUDA run the captured loop: the fallback for a card
 or driver on which the fused loop's grid barrier cannot hold all its blocks at once."""
+WORK_TALLY: WorkTally | None = None
+"""When set, every new stepper counts its work into this tally (a measuring tool's switch, as
+benchmarks/gpu_check.py's `profile` uses it); `Stepper.count_work` sets one stepper."""
 FUSED_BLOCK_DIM = 256
 """Threads of a block of `run_steps` on CUDA."""
 FUSED_BLOCKS_PER_SM = 2
@@ -163,6 +170,10 @@ class Stepper:
         self._graph_key = None
         self._stop_key = None
         self._head_view = None if self.device.is_cuda else state.log.head.numpy()
+        self.work_tally: WorkTally | None = WORK_TALLY
+        """Where counted work goes (None: not counted); see `count_work`."""
+        self.work_rows = 1
+        """Rows of the device counters: steps of one run kept apart (1: the run's totals)."""
         with wp.ScopedDevice(self.device):
             ctl = K.Control()
             ctl.running = wp.zeros(1, dtype=wp.int32)
@@ -177,12 +188,38 @@ class Stepper:
             ctl.exciter_cells = wp.zeros(network.cell_count, dtype=wp.int32)
             ctl.exciter_count = wp.zeros(1, dtype=wp.int32)
             ctl.exciter_window = wp.zeros(2, dtype=wp.int32)
+            ctl.work = self._work_counters()
             self.ctl = ctl
             self._no_center = wp.zeros(1, dtype=wp.vec2)
             self._no_agent, self._no_space = self._disabled_agent()
         self._end_inputs: list | None = None
         self._fused_inputs: list | None = None
         self._barrier = wp.zeros(1, dtype=wp.int32, device=self.device)
+
+    # ---- counting ----------------------------------------------------------------------------
+    def count_work(self, tally: WorkTally | None, rows: int = 1) -> None:
+        """Count what every step touches (kernels/work.py) into `tally`, by phase; None stops.
+        `rows` of device counters keep that many steps of a run apart (`tally.keep_steps` needs at
+        least the steps of a run). Takes effect at the next `begin_phase`: recorded launches hold
+        the flag. Counting changes no result."""
+        self.work_tally = tally
+        self.work_rows = max(1, int(rows))
+
+    def _work_counters(self) -> K.WorkCounters:
+        w = K.WorkCounters()
+        on = self.work_tally is not None
+        w.enabled = 1 if on else 0
+        w.rows = self.work_rows if on else 1
+        w.counts = wp.zeros((w.rows, WORK_COLUMNS), dtype=wp.int64, device=self.device)
+        return w
+
+    def _harvest_work(self, first_step: int) -> None:
+        """Add the counters of the steps since `first_step` to the tally, and clear them."""
+        work = self.ctl.work
+        if self.work_tally is None or not work.enabled or self.phase is None:
+            return
+        self.work_tally.add(self.phase.name, first_step, self.step_index - first_step, work.counts.numpy())
+        work.counts.zero_()
 
     # ---- phases ------------------------------------------------------------------------------
     def begin_phase(self, phase: PhaseSettings, *, center: wp.array | None = None,
@@ -223,6 +260,7 @@ class Stepper:
                              pull=agent is not None, sight=self._no_space if net.sight is None else net.sight,
                              sight_gate=net.sight is not None)
         ctl = self.ctl
+        ctl.work = self._work_counters()
         self._list_exciters()
         if self.lazy:
             self._seed_active_set()
@@ -235,7 +273,7 @@ class Stepper:
         launches = [wp.launch(
             K.integrate_cells, dim=integrate_threads,
             inputs=[nprm, drive, st.cells, st.trials, st.active, st.clock,
-                    net.cell_position, st.log, st.health, ctl.running, ctl.live, integrate_threads],
+                    net.cell_position, st.log, st.health, ctl.running, ctl.live, integrate_threads, ctl.work],
             device=d, record_cmd=True)]
         if transmit:
             sp = stdp_params(p, phase)
@@ -247,13 +285,14 @@ class Stepper:
                 device=d, record_cmd=True))
             if p.stdp.decay != 0.0:
                 launches.append(wp.launch(K.decay_weights, dim=net.cell_count * net.inputs_per_cell,
-                                          inputs=[st.clock, syn, st.cells, sp], device=d, record_cmd=True))
+                                          inputs=[st.clock, syn, st.cells, sp, ctl.work], device=d,
+                                          record_cmd=True))
         if coactivity is not None:
             threads = min(self.threads, 1 << 12)
             launches.append(wp.launch(
                 K.accumulate_coactivity, dim=threads,
                 inputs=[st.clock, st.log, coactivity.table, coactivity.window_steps,
-                        coactivity.amount_by_lag, self.step_index, ctl.live, threads],
+                        coactivity.amount_by_lag, self.step_index, ctl.live, threads, ctl.work],
                 device=d, record_cmd=True))
         agent_struct, space = agent if agent is not None else (self._no_agent, self._no_space)
         inh = inhibition_params(p, phase)
@@ -372,12 +411,14 @@ class Stepper:
             self.stop_check()
         self.ctl.block_left.fill_(1 << 30)
         self.ctl.running.fill_(1)
+        first = self.step_index
         self._launch_step()
         if self.lazy:
             self._catch_up.launch()
         head = self._read_head()
         count = head - self._head
         self._after_steps(1, head)
+        self._harvest_work(first)
         return count
 
     def run(self, max_steps: int, *, block: int = 1000, rule: StopRule = StopRule()) -> int:
@@ -411,6 +452,7 @@ class Stepper:
                 break
         if self.lazy:
             self._catch_up.launch()
+        self._harvest_work(first)
         return self.step_index - first
 
     def blocks_for_fused(self) -> int:

@@ -190,6 +190,7 @@ class Navigator:
         state = SheetState(sheet.network, batch=b)
         stepper = Stepper(sheet.network, state, sheet.stepper.stop_check)
         stepper.graph_mode = sheet.graph_mode
+        stepper.count_work(sheet.stepper.work_tally, sheet.stepper.work_rows)
         n = sheet.cell_count
         sink = sheet.spike_sink
         if sink is not None:  # cells of the sheet, and the start each spike's trial belongs to
