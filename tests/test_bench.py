@@ -31,6 +31,12 @@ def _check_rows(rows, count=2):
         assert r["us_per_step"] == pytest.approx(1e6 * r["wave_s"] / r["steps"])
         assert r["synapses"] > 20 * r["cells"]
         assert r["navigate_s"] > 0 and r["build_s"] > 0
+        work = r["work_per_step"]  # kernels/work.py's counters, means over the wave's steps
+        assert set(work) == {"cells_integrated", "synapses_visited", "atomics", "bytes_moved"}
+        assert 0 < work["cells_integrated"] <= r["cells"]
+        # every spike's synapses are visited at least once: a wave fires each cell once
+        assert work["synapses_visited"] >= r["synapses"] / r["steps"]
+        assert work["atomics"] > 0 and work["bytes_moved"] > 24 * work["cells_integrated"]
 
 
 def test_bench_json_without_baselines(tmp_path):

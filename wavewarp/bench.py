@@ -28,6 +28,7 @@ from .phases.explore import knn_connectivity
 from .phases.navigate import Navigator
 from .model.params import ModelParameters
 from .model.sheet import Sheet
+from .model.work import WorkTally
 from .phases.wave import run_wave
 from .phases.wave_agreement import compare_waves, wave_record
 
@@ -55,6 +56,12 @@ class BenchRow:
     """Spike deliveries (spikes x out-degree) of the wave per second of wave_s."""
     peak_host_mb: float
     peak_device_mb: float | None
+    work_per_step: dict | None = None
+    """Means over the wave's steps of what a step touched: cells_integrated, synapses_visited,
+    atomics, bytes_moved (kernels/work.py's counters and byte model), from one more wave with
+    counting on after the timed ones."""
+    work_by_stage: dict | None = None
+    """The same means by kernel stage (integrate, propagate, decay, end), with each stage's events."""
     brian2_cpp_wave_s: float | None = None
     brian2_cpp_compile_s: float | None = None
     brian2_cython_wave_s: float | None = None
@@ -124,6 +131,7 @@ def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3,
         res = run_wave(sheet, cells, TARGET, params, keep_weights=False, block=1 << 20)
         wp.synchronize_device(device)
         wave_s = min(wave_s, time.perf_counter() - t1)
+    work = count_wave_work(sheet, cells, params, explored)
     record = None
     if agreement:
         record = wave_record(dataclasses.replace(res, weights_before=explored, weights_after=sheet.weights()),
@@ -144,12 +152,26 @@ def bench_size(n: int, device: str, navigate: bool = True, repeats: int = 3,
         fired_fraction=res.fired_fraction, wave_s=wave_s, us_per_step=1e6 * wave_s / max(1, res.steps),
         navigate_s=nav_s, navigate_steps=nav_steps, navigate_trials=trials, build_s=build_s,
         synaptic_events_per_s=events / wave_s, peak_host_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-        peak_device_mb=peak_device_mb(device))
+        peak_device_mb=peak_device_mb(device), work_per_step=work.per_step("wave"),
+        work_by_stage=work.per_step_by_stage("wave"))
     sheet_data = {"positions": cells.positions, "pre": pre, "weight": params.synapse.weight,
                   "exciters": res.source_cells[0], "duration_ms": res.steps * params.neuron.dt,
                   "first_spike_ms": res.first_spike_ms, "params": params, "explored": explored,
                   "record": record, "result": res}
     return row, sheet_data
+
+
+def count_wave_work(sheet: Sheet, cells: PlaceCells, params: ModelParameters, explored: np.ndarray) -> WorkTally:
+    """One untimed wave from the explored weights with the work counters on (the same spikes as
+    without). The sheet's weights are left as the wave made them, as after a timed one."""
+    tally = WorkTally()
+    sheet.set_weights(explored)
+    sheet.stepper.count_work(tally)
+    try:
+        run_wave(sheet, cells, TARGET, params, keep_weights=False, block=1 << 20)
+    finally:
+        sheet.stepper.count_work(None)
+    return tally
 
 
 def dijkstra_seconds(positions: np.ndarray, pre: np.ndarray, sources: np.ndarray) -> float:
@@ -237,6 +259,10 @@ def run_bench(device: str, sizes: list[int], navigate: bool = True, baselines: b
              f"{row.fired_fraction:>6.3f} {row.navigate_s:>7.3f} {row.build_s:>7.2f} "
              f"{row.synaptic_events_per_s / 1e6:>7.2f} {fmt(row.brian2_cpp_wave_s):>10} "
              f"{fmt(row.brian2_cython_wave_s):>8} {fmt(row.dijkstra_s):>8}")
+        if row.work_per_step is not None:
+            w = row.work_per_step
+            echo(f"{'':<8} work per step: {w['cells_integrated']:.0f} cells integrated, {w['synapses_visited']:.0f} "
+                 f"synapses visited, {w['atomics']:.0f} atomics, {w['bytes_moved'] / 1e3:.1f} kB")
         if row.brian2_dw_correlation is not None:
             echo(f"{'':<8} agreement with Brian2: first spike within a step "
                  f"{row.brian2_same_first_spike_fraction:.4f}, "
