@@ -6,6 +6,10 @@ the JSON is rewritten after each, so a cut-off run keeps what it measured):
            lattice wave at the most blocks): where it hangs or fails, the other sections run the
            captured loop (WAVEWARP_FUSED=0), so one visit still measures something
   tests    the CUDA tests: every test case with a CUDA id (kernels, lazy, captured, fused, batched)
+  profile  GPU time per kernel in each phase of the T-maze (--profile-scenario) and of one wave on
+           the bench's 1M-cell kNN sheet (--profile-cells), eager with CUDA events, beside the work
+           counters of each kernel's stage (benchmarks/gpu_profile.py); on the CPU a dry run with
+           host clocks
   compare  CPU vs CUDA on tiny, t-maze and three-targets with noise off in every phase
   fused    on CUDA, the fused step loop against the captured loop: the same spikes, and each
            phase's time under both
@@ -19,9 +23,12 @@ the JSON is rewritten after each, so a cut-off run keeps what it measured):
   big      the 10M-cell sheet: build (host seconds and peak memory), wave, peak device memory
   capacity `wavewarp experiment capacity` on CUDA at --capacity-cells and --capacity-environments
            (not run unless named), each (cells, k) line kept as it is printed
-Runs on a CPU-only machine too (the CUDA parts are skipped), so it can be debugged there.
+Runs on a CPU-only machine too (the CUDA parts are skipped), so it can be debugged there;
+`--device cpu` runs the device sections on the CPU where there is a GPU.
 
   python benchmarks/gpu_check.py --out $OUT [--sections tests,compare,...] [--sizes 65536,262144,1048576]
+  python benchmarks/gpu_check.py --out /tmp/p --sections profile --device cpu \
+      --profile-scenario tests/data/tiny.toml --profile-cells 4096      (a dry run of the profile)
 """
 
 from __future__ import annotations
@@ -61,6 +68,23 @@ def noise_off(scenario):
     return dataclasses.replace(scenario, params=p)
 
 
+SUMMARY_LINE = re.compile(r"^=*\s*((\d+ \w+(, )?)+|no tests ran) in \d+(\.\d+)?s\b")
+"""pytest's summary line: "2 failed, 82 passed, 705 deselected in 67.24s", ====-framed without -q."""
+
+
+def pytest_counts(text: str) -> dict:
+    """Passed, failed (failures and errors) and skipped from pytest's summary line, the last
+    such line wherever it is: plugins may print after it (a pytest-benchmark warning did)."""
+    summary = ""
+    for line in text.splitlines():
+        if SUMMARY_LINE.match(line.strip()):
+            summary = line.strip()
+    counts = {k: int(v) for v, k in re.findall(r"(\d+) (passed|failed|skipped|errors?)\b", summary)}
+    return {"passed": counts.get("passed", 0),
+            "failed": counts.get("failed", 0) + counts.get("error", 0) + counts.get("errors", 0),
+            "skipped": counts.get("skipped", 0), "summary": summary}
+
+
 def run_tests(log: Log, cuda: bool, timeout: float = 300.0) -> dict:
     if not cuda:
         return {"passed": 0, "failed": 0, "skipped": 0, "note": "no CUDA device"}
@@ -72,13 +96,22 @@ def run_tests(log: Log, cuda: bool, timeout: float = 300.0) -> dict:
         text = (e.stdout or b"").decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
         text += f"\nthe CUDA tests did not finish in {timeout} s"
     (Path(log.path).parent / "pytest.txt").write_text(text)
-    counts = {k: int(v) for v, k in re.findall(r"(\d+) (passed|failed|skipped|errors?)", text.splitlines()[-1] if text else "")}
-    res = {"passed": counts.get("passed", 0), "failed": counts.get("failed", 0) + counts.get("error", 0)
-           + counts.get("errors", 0), "skipped": counts.get("skipped", 0)}
-    log("tests:", res, "|", text.strip().splitlines()[-1] if text.strip() else "")
-    if res["failed"]:
-        log("\n".join(line for line in text.splitlines() if line.startswith(("FAILED", "ERROR"))))
+    res = pytest_counts(text)
+    failed_ids = [line.split()[1] for line in text.splitlines() if line.startswith(("FAILED ", "ERROR ")) and
+                  len(line.split()) > 1]
+    if failed_ids:
+        res["failed_ids"] = failed_ids
+    log("tests:", res)
+    if not res["summary"]:
+        log("tests: no pytest summary line in the output; its tail:", *text.strip().splitlines()[-5:])
     return res
+
+
+def profile(log: Log, device: str, scenario: str, cells: int, steps: int | None) -> dict:
+    """GPU time per kernel and the work counters beside it (benchmarks/gpu_profile.py)."""
+    from benchmarks.gpu_profile import profile as run_profile
+
+    return run_profile(device, scenario, cells, steps, echo=log)
 
 
 SMOKE = """
@@ -404,7 +437,7 @@ def capacity(log: Log, cuda: bool, cells: str, environments: str, timeout: float
             "result": json.loads(table.read_text()) if table else None}
 
 
-SECTIONS = ("smoke", "tests", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
+SECTIONS = ("smoke", "tests", "profile", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
 """The default sections; `capacity` runs only when named."""
 
 
@@ -413,6 +446,11 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path(os.environ.get("OUT", "gpu-out")))
     ap.add_argument("--sections", default=",".join(SECTIONS))
     ap.add_argument("--sizes", default="65536,262144,1048576")
+    ap.add_argument("--device", default=None, help="the device sections' device (default: cuda:0 where there is one)")
+    ap.add_argument("--profile-scenario", default="t-maze", help="the plan the profile section times per phase")
+    ap.add_argument("--profile-cells", type=int, default=1 << 20, help="cells of the profile's kNN wave (0: none)")
+    ap.add_argument("--profile-steps", type=int, default=20000,
+                    help="steps of a phase the profile times (the rest run under the default loop; 0: all)")
     ap.add_argument("--big", type=int, default=10_000_000, help="cells of the big sheet")
     ap.add_argument("--blocks", default="1,8,33,66,132,264")
     ap.add_argument("--compare", default="tests/data/tiny.toml,t-maze,three-targets")
@@ -436,8 +474,8 @@ def main() -> None:
     from wavewarp.model.device import init_warp
 
     init_warp()
-    cuda = wp.is_cuda_available()
-    dev = "cuda:0" if cuda else "cpu"
+    dev = args.device or ("cuda:0" if wp.is_cuda_available() else "cpu")
+    cuda = wp.is_cuda_available() and dev.startswith("cuda")
     commit = args.commit or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                                            text=True).stdout.strip()
     card = wp.get_device(dev).name if cuda else "cpu"
@@ -451,6 +489,7 @@ def main() -> None:
     work = {
         "smoke": lambda: fused_smoke(log, cuda),
         "tests": lambda: run_tests(log, cuda),
+        "profile": lambda: profile(log, dev, args.profile_scenario, args.profile_cells, args.profile_steps or None),
         "compare": lambda: [compare(log, name, dev) for name in args.compare.split(",")] if cuda else [],
         "fused": lambda: [fused_against_captured(log, name, dev) for name in args.compare.split(",")],
         "runs": lambda: [full_run(log, dev if d == "cuda" else d, scratch, k) for k, d in
@@ -463,7 +502,8 @@ def main() -> None:
         "capacity": lambda: capacity(log, cuda, args.capacity_cells, args.capacity_environments,
                                      args.capacity_timeout),
     }
-    keys = {"smoke": "fused_smoke", "tests": "tests", "compare": "compare", "fused": "fused_vs_captured", "runs": "t_maze_runs",
+    keys = {"smoke": "fused_smoke", "tests": "tests", "profile": "profile", "compare": "compare",
+            "fused": "fused_vs_captured", "runs": "t_maze_runs",
             "query": "query", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big",
             "capacity": "capacity"}
     for section in args.sections.split(","):

@@ -68,9 +68,9 @@ device kind; both give the same spikes. Fused on the CPU too: no launch per phas
 T-maze exploration took ~14 % and navigation ~30 % less time there (benchmarks/RESULTS.md).
 `WAVEWARP_FUSED=0` in the environment makes CUDA run the captured loop: the fallback for a card
 or driver on which the fused loop's grid barrier cannot hold all its blocks at once."""
-WORK_TALLY: WorkTally | None = None
-"""When set, every new stepper counts its work into this tally (a measuring tool's switch, as
-benchmarks/gpu_check.py's `profile` uses it); `Stepper.count_work` sets one stepper."""
+NEW_STEPPER_HOOKS: list[Callable[[Stepper], None]] = []
+"""Called with every new stepper once it is made: a measuring tool's way to count or time the
+steppers a whole plan makes (benchmarks/gpu_profile.py); empty in normal use."""
 FUSED_BLOCK_DIM = 256
 """Threads of a block of `run_steps` on CUDA."""
 FUSED_BLOCKS_PER_SM = 2
@@ -170,7 +170,7 @@ class Stepper:
         self._graph_key = None
         self._stop_key = None
         self._head_view = None if self.device.is_cuda else state.log.head.numpy()
-        self.work_tally: WorkTally | None = WORK_TALLY
+        self.work_tally: WorkTally | None = None
         """Where counted work goes (None: not counted); see `count_work`."""
         self.work_rows = 1
         """Rows of the device counters: steps of one run kept apart (1: the run's totals)."""
@@ -195,6 +195,8 @@ class Stepper:
         self._end_inputs: list | None = None
         self._fused_inputs: list | None = None
         self._barrier = wp.zeros(1, dtype=wp.int32, device=self.device)
+        for hook in NEW_STEPPER_HOOKS:
+            hook(self)
 
     # ---- counting ----------------------------------------------------------------------------
     def count_work(self, tally: WorkTally | None, rows: int = 1) -> None:
