@@ -60,11 +60,17 @@ class KernelTimer:
         self._pending: list[tuple[str, list[str], list]] = []
         self._pool: list[list] = []
         self._spin = None
+        self.spin_error: str | None = None
+        """Why there is no spin (its kernel did not build): the times then include launch gaps."""
         if self.cuda:
             from benchmarks.profile_kernels import spin
 
-            cycles = int(spin_us * CYCLES_PER_US)
-            self._spin = wp.launch(spin, dim=1, inputs=[wp.int64(cycles)], device=device, record_cmd=True)
+            try:
+                self._spin = wp.launch(spin, dim=1, inputs=[wp.int64(int(spin_us * CYCLES_PER_US))], device=device,
+                                       record_cmd=True)
+            except Exception as e:  # keep timing, with the gaps, rather than nothing
+                self.spin_error = repr(e)
+        self._stream = wp.get_stream(device) if self.cuda else None
 
     def attach(self, stepper: S.Stepper) -> None:
         """Time `stepper` from its next phase on."""
@@ -113,11 +119,12 @@ class KernelTimer:
         events = self._pool.pop() if self._pool else []
         while len(events) < len(launches) + 1:
             events.append(wp.Event(device=self.device, enable_timing=True))
-        self._spin.launch()
-        wp.record_event(events[0])
+        if self._spin is not None:
+            self._spin.launch()
+        self._stream.record_event(events[0])
         for k, launch in enumerate(launches):
             launch.launch()
-            wp.record_event(events[k + 1])
+            self._stream.record_event(events[k + 1])
         self._pending.append((phase, names, events))
         if len(self._pending) >= 512:
             self.flush()
@@ -176,6 +183,8 @@ def profile_plan(device: str, scenario: str, steps: int | None) -> dict:
 
     sc = load_scenario(scenario)
     timer = KernelTimer(device, steps)
+    if timer.spin_error:
+        print("profile: no spin kernel, the times include launch gaps:", timer.spin_error)
     t = time.perf_counter()
     with every_new_stepper(timer.attach):
         timed = Planner(sc, device=device).run()
@@ -189,6 +198,7 @@ def profile_plan(device: str, scenario: str, steps: int | None) -> dict:
                 and all(np.array_equal(a.trial.trajectory, b.trial.trajectory)
                         for a, b in zip(timed.trials, counted.trials)))
     return {"scenario": scenario, "phases": merge(timer, tally), "same_plan_timed_and_counted": same,
+            "spin_error": timer.spin_error,
             "timed_run_s": timed_s, "counted_run_s": counted_s, "counted_phase_seconds": counted.phase_seconds}
 
 

@@ -28,8 +28,8 @@ for an int64 or vec2), each element it stores once more, and an atomic counts it
 head and step ring, the stop rule's fields) are left out, except in END, whose work they are.
 The raster reads of the line-of-sight test (a sensory bump with `sight_gate`) are left out.
 Per item:
-  INTEGRATE  a slot of a trial (on its trial changing)  12: done, steps, inhibition; +4 the noise
-             key with noise; +8 the bump's centre with a bump
+  INTEGRATE  a thread's first slot of a trial  12: done, steps, inhibition; +4 the noise key
+             with noise; +8 the bump's centre with a bump (per thread, so more threads read more)
              a cell integrated  24: u, ca, refractory loaded and stored
              lazy               +4 its slot from the active set (read for skipped slots too),
                                 +8 last_update loaded and stored, +4 active_inputs, and +12 a
