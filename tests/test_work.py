@@ -12,6 +12,7 @@ follow a model, so only its bounds are checked. Counting must change nothing.
 import numpy as np
 import pytest
 
+from conftest import DEVICES
 from sheet_helpers import SpikeRecorder, make_params, make_sheet, quiet_phase, random_trains, run_forced, schedule_from_trains
 from wavewarp.bench import TARGET, build_sheet
 from wavewarp.model.kernel_params import refractory_steps
@@ -37,9 +38,10 @@ class Spikes:
         return np.concatenate(self.cells), np.concatenate(self.steps)
 
 
-def counted_wave(lazy: bool, count: bool = True, graph_mode: bool = True, overrides: dict | None = None):
+def counted_wave(lazy: bool, count: bool = True, graph_mode: bool = True, overrides: dict | None = None,
+                 device: str = "cpu"):
     groups = {"wave": {"lazy": lazy}, **(overrides or {})}
-    arena, cells, sheet, params, pre = build_sheet(N, "cpu", overrides=groups)
+    arena, cells, sheet, params, pre = build_sheet(N, device, overrides=groups)
     sheet.graph_mode = graph_mode
     tally = WorkTally(keep_steps=True)
     if count:
@@ -249,3 +251,21 @@ def test_coactivity_scans_the_window_of_each_spike():
     probes = rows[:, column("coactivity", "extra")]
     assert np.all(probes >= others)
     np.testing.assert_array_equal(rows[:, column("coactivity", "atomics")], probes + others)
+
+
+@pytest.mark.parametrize("device", DEVICES)
+@pytest.mark.parametrize("lazy", [False, True], ids=["dense", "lazy"])
+def test_every_device_counts_the_same_work(device, lazy):
+    """The default loop of each device (fused: on CUDA a grid of blocks, lanes sharing a spike)
+    counts the CPU's cells, synapse visits, spikes, pushes and atomics, and counting changes no
+    spike there either. Bytes may differ: each thread reads its trial's values once."""
+    cpu = counted_wave(lazy)
+    off, on = counted_wave(lazy, count=False, device=device), counted_wave(lazy, device=device)
+    for a, b in zip(off["spikes"], on["spikes"]):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(off["sheet"].weights(), on["sheet"].weights())
+    a, b = cpu["tally"].counts["wave"], on["tally"].counts["wave"]
+    for stage in ("integrate", "propagate"):
+        for q in ("cells", "synapses", "atomics", "events", "extra"):
+            assert a[column(stage, q)] == b[column(stage, q)], (stage, q)
+    assert cpu["tally"].steps == on["tally"].steps
