@@ -1,9 +1,13 @@
 """Shared fixtures of the kernel tests: Warp started once, a device parameter (CUDA skipped
 cleanly where no CUDA device is available)."""
 
+import os
+from pathlib import Path
+
 import pytest
 import warp as wp
 
+from wavewarp.explored_cache import ENV_VAR as EXPLORED_CACHE_VAR
 from wavewarp.model.device import init_warp
 
 init_warp()
@@ -42,6 +46,40 @@ SLOW_MODULES = {
 }
 """Marked slow as a whole, so that the quick loop (`pytest -m "not slow"`) keeps the kernels, the
 parameters, the scenario checks and the small sheets; CI runs every one of them."""
+
+
+EXPLORING_MODULES = {
+    # modules whose subject is exploration itself, or that compare two explorations that must
+    # each run (determinism, CPU against CUDA, fused against captured, two forms of a scenario):
+    # they explore afresh, with the explored cache off
+    "test_explore", "test_environment_explore", "test_determinism", "test_fused", "test_cuda",
+    "test_environment_equivalence", "test_explored_cache",
+}
+"""Every other test takes explored networks from one cache for the whole suite
+(wavewarp/explored_cache.py); a single test opts out with @pytest.mark.explores."""
+
+
+def explored_cache_folder(config) -> Path:
+    """One folder for every worker of the run, under pytest's cache folder: an entry's key holds
+    a hash of the code, so entries of another version of the code are never taken."""
+    cache = getattr(config, "cache", None)
+    if cache is not None:
+        return Path(cache.mkdir("wavewarp-explored"))
+    return Path(config.rootpath) / ".pytest_cache" / "d" / "wavewarp-explored"
+
+
+def explores_afresh(item) -> bool:
+    return item.path.stem in EXPLORING_MODULES or item.get_closest_marker("explores") is not None
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    """The explored cache is on for the test and the fixtures it sets up (a module's fixtures
+    are set up with its first test), and for the processes it starts, unless it explores afresh."""
+    if explores_afresh(item):
+        os.environ.pop(EXPLORED_CACHE_VAR, None)
+    else:
+        os.environ[EXPLORED_CACHE_VAR] = str(explored_cache_folder(item.config))
 
 
 def pytest_collection_modifyitems(config, items):

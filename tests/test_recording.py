@@ -67,6 +67,7 @@ def test_arrows_are_the_svf(recorded):
     np.testing.assert_allclose(org, z["positions"], rtol=1e-6, atol=1e-7)
 
 
+@pytest.mark.explores  # the signal must come while it explores
 def test_sigint_leaves_a_complete_recording_or_none(tmp_path):
     rerun = shutil.which("rerun", path=os.path.dirname(sys.executable)) or shutil.which("rerun")
     if rerun is None:

@@ -203,6 +203,7 @@ def signalled_in_exploration(args: list[str], sig: int = signal.SIGTERM) -> tupl
             proc.kill()
 
 
+@pytest.mark.explores  # the signal must come while it explores
 def test_a_sigterm_during_exploration_keeps_a_complete_recording(tmp_path):
     out = tmp_path / "run"
     status, err = signalled_in_exploration(["run", str(long_exploration(tmp_path)), "--out", str(out)])
@@ -220,6 +221,7 @@ def test_a_sigterm_during_exploration_keeps_a_complete_recording(tmp_path):
         assert check.returncode == 0, check.stdout + check.stderr
 
 
+@pytest.mark.explores  # the signal must come while it explores
 def test_a_sigterm_during_explore_writes_no_network(tmp_path):
     net = tmp_path / "net.npz"
     status, err = signalled_in_exploration(["explore", str(long_exploration(tmp_path)), "--out", str(net)])

@@ -30,6 +30,7 @@ from .replanning import Replanning
 from .world.changes import World
 from . import interrupt
 from .errors import PlanningError
+from .explored_cache import Entry as CacheEntry, SpikeTap, cached_explorations, exploration_key, replay_spikes
 from .model.sheet import Sheet
 from .outputs.progress import Progress
 from .outputs.recorder import NullRecorder
@@ -185,22 +186,57 @@ class Planner:
         total = sum(exploration_duration(e.arena, c, self.params) for e, c in zip(environments, self.layouts))
         self._phase("explore", total, "ms")
         knn = self.params.explore.connectivity == "knn"
+        cache = None if knn else cached_explorations()
+        if cache is None:
+            ex, weights, note = *self._explore_now(knn), ""
+        else:
+            key = exploration_key(self)
+            with cache.lock(key):
+                entry = cache.load(key)
+                if entry is None:
+                    entry = self._explore_keeping_spikes()
+                    cache.store(key, entry)
+                    note = ", kept in the explored cache"
+                else:
+                    self.sheet.stepper.set_clock(entry.end_step)
+                    replay_spikes(self.sheet.spike_sink, entry.spike_cells, entry.spike_steps)
+                    note = ", from the explored cache"
+            ex, weights = entry.exploration, entry.weights
+        if len(environments) > 1:
+            self.sheet.use_environment(self.active)
+        self.install(ex, weights)
+        self.sheet.drain()
+        self.progress.end(f"({ex.spike_count} spikes, {ex.pair_count} pairs{note})")
+        self.phase_seconds["explore"] = time.perf_counter() - t
+        return ex
+
+    def _explore_now(self, knn: bool) -> tuple[Exploration, np.ndarray]:
+        """Explore every environment (or take the kNN shortcut): the exploration and its weights."""
+        environments = self.scenario.environments
         if len(environments) > 1:
             sites = [Site(e.arena, c, e.target_positions) for e, c in zip(environments, self.layouts)]
             ex = (knn_environments(sites, self.params) if knn else
                   explore_environments(self.sheet, sites, self.params, self.rng, self._tick()))
-            self.sheet.use_environment(self.active)
         elif knn:
             ex = knn_connectivity(self.scenario.arena, self.cells, self.params.synapse.inputs_per_cell)
         else:
             ex = explore(self.sheet, self.scenario.arena, self.cells, self.params, self.rng, self._tick(),
                          homes=self.scenario.target_positions)
-        self.install(ex, explored_weights(ex.pre, ex.potential, self.params.synapse.weight,
-                                          self.params.explore.weight_exponent))
-        self.sheet.drain()
-        self.progress.end(f"({ex.spike_count} spikes, {ex.pair_count} pairs)")
-        self.phase_seconds["explore"] = time.perf_counter() - t
-        return ex
+        return ex, explored_weights(ex.pre, ex.potential, self.params.synapse.weight,
+                                    self.params.explore.weight_exponent)
+
+    def _explore_keeping_spikes(self) -> CacheEntry:
+        """A spiking exploration as an explored-cache entry: its spikes are kept on the way to
+        the planner's own spike sinks, and the step its clock reached."""
+        sink = self.sheet.spike_sink
+        tap = SpikeTap(sink)
+        self.sheet.spike_sink = tap
+        try:
+            ex, weights = self._explore_now(knn=False)
+            self.sheet.drain()
+        finally:
+            self.sheet.spike_sink = sink
+        return CacheEntry(ex, weights, self.sheet.step_index, *tap.arrays())
 
     def install(self, ex: Exploration, weights: np.ndarray) -> None:
         """Take an exploration's synapses and weights (made here, or saved); the scenario's costs
