@@ -16,6 +16,7 @@ the JSON is rewritten after each, so a cut-off run keeps what it measured):
   runs     `wavewarp run t-maze --no-record` on CUDA twice (the second with a warm kernel cache)
            and once on the CPU, with phase times
   query    one planning query on an explored network (`wavewarp compare t-maze --device cuda`)
+  loops    the T-maze's phases under the captured loop and the fused loop at each of --loop-blocks
   floor    an empty step (a quiet 1M-cell sheet) under each loop, one captured launch over 1M
   blocks   the fused loop's block count on a 1024 x 1024 lattice wave, beside the captured loop
   scaling  the bench's kNN sheets (noise off), with scipy Dijkstra over the same graphs on this
@@ -302,6 +303,44 @@ def fused_against_captured(log: Log, name: str, device: str) -> dict:
     return res
 
 
+def loop_choice(log: Log, device: str, blocks: list[int], name: str = "t-maze") -> list[dict]:
+    """Each phase of a plan (a shortened exploration, the wave, every start navigated) under the
+    captured loop and under the fused loop at each block count, every stepper of the plan alike:
+    the seconds each phase takes, and whether the spikes are those of the captured loop. The
+    rule that picks a loop and a block count for a sheet (stepper.blocks_for_fused) is read off
+    this table."""
+    import wavewarp.model.stepper as S
+    from wavewarp.planner import Planner
+    from wavewarp.world.scenario import load_scenario
+
+    sc = load_scenario(name)
+    sc = dataclasses.replace(sc, params=sc.params.replace(explore={"coverage": 1.5, "max_coverage": 1.5}))
+    rows, reference = [], None
+    for loop in [None, *blocks]:  # None: the captured loop
+
+        def choose(stepper, loop=loop):
+            stepper.fused = loop is not None
+            stepper.fused_blocks = loop
+
+        S.NEW_STEPPER_HOOKS.append(choose)
+        try:
+            planner = Planner(sc, device=device, spikes=True)
+            result = planner.run()
+        finally:
+            S.NEW_STEPPER_HOOKS.remove(choose)
+        spikes = planner.spikes.arrays()
+        if reference is None:
+            reference = spikes
+        row = {"loop": "captured" if loop is None else "fused", "blocks": loop,
+               "slots": {"explore": planner.cells.count, "navigate": planner.cells.count * len(result.trials)},
+               "phase_seconds": {k: round(v, 4) for k, v in result.phase_seconds.items()},
+               "same_spikes_as_captured": all(np.array_equal(reference[k], spikes[k]) for k in ("cell", "time_ms")),
+               "outcomes": [t.outcome for t in result.trials]}
+        log("loop choice:", json.dumps(row))
+        rows.append(row)
+    return rows
+
+
 def planning_query(log: Log, device: str, out: Path) -> dict:
     """`wavewarp compare t-maze`: the wave and spiking navigation of one query, per plan."""
     t = time.perf_counter()
@@ -437,7 +476,8 @@ def capacity(log: Log, cuda: bool, cells: str, environments: str, timeout: float
             "result": json.loads(table.read_text()) if table else None}
 
 
-SECTIONS = ("smoke", "tests", "profile", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
+SECTIONS = ("smoke", "tests", "profile", "compare", "fused", "runs", "query", "loops", "floor", "blocks", "scaling",
+            "big")
 """The default sections; `capacity` runs only when named."""
 
 
@@ -453,6 +493,8 @@ def main() -> None:
                     help="steps of a phase the profile times (the rest run under the default loop; 0: all)")
     ap.add_argument("--big", type=int, default=10_000_000, help="cells of the big sheet")
     ap.add_argument("--blocks", default="1,8,33,66,132,264")
+    ap.add_argument("--loop-blocks", default="1,2,4,8,16,32,64", help="the fused loop's block counts of `loops`")
+    ap.add_argument("--loop-scenario", default="t-maze", help="the plan of `loops` (its exploration shortened)")
     ap.add_argument("--compare", default="tests/data/tiny.toml,t-maze,three-targets")
     ap.add_argument("--run-devices", default="cuda,cuda,cpu",
                     help="devices of the `runs` section's T-maze runs, in order (cuda: the GPU, where there is one)")
@@ -463,6 +505,7 @@ def main() -> None:
     ap.add_argument("--commit", default=None, help="the commit under test (where the copy has no git history)")
     ap.add_argument("--name", default=None, help="the JSON's file name (default YYYYMMDD-HHMM-<card>.json)")
     args = ap.parse_args()
+    os.environ.pop("WAVEWARP_EXPLORED_CACHE", None)  # every section times (and counts) real explorations
     began = time.perf_counter()
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -495,6 +538,7 @@ def main() -> None:
         "runs": lambda: [full_run(log, dev if d == "cuda" else d, scratch, k) for k, d in
                          enumerate(args.run_devices.split(",")) if cuda or d == "cpu"],
         "query": lambda: planning_query(log, dev, scratch),
+        "loops": lambda: loop_choice(log, dev, [int(b) for b in args.loop_blocks.split(",")], args.loop_scenario),
         "floor": lambda: floor(log, dev),
         "blocks": lambda: block_sweep(log, dev, [int(b) for b in args.blocks.split(",")]),
         "scaling": lambda: scaling(log, dev, sizes),
@@ -504,13 +548,13 @@ def main() -> None:
     }
     keys = {"smoke": "fused_smoke", "tests": "tests", "profile": "profile", "compare": "compare",
             "fused": "fused_vs_captured", "runs": "t_maze_runs",
-            "query": "query", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big",
+            "query": "query", "loops": "loop_choice", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big",
             "capacity": "capacity"}
     for section in args.sections.split(","):
         if time.perf_counter() - began > args.budget:
             log(f"{section}: skipped, the budget of {args.budget:.0f} s is spent")
             continue
-        if section in ("fused", "blocks") and result.get("fused_smoke", {}).get("fallback"):
+        if section in ("fused", "blocks", "loops") and result.get("fused_smoke", {}).get("fallback"):
             log(f"{section}: skipped, the fused loop did not pass the smoke test")
             continue
         t = time.perf_counter()

@@ -53,7 +53,7 @@ EXPLORING_MODULES = {
     # each run (determinism, CPU against CUDA, fused against captured, two forms of a scenario):
     # they explore afresh, with the explored cache off
     "test_explore", "test_environment_explore", "test_determinism", "test_fused", "test_cuda",
-    "test_environment_equivalence", "test_explored_cache",
+    "test_environment_equivalence", "test_explored_cache", "test_gpu_check",
 }
 """Every other test takes explored networks from one cache for the whole suite
 (wavewarp/explored_cache.py); a single test opts out with @pytest.mark.explores."""

@@ -27,24 +27,28 @@ TINY = str(Path(__file__).parent / "data" / "tiny.toml")
 SQUARE = Arena.from_lists([[[0, 0], [1, 0], [1, 1], [0, 1]]])
 
 
-def loop_default(monkeypatch, fused: bool) -> None:
-    """Every stepper made from now on (the sheet's and navigation's) runs fused or captured."""
-    monkeypatch.setitem(S.FUSED_BY_DEFAULT, "cpu", fused)
-    monkeypatch.setitem(S.FUSED_BY_DEFAULT, "cuda", fused)
+LOOPS = ("eager", "captured", "fused")
 
 
-def plan_spikes(monkeypatch, scenario, device: str, fused: bool):
-    loop_default(monkeypatch, fused)
+def plan_spikes(monkeypatch, scenario, device: str, loop: str):
+    """A whole plan with every stepper it makes (the sheet's and navigation's) on one loop."""
+
+    def choose(stepper):
+        stepper.fused = loop == "fused"
+        stepper.graph_mode = loop != "eager"
+
+    monkeypatch.setattr(S, "NEW_STEPPER_HOOKS", [choose])
     planner = Planner(scenario, device=device, spikes=True)
     result = planner.run()
-    assert planner.sheet.stepper.fused is fused  # guard: the loop asked for is the loop that ran
+    st = planner.sheet.stepper  # guard: the loop asked for is the loop that ran
+    assert (st.fused and st.graph_mode, st.graph_mode) == (loop == "fused", loop != "eager")
     return result, planner.spikes.arrays()
 
 
 def short_exploration(name: str):
-    """A built-in scenario with noise off and a short exploration, so both loops fit in CI."""
+    """A built-in scenario with a short exploration, so the three loops fit in CI."""
     sc = load_scenario(name)
-    p = sc.params.replace(explore={"coverage": 1.5, "max_coverage": 1.5},
+    p = sc.params.replace(explore={"coverage": 0.75, "max_coverage": 0.75},
                           navigate={"time_limit": 1500.0, "time_per_spacing": 0.0})
     return dataclasses.replace(sc, params=p)
 
@@ -52,15 +56,17 @@ def short_exploration(name: str):
 @pytest.mark.parametrize("device", DEVICES)
 @pytest.mark.parametrize("name", [TINY, "t-maze", "three-targets"])
 def test_the_same_spikes_in_every_phase(monkeypatch, name, device):
+    """Eager, captured and fused stepping give the same plan, spike for spike, in every phase."""
     sc = short_exploration(name) if name != TINY else load_scenario(name)
-    (a, spikes_a), (b, spikes_b) = (plan_spikes(monkeypatch, sc, device, f) for f in (False, True))
+    (a, spikes_a), *others = (plan_spikes(monkeypatch, sc, device, loop) for loop in LOOPS)
     assert len(spikes_a["cell"]) > 1000 and set(np.unique(spikes_a["phase"])) >= {0, 1, 2}  # every phase spiked
-    for key in ("cell", "time_ms", "phase", "trial"):
-        np.testing.assert_array_equal(spikes_a[key], spikes_b[key])
-    np.testing.assert_array_equal(a.exploration.pre, b.exploration.pre)
-    np.testing.assert_array_equal(a.svf, b.svf)
-    for x, y in zip(a.trials, b.trials):
-        np.testing.assert_array_equal(x.trial.trajectory, y.trial.trajectory)
+    for b, spikes_b in others:
+        for key in ("cell", "time_ms", "phase", "trial"):
+            np.testing.assert_array_equal(spikes_a[key], spikes_b[key])
+        np.testing.assert_array_equal(a.exploration.pre, b.exploration.pre)
+        np.testing.assert_array_equal(a.svf, b.svf)
+        for x, y in zip(a.trials, b.trials):
+            np.testing.assert_array_equal(x.trial.trajectory, y.trial.trajectory)
 
 
 def square_sheet(params, device, fused: bool):

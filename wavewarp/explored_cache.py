@@ -6,8 +6,8 @@ suite, a notebook or a robot on a fixed map explores the same network again and 
 behind in DIR and takes it from there the next time:
 - the key is everything an exploration depends on: the code (a hash of every source file of the
   package and its kernels, so a change to either explores afresh), the versions of Warp and
-  numpy, the device, the seed, every parameter group but the wave's and navigation's, and each
-  environment's arena, homes (the targets) and place cells;
+  numpy, the device, the seed, every parameter group but the wave's and navigation's, the
+  network's line-of-sight gate, and each environment's arena, homes (the targets) and place cells;
 - an entry holds the synapses, their potentials and weights, the exploration's statistics and
   path, every spike it fired and the step its clock reached, so a planner that takes an entry is
   left as exploring would have left it: the same spikes to its spike sinks, the same clock, the
@@ -51,10 +51,9 @@ def cached_explorations() -> ExploredCache | None:
 def source_roots() -> tuple[Path, ...]:
     """The folders whose Python files are the code an exploration runs: the package and its
     kernels (one folder in a wheel, two in a checkout)."""
-    import wavewarp
     import wavewarp.kernels
 
-    roots = {Path(wavewarp.__file__).parent.resolve(), Path(wavewarp.kernels.__file__).parent.resolve()}
+    roots = {Path(__file__).resolve().parent, Path(wavewarp.kernels.__file__).resolve().parent}
     return tuple(sorted(roots))
 
 
@@ -105,6 +104,8 @@ def exploration_key(planner, code: str | None = None) -> str:
     for f in dataclasses.fields(planner.params):
         if f.name not in NOT_EXPLORATION:
             add(f"params.{f.name}", repr(getattr(planner.params, f.name)).encode())
+    network = planner.sheet.network  # the sensory drive's line-of-sight gate, now and per environment
+    add("sight", repr([network.sight is not None] + [s is not None for s in network.environment_sight]).encode())
     for env, layout in zip(planner.scenario.environments, planner.layouts):
         add("arena", _arena_bytes(env.arena))
         add("homes", np.ascontiguousarray(env.target_positions, np.float64).tobytes())
