@@ -478,7 +478,9 @@ def cmd_check(args) -> int:
           f"{len(sc.starts)} start(s), {sc.placed_cell_count} place cells")
     if sc.cell_note:
         print(f"{sc.name}: {sc.cell_note}")
-    for line in point_lines(sc):
+    from .outputs.run_report import scenario_change_lines
+
+    for line in point_lines(sc) + scenario_change_lines(sc):
         print(f"  {line}")
     return EXIT_OK
 
@@ -700,6 +702,10 @@ def cmd_run(args) -> int:
     try:
         planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress, cells=cells,
                           spikes=args.spikes or options.spikes_npz)
+        if not args.quiet:
+            from .outputs.run_report import change_line
+
+            planner.on_change = lambda report: progress.write(f"{scenario.name}: {change_line(report)}")
         if args.network is not None:
             from .api import install_network
 
@@ -736,7 +742,7 @@ def cmd_run(args) -> int:
             network = NETWORK_NAME
         except ValueError as e:  # a network that cannot be saved yet: the run stands without it
             print(f"wavewarp: warning: no {NETWORK_NAME}: {e}", file=sys.stderr)
-    write_outputs(out, result, network)
+    summary = write_outputs(out, result, network)
     if planner.spikes is not None:
         from .outputs.run_dir import write_spikes
 
@@ -747,11 +753,13 @@ def cmd_run(args) -> int:
         render_run(scenario.arena, out, out / "figures", sources=result.wave.source_cells)
     reached = sum(t.outcome == "reached" for t in result.trials)
     if not args.quiet:
+        from .outputs.run_report import trial_lines, wall_line, wave_line
+
         print(f"{scenario.name}: {reached}/{len(result.trials)} trials reached a target; outputs in {out}")
-        several = len(result.plans) > 1
-        for k, t in enumerate(result.trials):
-            where = f" ({t.environment})" if several else ""
-            print(f"  start {k}{where}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
+        print(f"  {wave_line(summary)}")
+        for line in trial_lines(summary):
+            print(f"  {line}")
+        print(f"  {wall_line(summary)}")
         if network is not None and args.network is None:
             print(f"plan again without exploring: wavewarp run SCENARIO --network {out / network}")
     report_health(result, reached)

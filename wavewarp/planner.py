@@ -125,6 +125,8 @@ class Planner:
         """The world the sheet is set up for now (None: the scenario's arena as explored)."""
         self.changes: list[ChangeReport] = []
         """What each change of the world during the latest navigation did, in order."""
+        self.on_change = None
+        """Called with each ChangeReport as soon as its wave has run (the CLI says it then)."""
 
     @property
     def cells(self) -> PlaceCells:

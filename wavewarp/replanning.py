@@ -83,6 +83,8 @@ class Replanning:
             self.wave(report)
             self.wave_steps.append((pause.trial_step, pl.sheet.step_index - before))
             self.reports.append(report)
+            if pl.on_change is not None:
+                pl.on_change(report)
             return space
         return act
 
@@ -123,6 +125,7 @@ class Replanning:
                 world, exact = world.after(report.change), None
             if exact is None:
                 exact = exact_geodesic(world.arena())
+            report.reference = exact
             for a in report.agents:
                 if not a.finished:
                     d = min(exact.distance(np.asarray(a.position), t) for t in targets)

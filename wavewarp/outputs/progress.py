@@ -38,6 +38,14 @@ class Progress:
             bar.set_postfix(postfix, refresh=False)
         bar.refresh()
 
+    def write(self, text: str, file=None) -> None:
+        """A line on `file` (default stdout) that does not break the bar under way."""
+        file = file or sys.stdout
+        if self._bar is not None:
+            self._bar.write(text, file=file)
+        else:
+            print(text, file=file, flush=True)
+
     def end(self, note: str = "") -> None:
         if self._bar is not None:
             if note:

@@ -32,10 +32,12 @@ from .provenance import versions
 OUTPUT_NAMES = ("summary.json", "svf.npz", "recording.rrd", "spikes.npz", "network.npz")
 NETWORK_NAME = "network.npz"
 """The explored network of a run (`wavewarp run`; `--record network=false` leaves it out)."""
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 """Raised whenever a key of summary.json or svf.npz changes meaning or is added (1: before it was
 recorded; 3 added `network`, `arena.units` and `wave.unlabelled_cells`; 4 added `changes` and
-`trials[].rehearsal`)."""
+`trials[].rehearsal`; 5 made `wave.never_reached` the cells that never fired, added
+`wave.fired_without_basin` and `accuracy.path_geodesic`, and measures `accuracy.path_ratio`
+against the world each trial navigated)."""
 
 
 def finite_or_null(value):
@@ -192,7 +194,8 @@ def summary_dict(result: PlanResult, network: str | None = None) -> dict:
             "speed_cells_per_ms": result.wave_speed / result.cells.spacing,
             "basin_sizes": np.bincount(result.basin + 1, minlength=len(sc.targets) + 1)[1:].tolist(),
             "unlabelled_cells": int(np.sum(result.basin < 0)),
-            "never_reached": int(np.sum(result.basin < 0)),
+            "never_reached": int(np.sum(~fired)),
+            "fired_without_basin": int(np.sum(fired & (result.basin < 0))),
             "extra_sources": result.front.extra_sources,
             "extinct_cells": result.front.extinct_cells,
             "health": health_dict(result),
@@ -265,8 +268,9 @@ def write_spikes(out_dir: Path, arrays: dict, cell_count: int, rate_bin_ms: floa
     atomic_write_bytes(out_dir / "spikes.npz", buf.getvalue())
 
 
-def write_outputs(out_dir: Path, result: PlanResult, network: str | None = None) -> None:
-    """summary.json and svf.npz of a plan; `network` as for `summary_dict`."""
+def write_outputs(out_dir: Path, result: PlanResult, network: str | None = None) -> dict:
+    """summary.json and svf.npz of a plan; `network` as for `summary_dict`. Returns the summary,
+    so a caller reports what the file says without reading it back."""
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = summary_dict(result, network)
     atomic_write_bytes(out_dir / "summary.json", json_bytes(summary))
@@ -287,6 +291,7 @@ def write_outputs(out_dir: Path, result: PlanResult, network: str | None = None)
     arrays.update(environment_arrays(result))
     np.savez(buf, **arrays)
     atomic_write_bytes(out_dir / "svf.npz", buf.getvalue())
+    return summary
 
 
 def environment_arrays(result: PlanResult) -> dict[str, np.ndarray]:

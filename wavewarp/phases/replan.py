@@ -168,6 +168,9 @@ class ChangeReport:
     """The start index of each of `agents`."""
     wave_result: object = None
     """The new wave's WaveResult (its first spikes and SVF)."""
+    reference: object = None
+    """The exact geodesic of the world after the change (`reference.accuracy.exact_geodesic`;
+    set by `Replanning.measure`): each trial's path ratio is measured in the world it was in."""
 
     def as_dict(self) -> dict:
         c = {"kind": "refresh", "name": None, "polygon": None} if self.change is None else self.change.as_dict()

@@ -3,7 +3,8 @@
 Each number compares the network's output with the geodesic reference (`wavewarp.reference.geodesic`),
 which knows nothing of the network: the correlation of first-spike time with geodesic
 distance, the SVF's angle error against the geodesic direction (over the sheet and along the
-walls), and each trial's path length over the geodesic from its start.
+walls), and each trial's path length over the geodesic from its start, in the world it navigated
+(where the world changed under a trial, leg by leg between the changes).
 
 The field of distances and directions is one Dijkstra search per target on a raster of a third
 of a cell spacing (rewards give lesser targets their head start, as the wave does); path ratios
@@ -108,21 +109,56 @@ def exact_geodesic(arena):
     return PolygonGeodesic(arena)
 
 
-def path_ratios(arena, targets: np.ndarray, trials: list[tuple[np.ndarray, int | None]]) -> list[float | None]:
+def path_ratios(arena, targets: np.ndarray, trials: list[tuple[np.ndarray, int | None]],
+                legs: list[list[tuple[np.ndarray, object]]] | None = None) -> list[float | None]:
     """For each trial (trajectory, target reached or None): its length with the straight hop
-    from where it stopped (within the goal radius) to the target, over the exact geodesic from
-    its start to that target; None where no target was reached."""
+    from where it stopped (within the goal radius) to the target, over its geodesic
+    (`path_geodesics`); None where no target was reached."""
+    return [None if g is None else length / g for length, g in
+            zip(hop_lengths(targets, trials), path_geodesics(arena, targets, trials, legs))]
+
+
+def hop_lengths(targets: np.ndarray, trials) -> list[float | None]:
+    """Each reached trial's path length with the hop from where it stopped to its target."""
+    return [None if reached is None else float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum() +
+                                               np.linalg.norm(path[-1] - targets[reached]))
+            for path, reached in trials]
+
+
+def path_geodesics(arena, targets: np.ndarray, trials: list[tuple[np.ndarray, int | None]],
+                   legs: list[list[tuple[np.ndarray, object]]] | None = None) -> list[float | None]:
+    """The shortest length each reached trial could have driven in the world it navigated: the
+    exact geodesic from its start to its target in `arena`, or, where the world changed under
+    it (`legs[k]`: where the agent stood at each change, and the exact geodesic of the world
+    after it), the sum over the legs between changes, each in the world of that leg. None where
+    no target was reached or the geodesic is not finite."""
     exact = exact_geodesic(arena) if any(reached is not None for _, reached in trials) else None
     out = []
-    for path, reached in trials:
+    for k, (path, reached) in enumerate(trials):
         if reached is None:
             out.append(None)
             continue
-        goal = targets[reached]
-        length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum() + np.linalg.norm(path[-1] - goal))
-        g = exact.distance(path[0], goal)
-        out.append(length / g if np.isfinite(g) and g > 0 else None)
+        here, world, g = path[0], exact, 0.0
+        for point, after in (legs[k] if legs else []):
+            g += world.distance(here, point)
+            here, world = np.asarray(point, float), after
+        g += world.distance(here, targets[reached])
+        out.append(float(g) if np.isfinite(g) and g > 0 else None)
     return out
+
+
+def change_legs(result) -> list[list[tuple[np.ndarray, object]]]:
+    """Per trial of `result`: (where its agent stood, the exact geodesic of the world after) at
+    each change of the world that came while it was under way. Timed refreshes leave the world
+    as it was, so they start no leg."""
+    legs: list[list] = [[] for _ in result.trials]
+    for report in result.changes:
+        if report.change is None or report.reference is None:
+            continue
+        for k, agent in zip(report.trials, report.agents):
+            if not agent.finished and k < len(legs):
+                legs[k].append((np.asarray(agent.position, float), report.reference))
+    return legs
 
 
 def _number(x: float) -> float | None:
@@ -142,6 +178,8 @@ class Accuracy:
     first_spike_r: float
     path_ratio: list[float | None]
     seconds: float
+    path_geodesic: list[float | None] | None = None
+    """Each reached trial's geodesic in the world it navigated (`path_geodesics`), arena units."""
 
     def as_dict(self) -> dict:
         """summary.json's `accuracy`."""
@@ -157,6 +195,7 @@ class Accuracy:
             "svf_angle_p90_deg": pct(scored, 90),
             "svf_angle_wall_median_deg": pct(wall, 50),
             "path_ratio": self.path_ratio,
+            "path_geodesic": self.path_geodesic,
             "svf_cells": int(scored.sum()),
             "svf_wall_cells": int(wall.sum()),
             "reference_cell": float(self.reference.nearest.raster.cell),
@@ -166,15 +205,16 @@ class Accuracy:
 
 def measure(arena, positions: np.ndarray, spacing: float, first_spike_ms: np.ndarray, vectors: np.ndarray,
             targets: np.ndarray, trials: list[tuple[np.ndarray, int | None]],
-            head_start: np.ndarray | None = None) -> Accuracy:
+            head_start: np.ndarray | None = None, legs: list | None = None) -> Accuracy:
     """One plan's accuracy (see the module docstring); `trials` are (trajectory, target
-    reached or None)."""
+    reached or None), `legs` the changes of the world under each (`change_legs`)."""
     t = time.perf_counter()
     targets = np.atleast_2d(np.asarray(targets, float))
     ref = reference(arena, targets, spacing, head_start)
+    geodesics = path_geodesics(arena, targets, trials, legs)
+    ratios = [None if g is None else length / g for length, g in zip(hop_lengths(targets, trials), geodesics)]
     return Accuracy(ref, svf_angles(ref, positions, vectors, spacing), wall_distance(arena, positions), spacing,
-                    first_spike_r(ref, positions, first_spike_ms), path_ratios(arena, targets, trials),
-                    time.perf_counter() - t)
+                    first_spike_r(ref, positions, first_spike_ms), ratios, time.perf_counter() - t, geodesics)
 
 
 def path_of(trial) -> np.ndarray:
@@ -190,7 +230,8 @@ def measure_plan(result) -> Accuracy:
     head_start = (sc.rewards.max() - sc.rewards) / sc.params.wave.reward_cost
     trials = [(np.round(path_of(o.trial).astype(np.float64), 7), o.trial.reached_target) for o in result.trials]
     return measure(sc.arena, result.cells.positions.astype(np.float64), result.cells.spacing,
-                   result.wave.first_spike_ms, result.svf, sc.target_positions, trials, head_start)
+                   result.wave.first_spike_ms, result.svf, sc.target_positions, trials, head_start,
+                   change_legs(result))
 
 
 def plan_accuracy(result) -> dict:
