@@ -54,7 +54,7 @@ def test_a_plain_arena_is_one_environment():
 @pytest.mark.parametrize("edit, key, words", [
     (("[[0, 0], [2, 0], [2, 0.5], [0, 0.5]]", "[[0, 0], [2, 0], [0, 0.5], [2, 0.5]]"),
      "environments[1].arena.free[0]", "intersects itself"),
-    (("position = [1.0, 0.4]", "position = [3.0, 0.4]"), "environments[1].starts[1].position", "not in free space"),
+    (("position = [1.0, 0.4]", "position = [3.0, 0.4]"), "environments[1].starts[1].position", "outside the arena"),
     (("position = [1.9, 0.4]", "position = [1.9]"), "environments[1].starts[0].position", "pair"),
     (('name = "B"', 'name = "A"'), "environments[1].name", "earlier environment"),
     (('name = "B"', 'name = "B/1"'), "environments[1].name", "letters, digits"),

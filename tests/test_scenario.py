@@ -51,7 +51,7 @@ def test_obstacles_are_not_free_space():
         (("seed = 3", 'seed = "x"'), "seed", "integer"),
         (("seed = 3", "seed = -1"), "seed", "non-negative"),
         (("position = [0.1, 0.1]", "position = [0.1]"), "targets[0].position", "pair"),
-        (("position = [0.1, 0.1]", "position = [5.0, 5.0]"), "targets[0].position", "not in free space"),
+        (("position = [0.1, 0.1]", "position = [5.0, 5.0]"), "targets[0].position", "outside the arena (x 0 to 1, y 0 to 1)"),
         (("position = [0.9, 0.9]", "position = [0.5, 0.5]"), "starts[0].position", "not in free space"),
         (("[[0, 0], [1, 0], [1, 1], [0, 1]]", "[[0, 0], [1, 1], [1, 0], [0, 1]]"), "arena.free[0]", "intersects itself"),
         (("[[0, 0], [1, 0], [1, 1], [0, 1]]", "[[0, 0], [1, 0], [2, 0]]"), "arena.free[0]", "degenerate"),

@@ -31,7 +31,7 @@ from .model.params import EXPLORATION_GROUPS
 from .planner import Planner
 from .phases.results import PlanResult
 from .world.changes import World, checked_obstacle, parse_changes
-from .world.scenario import Scenario, Target, load_scenario, parse_costs, parse_scenario
+from .world.scenario import Scenario, Target, load_scenario, not_free_text, parse_costs, parse_scenario
 from .model.spikes import SpikeCollector, SpikeMonitor
 
 FORMAT = 1
@@ -211,7 +211,7 @@ class PlanningNetwork:
         for what, points in (("target", target_points), ("start", chosen_starts)):
             outside = [k for k, p in enumerate(points) if not world.arena().contains(np.asarray(p)[None])[0]]
             if outside:
-                raise ValueError(f"{what} {outside[0]} at {list(points[outside[0]])} is not in free space")
+                raise ValueError(f"{what} {outside[0]}: {not_free_text(world.arena(), points[outside[0]])}")
         chosen_changes = sc.changes
         if changes is not None:
             if len(full.environments) > 1:

@@ -263,6 +263,31 @@ def _made(folder: Path) -> bool:
         return False
 
 
+NETWORK_ERRORS = (OSError, ValueError, KeyError, EOFError, __import__("zipfile").BadZipFile)
+"""What reading a --network file can raise: missing, unreadable, not an .npz, or one without a
+network's arrays (and a NetworkMismatch, a ValueError)."""
+
+
+def network_problem(path: Path, e: BaseException) -> str:
+    """A --network file's problem in one line, without Python's own wording ([Errno 2] ...)."""
+    if isinstance(e, FileNotFoundError):
+        return (f"{path}: no such file (a run writes DIR/network.npz; `wavewarp explore SCENARIO --out "
+                f"{path}` writes one)")
+    if isinstance(e, IsADirectoryError):
+        return f"{path} is a folder; name its network.npz"
+    if isinstance(e, OSError):
+        return f"cannot read {path}: {e.strerror or e}"
+    if isinstance(e, KeyError):
+        missing = str(e.args[0] if e.args else e).split(" is not a file in the archive")[0]
+        return f"{path} is not a network saved by wavewarp (it has no '{missing}')"
+    if isinstance(e, (EOFError, __import__("zipfile").BadZipFile)):
+        return f"{path} is not a network saved by wavewarp (not a whole .npz file)"
+    text = " ".join(str(e).split())
+    if "pickled" in text:
+        return f"{path} is not a network saved by wavewarp (not an .npz file)"
+    return text
+
+
 def parse_record_options(pairs: list[str], defaults) -> dict:
     """KEY=VALUE pairs for RecordOptions, with the field's type, in the range the field declares
     (as a scenario's [record] table); ValueError on a bad one."""
@@ -437,8 +462,8 @@ def cmd_compare(args) -> int:
     try:
         net, explore_s = compared_network(scenario, device, args.seed, args.network,
                                           Progress(enabled=False if args.quiet else None))
-    except (OSError, ValueError, KeyError) as e:  # only a --network file raises these
-        print(f"wavewarp: --network: {e}", file=sys.stderr)
+    except NETWORK_ERRORS as e:  # only a --network file raises these
+        print(f"wavewarp: --network: {network_problem(args.network, e)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         doc = run_compare(net, explore_s, args.out, args.pairs, net.seed,
@@ -688,8 +713,8 @@ def cmd_run(args) -> int:
         try:
             check_network(args.network, scenario, scenario.seed if args.seed is None else args.seed)
             cells = saved_cells(args.network)
-        except (OSError, ValueError, KeyError) as e:
-            print(f"wavewarp: --network: {e}", file=sys.stderr)
+        except NETWORK_ERRORS as e:
+            print(f"wavewarp: --network: {network_problem(args.network, e)}", file=sys.stderr)
             return EXIT_BAD_INPUT
     out = args.out if args.out is not None else Path("runs") / scenario.name
     if not _made(out):

@@ -14,6 +14,8 @@ Nothing here imports Warp, so a finished sweep can be checked without starting i
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import hashlib
 import json
 import tomllib
@@ -23,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .model.params import EXPLORATION_GROUPS, GROUPS
+from .model.params import EXPLORATION_GROUPS, GROUPS, ModelParameters
 from .world.scenario import Scenario, ScenarioError, base_of, builtin_names, builtin_text, scenario_from_data
 
 SPEC_KEYS = ("scenario", "device", "seeds", "metrics", "axes")
@@ -45,6 +47,11 @@ class Point:
     def key(self) -> str:
         """A stable identity of the point, for resuming."""
         return json.dumps([[a, v] for a, v in self.values] + [["seed", self.seed]])
+
+    @property
+    def label(self) -> str:
+        """The point as a reader names it in a message: `navigate.drive = 20.0, seed 7`."""
+        return ", ".join([f"{a} = {json.dumps(v)}" for a, v in self.values] + [f"seed {self.seed}"])
 
 
 @dataclass(frozen=True)
@@ -78,7 +85,7 @@ class SweepSpec:
             group, field = axis.split(".", 1)
             data.setdefault(group, {})[field] = value
         data["seed"] = point.seed
-        return scenario_from_data(data, f"{self.source}: point {point.key}", self.scenario_text,
+        return scenario_from_data(data, f"{self.source}: point ({point.label})", self.scenario_text,
                                   base=base_of(self.scenario_source))
 
     def exploration_key(self, scenario: Scenario) -> str:
@@ -174,6 +181,11 @@ def load_spec(path: str | Path) -> SweepSpec:
         group, dot, field = axis.partition(".")
         if not dot or group not in GROUPS or not field:
             _fail(source, f"axes.{axis}", f"must name a parameter as group.field, with group one of {', '.join(GROUPS)}")
+        fields = [f.name for f in dataclasses.fields(getattr(ModelParameters(), group))]
+        if field not in fields:
+            near = difflib.get_close_matches(field[:100], fields, n=1)
+            hint = f"; did you mean '{group}.{near[0]}'?" if near else f"; [{group}] has {', '.join(fields)}"
+            _fail(source, f"axes.{axis}", f"no parameter '{field}' in [{group}]{hint}")
         axes.append((axis, _axis_values(source, axis, value)))
     spec = SweepSpec(source, text, scenario_source, device, tuple(dict.fromkeys(seeds)),
                      tuple(_metric(source, m) for m in metrics), tuple(axes))

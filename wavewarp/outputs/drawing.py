@@ -75,6 +75,54 @@ def draw_costs(ax, costs) -> None:
                 color=COST_EDGE, zorder=0.7)
 
 
+CHANGE = "#7a1fa2"
+
+
+def change_spans(changes, arena=None) -> list[dict]:
+    """The obstacles of summary.json's `changes`, each with when it was there: `polygon`, `name`,
+    `added_ms` (None: the arena's own) and `removed_ms` (None: still there at the end)."""
+    spans: list[dict] = []
+    own = list(getattr(arena, "obstacles", ()) or ())
+    for c in changes or ():
+        if c.get("kind") == "add":
+            spans.append({"polygon": np.asarray(c["polygon"], float), "name": c["name"], "added_ms": c["time_ms"],
+                          "removed_ms": None})
+        elif c.get("kind") == "remove":
+            open_spans = [s for s in spans if s["name"] == c["name"] and s["removed_ms"] is None]
+            if open_spans:
+                open_spans[-1]["removed_ms"] = c["time_ms"]
+            elif c["name"].startswith("obstacles[") and c["name"][10:-1].isdigit() and int(c["name"][10:-1]) < len(own):
+                spans.append({"polygon": np.asarray(own[int(c["name"][10:-1])], float), "name": c["name"],
+                              "added_ms": None, "removed_ms": c["time_ms"]})
+    return spans
+
+
+def span_label(span: dict) -> str:
+    """When an obstacle of a change was there, in model time of navigation."""
+    a, r = span["added_ms"], span["removed_ms"]
+    if a is None:
+        return f"{span['name']} removed at {r:g} ms"
+    return f"{span['name']}: {a:g}-{r:g} ms" if r is not None else f"{span['name']} from {a:g} ms"
+
+
+def draw_changes(ax, changes, arena=None) -> None:
+    """The world's changes during navigation (summary.json's `changes`): each added obstacle
+    filled and hatched, labelled with the time it appeared (and went), an obstacle of the arena
+    that was removed outlined with the time it went, and where each agent under way stood at
+    each change, so a path's turn shows its cause."""
+    from matplotlib.patches import Polygon
+
+    for s in change_spans(changes, arena):
+        added = s["added_ms"] is not None
+        ax.add_patch(Polygon(s["polygon"], closed=True, facecolor=CHANGE if added else "none", edgecolor=CHANGE,
+                             alpha=0.55 if added else 0.9, hatch="xx" if added else None, ls="-" if added else "--",
+                             lw=1.0, zorder=1.5, label=span_label(s)))
+    at = [a["position"] for c in changes or () for a in c.get("agents", []) if not a.get("finished")]
+    if at:
+        ax.scatter(*np.asarray(at, float).T, marker="x", s=30, c=CHANGE, lw=1.2, zorder=3.5,
+                   label="agents at a change")
+
+
 def scale_bar(ax, spacing: float | None) -> None:
     """A bar of 10 cell spacings in the lower right corner."""
     if not spacing:
@@ -94,9 +142,12 @@ def save(fig, path: Path) -> None:
     pyplot().close(fig)
 
 
-def trajectory_axes(ax, arena, trials, targets, spacing=None, costs=()):
+def trajectory_axes(ax, arena, trials, targets, spacing=None, costs=(), changes=()):
+    """The trials' paths coloured by outcome, starts labelled S0, S1, ... and targets T0, T1, ...,
+    over the arena with its costly regions and the changes of the world (`draw_changes`)."""
     draw_arena(ax, arena)
     draw_costs(ax, costs)
+    draw_changes(ax, changes, arena)
     seen = set()
     for k, t in enumerate(trials):
         traj = np.asarray(t["trajectory"])
@@ -108,11 +159,11 @@ def trajectory_axes(ax, arena, trials, targets, spacing=None, costs=()):
     if len(starts):
         ax.scatter(*starts.T, s=70, c=START, edgecolors="k", lw=0.6, zorder=3, label="starts S0, S1, ...")
         for k, s in enumerate(starts):  # the label sits on its own marker, on top of every path
-            ax.text(*s, str(k), fontsize=6, ha="center", va="center", zorder=4)
+            ax.text(*s, f"S{k}", fontsize=5, ha="center", va="center", zorder=4)
     tg = np.atleast_2d(targets)
     ax.scatter(*tg.T, s=90, facecolors="none", edgecolors=SOURCE, lw=2, zorder=3, label="targets T0, T1, ...")
     for k, p in enumerate(tg):
-        ax.text(*p, str(k), fontsize=6, ha="center", va="center", color="#006b7a", zorder=4)
+        ax.text(*p, f"T{k}", fontsize=5, ha="center", va="center", color="#006b7a", zorder=4)
     scale_bar(ax, spacing)
 
 

@@ -10,7 +10,10 @@ on a ROS map, map cells on a Moving AI map), with a scale bar in cell spacings.
   basins        which target's front reached each cell, when there are several (Fig. 4)
   overview      SVF and trajectories side by side
 Costly regions (summary.json's arena.costs) are drawn hatched in first_spike, trajectories and
-overview.
+overview. The world's changes during navigation (summary.json's `changes`) are drawn where the
+trajectories are (trajectories, overview, basins): each added obstacle labelled with the model
+time it appeared, and where each agent stood then; the wave's figures show the first wave, before
+any change.
   fig7, fig8    with several environments: each wave and its SVF in every environment's
                 coordinates, and each environment's trajectories (wavewarp/outputs/figures_environments.py);
                 the figures above then show the first environment and its trials
@@ -23,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from ..world.arena import Arena
-from .drawing import (BASIN_COLORS, SOURCE, SPIKE, draw_arena, draw_costs, legend_below, pyplot, save, scale_bar,
-                      trajectory_axes)
+from .drawing import (BASIN_COLORS, SOURCE, SPIKE, draw_arena, draw_changes, draw_costs, legend_below, pyplot, save,
+                      scale_bar, trajectory_axes)
 from .figures_environments import render_environments
 
 def wavefront(arena, positions, first_spike_ms, sources, path: Path, panels: int = 4, spacing=None) -> None:
@@ -140,36 +143,46 @@ def _svf_axes(ax, arena, positions, vectors, targets, spacing=None, costs=()):
 
 
 def overview(arena, positions, vectors, trials, targets, path: Path, title: str = "", spacing=None,
-             costs=()) -> None:
+             costs=(), changes=()) -> None:
     plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 4.2))
     _svf_axes(a, arena, positions, vectors, targets, spacing, costs)
     a.set_title(f"{title}: synaptic vector field" if title else "synaptic vector field", fontsize=9)
-    trajectory_axes(b, arena, trials, targets, spacing, costs)
+    trajectory_axes(b, arena, trials, targets, spacing, costs, changes)
     legend_below(fig, b)
     b.set_title("spike-driven trajectories", fontsize=9)
     save(fig, path)
 
 
-def trajectories(arena, trials: list[dict], targets, path: Path, spacing=None, costs=()) -> None:
+def trajectories(arena, trials: list[dict], targets, path: Path, spacing=None, costs=(), changes=()) -> None:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 5.2))
-    trajectory_axes(ax, arena, trials, targets, spacing, costs)
+    trajectory_axes(ax, arena, trials, targets, spacing, costs, changes)
     legend_below(fig, ax)
     ax.set_title("trajectories (Eq. 10-11)", fontsize=9)
     save(fig, path)
 
 
-def basins(arena, positions, basin, targets, path: Path, trials: list[dict] | None = None, spacing=None) -> None:
+def basins(arena, positions, basin, targets, path: Path, trials: list[dict] | None = None, spacing=None,
+           first_spike_ms=None, changes=()) -> None:
+    """Each cell coloured by its basin; of the cells in none, those that never fired (grey) and
+    those that fired without a basin (`wave.fired_without_basin`, red crosses) apart."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 5))
     draw_arena(ax, arena)
+    draw_changes(ax, changes, arena)
     for k in range(len(np.atleast_2d(targets))):
         sel = basin == k
         ax.scatter(*positions[sel].T, s=8, c=BASIN_COLORS[k % len(BASIN_COLORS)], lw=0, label=f"T{k}")
-    none = basin < 0
-    if none.any():
-        ax.scatter(*positions[none].T, s=8, c="k", lw=0, label="never reached")
+    fired = np.ones(len(basin), bool) if first_spike_ms is None else np.isfinite(first_spike_ms)
+    never = (basin < 0) & ~fired
+    if never.any():
+        ax.scatter(*positions[never].T, s=8, c="#999999", lw=0, label=f"never fired ({never.sum()})")
+    orphans = (basin < 0) & fired
+    if orphans.any():
+        ax.scatter(*positions[orphans].T, s=16, c=SPIKE, marker="x", lw=1.0,
+                   label=f"fired without a basin ({orphans.sum()})" if first_spike_ms is not None else
+                   f"in no basin ({orphans.sum()})")
     ax.scatter(*np.atleast_2d(targets).T, s=80, facecolors="none", edgecolors="k", lw=2, label="targets")
     for k, t in enumerate(trials or []):
         ax.plot(*np.asarray(t["trajectory"]).T, "-", color="k", lw=1.2, label="trajectories" if k == 0 else None)
@@ -212,13 +225,16 @@ def _render_run(arena: Arena, run_dir: Path, out: Path, sources, fmt: str) -> li
     starts = [t["start"] for t in summary["trials"]]
     svf(arena, pos, vec, targets, out / f"svf.{fmt}", focus=starts[0] if starts else None, spacing=spacing)
     written.append(out / f"svf.{fmt}")
-    trajectories(arena, summary["trials"], targets, out / f"trajectories.{fmt}", spacing=spacing, costs=costs)
+    changes = summary.get("changes", [])
+    trajectories(arena, summary["trials"], targets, out / f"trajectories.{fmt}", spacing=spacing, costs=costs,
+                 changes=changes)
     written.append(out / f"trajectories.{fmt}")
     overview(arena, pos, vec, summary["trials"], targets, out / f"overview.{fmt}", title=summary["name"],
-             spacing=spacing, costs=costs)
+             spacing=spacing, costs=costs, changes=changes)
     written.append(out / f"overview.{fmt}")
     if "basin" in z.files and len(targets) > 1:
-        basins(arena, pos, z["basin"], targets, out / f"basins.{fmt}", summary["trials"], spacing=spacing)
+        basins(arena, pos, z["basin"], targets, out / f"basins.{fmt}", summary["trials"], spacing=spacing,
+               first_spike_ms=first, changes=changes)
         written.append(out / f"basins.{fmt}")
     written += render_environments(run_dir, out, fmt)
     return written

@@ -398,13 +398,22 @@ def parse_environment(table: dict, where: str, name: str, source: str, base: Pat
         inside = arena.contains(np.array(pts))
         for i, ok in enumerate(inside):
             if not ok:
-                place = ""
-                if isinstance(arena, MapArena):
-                    col, row = arena.pixel_of(pts[i])
-                    place = f" (map row {row}, column {col}: {arena.grid.state(row, col)})"
-                raise ScenarioError(source, at(where, f"{label}[{i}].position"),
-                                    f"{pts[i].tolist()} is not in free space{place}")
+                raise ScenarioError(source, at(where, f"{label}[{i}].position"), not_free_text(arena, pts[i]))
     return Environment(name, arena, tuple(targets), tuple(starts))
+
+
+def not_free_text(arena, p) -> str:
+    """Why a point is not a place to plan from or to: outside the arena's bounds, or inside them
+    but not in free space (on a map, with the map cell and its state)."""
+    p = np.asarray(p, float)
+    x0, y0, x1, y1 = arena.bounds
+    if not (x0 <= p[0] <= x1 and y0 <= p[1] <= y1):
+        return f"{p.tolist()} is outside the arena (x {x0:g} to {x1:g}, y {y0:g} to {y1:g})"
+    place = ""
+    if isinstance(arena, MapArena):
+        col, row = arena.pixel_of(p)
+        place = f" (map row {row}, column {col}: {arena.grid.state(row, col)})"
+    return f"{p.tolist()} is not in free space{place}"
 
 
 def count_cells(environments: list[Environment], wheres: list[str], params: ModelParameters, overrides: dict,
