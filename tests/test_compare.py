@@ -51,7 +51,29 @@ def test_dijkstra_on_the_synapse_graph_is_no_shorter_than_the_geodesic(compared)
         assert graph is not None and geo is not None and np.isfinite(graph) and np.isfinite(geo)
         # the raster metric is at most 0.5 % long, and each end hops up to a cell diagonal
         assert graph >= geo / 1.005 - 2 * np.sqrt(2) * CELL
-        assert rows["synapse-dijkstra"]["ratio"] == pytest.approx(graph / geo)
+        assert rows["synapse-dijkstra"]["ratio"] == pytest.approx(graph / rows["synapse-dijkstra"]["geodesic_length"])
+
+
+def test_every_ratio_is_over_the_exact_geodesic_that_a_run_uses(compared):
+    """One reference for `compare` and a run's accuracy.path_ratio: the same plan gets the same
+    ratio from both, and the raster geodesic's own ratio is its small error, not a bound below 1."""
+    from wavewarp.reference.accuracy import exact_geodesic, plan_accuracy
+
+    net, results = compared
+    exact = exact_geodesic(net.scenario.arena)
+    for res in results:
+        rows = by_method(res)
+        g = exact.distance(res.query.start, res.query.target)
+        for m in METHODS:
+            assert rows[m]["geodesic_length"] == pytest.approx(g)
+            if rows[m]["reached"]:
+                assert rows[m]["ratio"] == pytest.approx(rows[m]["path_length"] / g)
+        assert 0.99 < rows["geodesic"]["ratio"] < 1.03  # the raster of CELL: a little long, never far below 1
+    q = results[0].query
+    plan = net.plan(targets=[q.target], starts=[q.start])
+    assert plan.outcomes == ["reached"]  # guard: a ratio to compare
+    assert plan_accuracy(plan.result)["path_ratio"][0] == pytest.approx(by_method(results[0])["wavewarp"]["ratio"],
+                                                                        rel=1e-5)
 
 
 def test_the_graph_path_crosses_explored_synapses_only(compared):

@@ -38,7 +38,9 @@ FORMAT = 1
 """Version of the .npz layout that `save` writes (a network of several environments adds
 `layout_positions`, `layout_spacing` and `environment`; one environment is written as before;
 a map's network holds `map_free`, `map_resolution`, `map_origin`, `map_source` and `map_units`,
-the last added later: a file without it reads as a map of unnamed units)."""
+the last added later: a file without it reads as a map of unnamed units, and a ROS map's
+`map_unknown`, its pixels of unknown occupancy, added later still: a file without it tells
+unknown pixels from occupied ones no more)."""
 
 
 @dataclass
@@ -259,6 +261,8 @@ class PlanningNetwork:
             grid = dict(map_free=arena.grid.free, map_resolution=np.float64(arena.resolution),
                         map_origin=np.array(arena.grid.origin, float), map_source=np.array(arena.source),
                         map_units=np.array(arena.units or ""))
+            if arena.grid.unknown is not None:  # a ROS map's unknown pixels, told apart in messages
+                grid["map_unknown"] = np.asarray(arena.grid.unknown, bool)
             if self.scenario.costs.image is not None:
                 grid["cost_factors"] = self.scenario.costs.image.mask[::-1]
         layouts = self._planner.layouts
@@ -294,8 +298,9 @@ def _saved_scenario(z, path) -> Scenario:
     arena = image = None
     if "map_free" in z:
         units = (str(z["map_units"]) or None) if "map_units" in z else None  # older files: unnamed
+        unknown = z["map_unknown"].astype(bool) if "map_unknown" in z else None  # older files: not told apart
         arena = MapArena(OccupancyGrid(z["map_free"].astype(bool), float(z["map_resolution"]),
-                                       tuple(float(v) for v in z["map_origin"]), units), str(z["map_source"]))
+                                       tuple(float(v) for v in z["map_origin"]), units, unknown), str(z["map_source"]))
     if "cost_factors" in z:
         image = cost_raster(z["cost_factors"], arena)
     return parse_scenario(str(z["scenario"]), f"<network {path}>", arena=arena, cost_image=image)

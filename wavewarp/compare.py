@@ -12,8 +12,13 @@ Methods, in the order they are reported:
                     plan: the search from the target's cell and the path walked back.
   geodesic          the any-angle shortest path in free space, by Dijkstra on a fine raster
                     with 96 move directions (wavewarp/reference/geodesic.py), independent of the
-                    network; every ratio is a length over this one. Time per plan: the search
-                    from the target and the path.
+                    network. Time per plan: the search from the target and the path.
+
+Every ratio is a path's length over the exact geodesic between the query's start and target
+(visibility among the reflex corners, `reference.accuracy.exact_geodesic`), the reference a
+run's `accuracy.path_ratio` uses, so the same start gets the same ratio in both; the raster
+geodesic's own ratio is then its error, at most 0.5 % long (a little below 1 where its raster
+cuts a corner).
 
 What each method pays once per map is reported apart (`prepare_seconds`): exploration for
 both wavewarp methods, the graph and its nearest-cell index for synapse-dijkstra, the raster's
@@ -32,6 +37,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .api import PlanningNetwork
+from .reference.accuracy import exact_geodesic
 from .reference.geodesic import geodesic_field, raster_graph
 from .reference.queries import Query, random_queries, scenario_queries
 from .phases.svf_path import SvfFollower
@@ -39,13 +45,18 @@ from .reference.synapse_graph import graph_path, synapse_graph
 
 METHODS = ("wavewarp", "svf-readout", "synapse-dijkstra", "geodesic")
 
-ROW_KEYS = ("query", "kind", "method", "start", "target", "path_length", "ratio", "plan_seconds", "reached",
-            "outcome")
+ROW_KEYS = ("query", "kind", "method", "start", "target", "path_length", "ratio", "geodesic_length", "plan_seconds",
+            "reached", "outcome")
 """Keys of each row of compare.json."""
 
 SUMMARY_KEYS = ("queries", "reached", "unreachable", "median_ratio", "worst_ratio", "median_plan_seconds",
                 "prepare_seconds")
 """Keys of each method's summary in compare.json."""
+
+
+REFERENCE = "exact geodesic"
+"""What every ratio is over (compare.json's `reference`): the exact geodesic, as a run's
+`accuracy.path_ratio`."""
 
 
 def path_length(path: np.ndarray) -> float:
@@ -78,6 +89,8 @@ class Comparison:
         t = time.perf_counter()
         self.raster_graph = raster_graph(sc.arena, geodesic_cell)
         self.prepare_seconds["geodesic"] = time.perf_counter() - t
+        self.exact = exact_geodesic(sc.arena)
+        """The reference every ratio is over (the module docstring)."""
 
     def run(self, index: int, q: Query) -> QueryResult:
         """One query by every method."""
@@ -87,7 +100,7 @@ class Comparison:
         paths["geodesic"] = reference.path(q.start)
         seconds["geodesic"] = time.perf_counter() - t
         outcomes["geodesic"] = "unreachable" if paths["geodesic"] is None else "reached"
-        geodesic = path_length(paths["geodesic"]) if paths["geodesic"] is not None else float("inf")
+        geodesic = self.exact.distance(q.start, q.target) if paths["geodesic"] is not None else float("inf")
 
         t = time.perf_counter()
         (_, s_cell), (_, t_cell) = self.tree.query(q.start), self.tree.query(q.target)
@@ -118,6 +131,7 @@ class Comparison:
             ratio = length / geodesic if length is not None and np.isfinite(geodesic) and geodesic > 0 else None
             rows.append({"query": index, "kind": q.kind, "method": m, "start": [float(v) for v in q.start],
                          "target": [float(v) for v in q.target], "path_length": length, "ratio": ratio,
+                         "geodesic_length": geodesic if np.isfinite(geodesic) else None,
                          "plan_seconds": seconds[m], "reached": outcomes[m] == "reached", "outcome": outcomes[m]})
         if outcomes["wavewarp"] != "reached":  # keep the trajectory for the figure, marked by its outcome
             paths["wavewarp"] = plan.trajectories[0]
@@ -151,7 +165,8 @@ def table(summary: dict[str, dict]) -> str:
     def fmt(x, spec):
         return "-" if x is None else format(x, spec)
 
-    lines = [f"{'method':<17} {'reached':>8} {'median ratio':>12} {'worst ratio':>11} {'s / plan':>9} "
+    lines = [f"ratio: path length over the {REFERENCE} (as a run's accuracy.path_ratio)",
+             f"{'method':<17} {'reached':>8} {'median ratio':>12} {'worst ratio':>11} {'s / plan':>9} "
              f"{'s once':>7}"]
     for m, s in summary.items():
         lines.append(f"{m:<17} {s['reached']:>4}/{s['queries']:<3} {fmt(s['median_ratio'], '.3f'):>12} "
@@ -181,7 +196,7 @@ def run_compare(net: PlanningNetwork, explore_seconds: float | None, out: Path, 
         "scenario": sc.name, "source": sc.source, "device": net.device, "seed": net.seed,
         "cells": int(len(net.positions)), "synapses": int((net.synapses >= 0).sum()), "spacing": net.spacing,
         "goal_radius": comparison.goal_radius, "geodesic_cell": comparison.raster_graph.raster.cell,
-        "pairs": pairs, "pair_seed": seed, "methods": list(METHODS),
+        "pairs": pairs, "pair_seed": seed, "methods": list(METHODS), "reference": REFERENCE,
         "prepare_seconds": comparison.prepare_seconds,
         "summary": summarize(rows, comparison.prepare_seconds), "rows": rows,
     }

@@ -7,10 +7,12 @@ results streamed into DIR/results.csv (and results.parquet where pyarrow is inst
 - Stoppable: on SIGINT or SIGTERM (wavewarp.interrupt) the driver stops starting points, keeps
   the ones that finished, and ends the rest: the local engine kills its workers, Ray cancels
   the outstanding tasks and shuts down a local instance the sweep started (a cluster it only
-  connected to is left running). Local workers die with the driver however it ends, SIGKILL
+  connected to is left running). Ray joins a cluster only when asked (`--address`, RAY_ADDRESS),
+  never one that an old session folder names (wavewarp/sweep_ray.py). Local workers die with the driver however it ends, SIGKILL
   included (wavewarp.lifeline).
 - A failed point is recorded with its one-line error (status failed) and retried at most
   `retries` times; it does not stop the sweep. A run that reaches no target is an outcome (ok).
+  Each point has one row: a rerun that tries a failed point again replaces its row.
 - No wasted work: a finished sweep starts no worker and no Warp; points that differ only in wave
   or navigation parameters share one explored network (DIR/networks/, keyed by scenario, seed
   and the parameters exploration depends on; two such points that start at the same moment
@@ -77,12 +79,20 @@ class Table:
     def __init__(self, path: Path, spec: SweepSpec):
         self.path = path
         self.names = columns(spec)
-        self.rows = read_table(path, spec)
+        rows = {self._key(r): r for r in read_table(path, spec)}  # the last row of a point: tables of
+        self.rows = list(rows.values())                            # earlier versions held a failed one twice
         self._write()  # without a torn tail
 
     def add(self, row: dict) -> None:
-        self.rows.append({k: cell_text(row.get(k)) for k in self.names})
+        """The point's row, in place of any earlier row of the same point (a failed one that a
+        rerun tried again): one row per point."""
+        new = {k: cell_text(row.get(k)) for k in self.names}
+        key = self._key(new)
+        self.rows = [r for r in self.rows if self._key(r) != key] + [new]
         self._write()
+
+    def _key(self, row: dict) -> tuple:
+        return tuple(row[k] for k in self.names[:self.names.index("seed") + 1])
 
     def _write(self) -> None:
         from .outputs.atomic import atomic_write_bytes
@@ -196,9 +206,12 @@ class LocalEngine:
 
 
 class RayEngine:
-    """Tasks on a Ray cluster (`address`), or on a local Ray instance; a CUDA point asks for a GPU."""
+    """Tasks on a Ray cluster (`address`, or RAY_ADDRESS), or on a local Ray instance of the
+    sweep's own, never on one found by chance (wavewarp/sweep_ray.py); a CUDA point asks for a GPU."""
 
-    def __init__(self, address: str | None, device: str):
+    def __init__(self, address: str | None, device: str, echo=print):
+        from .sweep_ray import ray_target
+
         try:
             import ray
         except ImportError:
@@ -206,11 +219,18 @@ class RayEngine:
         self.ray = ray
         self.connected_here = not ray.is_initialized()
         """Whether this sweep called ray.init (and so calls ray.shutdown). Where that started a
-        local instance (address "local", or none with no RAY_ADDRESS and no cluster from `ray
-        start` here) shutdown ends it; where it connected to a cluster, shutdown leaves it running."""
+        local instance shutdown ends it; where it connected to a cluster, shutdown leaves it
+        running."""
         if self.connected_here:
+            target = ray_target(address)
+            echo(target.message)
             handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-            ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+            env = os.environ.pop("RAY_ADDRESS", None) if address else None  # Ray reads it before its argument
+            try:
+                ray.init(address=target.address, ignore_reinit_error=True, log_to_driver=False)
+            finally:
+                if env is not None:
+                    os.environ["RAY_ADDRESS"] = env
             for s, h in handlers.items():  # ray.init sets a SIGTERM handler of its own (sys.exit)
                 signal.signal(s, h)
         gpus = 1 if device.startswith("cuda") else 0
@@ -253,16 +273,16 @@ def run_sweep(spec: SweepSpec, out: Path, engine: str = "local", address: str | 
     if not todo:
         return table.rows, False
     with interrupt.handling():
-        return table.rows, _run(spec, table, todo, out, engine, address, workers, retries, progress)
+        return table.rows, _run(spec, table, todo, out, engine, address, workers, retries, progress, echo)
 
 
-def _run(spec, table, todo, out, engine, address, workers, retries, progress) -> bool:
+def _run(spec, table, todo, out, engine, address, workers, retries, progress, echo=print) -> bool:
     """The points of `todo` into `table`; True when a signal stopped them."""
     from tqdm.auto import tqdm
 
     from . import interrupt
 
-    runner = LocalEngine(workers) if engine == "local" else RayEngine(address, spec.device)
+    runner = LocalEngine(workers) if engine == "local" else RayEngine(address, spec.device, echo)
     bar = tqdm(total=len(todo), desc="sweep", unit="point", disable=not (sys.stderr.isatty() if progress is None
                                                                         else progress))
     attempts: dict = {}
@@ -302,12 +322,19 @@ def _run(spec, table, todo, out, engine, address, workers, retries, progress) ->
 
 
 def write_parquet(out: Path) -> Path | None:
+    """results.parquet beside results.csv, the same table, written whole (wavewarp/outputs/atomic.py):
+    a stop mid-write leaves the earlier file or none, never a torn one. None without pyarrow."""
     try:
+        import pyarrow as pa
         import pyarrow.csv as pacsv
         import pyarrow.parquet as pq
     except ImportError:
         return None
-    pq.write_table(pacsv.read_csv(out / "results.csv"), out / "results.parquet")
+    from .outputs import atomic
+
+    sink = pa.BufferOutputStream()
+    pq.write_table(pacsv.read_csv(out / "results.csv"), sink)
+    atomic.atomic_write_bytes(out / "results.parquet", sink.getvalue().to_pybytes())
     return out / "results.parquet"
 
 

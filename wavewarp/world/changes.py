@@ -25,7 +25,6 @@ import numpy as np
 
 from .arena import Arena, points_in_polygon
 from .map_arena import MapArena
-from .maps import OccupancyGrid
 from .scenario_tables import check_keys
 from .validation import ScenarioError, check_vertex_total, finite_number, polygon as checked_polygon
 
@@ -133,7 +132,7 @@ class World:
             for p in self.polygons:
                 hit = touches(p, centers, 0.5 * res)
                 free[rows[hit], cols[hit]] = False
-            return MapArena(OccupancyGrid(free, res, b.grid.origin), b.source)
+            return MapArena(dataclasses.replace(b.grid, free=free), b.source)  # units and unknown pixels kept
         own = [o for k, o in enumerate(b.obstacles) if k not in self.removed]
         return Arena(tuple(b.free), tuple(own) + tuple(self.polygons))
 
