@@ -74,6 +74,33 @@ def test_the_sweep_spec_example_loads(tmp_path):
     assert len(spec.points()) == 2 * 3 * 4 and spec.axis_names == ["navigate.drive", "stdp.amplitude_causal"]
 
 
+CHECK_RECORDING = """
+z, f = np.load("runs/t-maze/spikes.npz"), np.load("runs/t-maze/svf.npz")
+assert len(cell) > 1000 and np.array_equal(np.sort(cell), np.sort(z["cell"]))
+assert [int(np.sum(phase == k)) for k in range(3)] == np.bincount(z["phase"], minlength=3).tolist()
+assert list(z["phase_names"]) == list(PHASES)
+np.testing.assert_allclose(svf, f["vectors"], rtol=1e-6, atol=1e-9)
+print("recording matches")
+"""
+
+
+def test_the_recording_snippet_reads_the_spikes_and_the_svf_with_the_pinned_rerun(tmp_path):
+    """The snippet of docs/output-contract.md, run as a user would beside a run's folder, finds
+    every spike of spikes.npz and the SVF of svf.npz in recording.rrd."""
+    import rerun
+
+    pinned = re.search(r"^rerun-sdk==([\d.]+)", (ROOT / "constraints.txt").read_text(), re.M)
+    assert pinned and rerun.__version__ == pinned.group(1)  # the version the docs speak of
+    run = tmp_path / "runs" / "t-maze"
+    made = subprocess.run([sys.executable, "-m", "wavewarp", "run", str(ROOT / "tests" / "data" / "tiny.toml"),
+                           "--out", str(run), "--quiet"], capture_output=True, text=True, timeout=600)
+    assert made.returncode == 0, made.stderr
+    (tmp_path / "read.py").write_text(block("read-recording") + CHECK_RECORDING)
+    r = subprocess.run([sys.executable, "read.py"], capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "recording matches" in r.stdout and "spikes:" in r.stdout and "SVF of the wave" in r.stdout
+
+
 # ---- the README and where its sections went ------------------------------------------------------
 MOVED = {
     # each section of the README before the docs site: where it is now (page, heading), and a

@@ -146,8 +146,8 @@ def test_every_key_of_the_summary_is_defined_in_the_docs(office_run):
     missing = undefined_keys(office_run["summary"])
     assert not missing, missing
     wave = office_run["summary"]["wave"]
-    assert wave["unlabelled_cells"] == wave["never_reached"] >= round((1 - wave["fired_fraction"]) *
-                                                                       office_run["summary"]["cell_count"])
+    assert wave["never_reached"] == round((1 - wave["fired_fraction"]) * office_run["summary"]["cell_count"])
+    assert wave["unlabelled_cells"] == wave["never_reached"] + wave["fired_without_basin"]
 
 
 # ---- pixels: errors ----------------------------------------------------------------------------
