@@ -41,7 +41,7 @@ def trial_lines(summary: dict) -> list[str]:
             head += f" T{t['reached_target']}"
         path = f"path {t['path_length']:.3f}"
         if ratio is not None:
-            world = " of the changed world" if k in changed else ""
+            world = " of the world as it changed" if k in changed else ""
             path += f", {ratio:.3f} x the geodesic{world}"
         lines.append(f"{head}, {path}, in {t['time_s']:.2f} s model time")
     return lines
