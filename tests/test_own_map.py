@@ -166,6 +166,8 @@ def pixel_scenario(folder: Path, target: str, start: str = "pixel = [100, 64]", 
                           "map row 20, column 60: blocked"]),
     ("pixel = [1, 1]", ["targets[0].pixel", "[1, 1]", "world [-0.925, 3.425] m", "map row 1, column 1: unknown"]),
     ("position = [-0.925, 3.425]", ["targets[0].position", "not in free space", "map row 1, column 1: unknown"]),
+    ("position = [10.0, 1.0]", ["targets[0].position", "[10.0, 1.0] is outside the arena: off the 120 x 80 map "
+                                "(x -1 to 5, y -0.5 to 3.5)"]),
     ("pixel = [20, -1]", ["targets[0].pixel", "[20, -1]", "outside the 120 x 80 image", "off the map"]),
     ("pixel = [20.5, 10]", ["targets[0].pixel", "two whole numbers"]),
     ("pixel = [45, 16]\nposition = [1.275, 2.675]", ["targets[0]", "give position or pixel, not both"]),
@@ -236,3 +238,25 @@ def test_goal_distance_in_arena_units_wins_over_goal_radius(tmp_path):
     path.write_text(path.read_text() + "[navigate]\ngoal_distance = -0.2\n")
     with pytest.raises(ScenarioError, match=r"navigate\.goal_distance: must not be negative"):
         load_scenario(path)
+
+
+def test_unknown_pixels_round_trip_through_the_network_file(tmp_path):
+    """A ROS map's pixels of unknown occupancy travel in network.npz: a loaded network still
+    tells them from occupied ones, in its grid and in its messages."""
+    import wavewarp
+
+    path = pixel_scenario(tmp_path, "pixel = [45, 16]", extra='[cells]\ncell_count = 400\n[explore]\n'
+                                                                'connectivity = "knn"\n')
+    sc = load_scenario(path)
+    unknown = sc.arena.grid.unknown
+    assert unknown is not None and unknown.any() and (~sc.arena.grid.free & ~unknown).any()  # guard: both kinds
+    wavewarp.build(sc).save(tmp_path / "net.npz")
+    with np.load(tmp_path / "net.npz") as z:
+        np.testing.assert_array_equal(z["map_unknown"], unknown)
+    loaded = wavewarp.load(tmp_path / "net.npz")
+    grid = loaded.scenario.arena.grid
+    np.testing.assert_array_equal(grid.unknown, unknown)
+    np.testing.assert_array_equal(grid.free, sc.arena.grid.free)
+    assert grid.state(1, 1) == "unknown" and grid.state(20, 60) == "blocked"
+    with pytest.raises(ValueError, match="map row 1, column 1: unknown"):
+        loaded.plan(starts=[sc.arena.pixel_position(1, 1)])

@@ -406,14 +406,19 @@ def not_free_text(arena, p) -> str:
     """Why a point is not a place to plan from or to: outside the arena's bounds, or inside them
     but not in free space (on a map, with the map cell and its state)."""
     p = np.asarray(p, float)
+    if isinstance(arena, MapArena):  # the arena is the map's image, its blocked border included
+        col, row = arena.pixel_of(p)
+        state = arena.grid.state(row, col)
+        if state == "off the map":
+            h, w = arena.grid.shape
+            (x0, y0), res = arena.origin, arena.resolution
+            return (f"{p.tolist()} is outside the arena: off the {w} x {h} map (x {x0:g} to {x0 + w * res:g}, "
+                    f"y {y0:g} to {y0 + h * res:g})")
+        return f"{p.tolist()} is not in free space (map row {row}, column {col}: {state})"
     x0, y0, x1, y1 = arena.bounds
     if not (x0 <= p[0] <= x1 and y0 <= p[1] <= y1):
         return f"{p.tolist()} is outside the arena (x {x0:g} to {x1:g}, y {y0:g} to {y1:g})"
-    place = ""
-    if isinstance(arena, MapArena):
-        col, row = arena.pixel_of(p)
-        place = f" (map row {row}, column {col}: {arena.grid.state(row, col)})"
-    return f"{p.tolist()} is not in free space{place}"
+    return f"{p.tolist()} is not in free space"
 
 
 def count_cells(environments: list[Environment], wheres: list[str], params: ModelParameters, overrides: dict,
