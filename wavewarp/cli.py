@@ -133,7 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="results.csv and figures go here")
     sw.add_argument("--engine", choices=("local", "ray"), default="local",
                     help="local: a process pool on this machine (default); ray: a Ray cluster (pip install '.[ray]')")
-    sw.add_argument("--address", default=None, help="with --engine ray: the cluster's address (default: a local Ray)")
+    sw.add_argument("--address", default=None,
+                    help="with --engine ray: the cluster to join (auto: the one `ray start` started here; default: "
+                         "RAY_ADDRESS if set, else a local Ray instance of the sweep's own)")
     sw.add_argument("--workers", type=int, default=1, help="worker processes of the local engine (default: 1)")
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
