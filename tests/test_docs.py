@@ -179,6 +179,22 @@ def test_the_readme_is_short_and_its_first_screen_says_how_to_begin():
     assert {p.name for p in pages() if p.parent == DOCS} - {"results.md", "changelog.md"} <= linked | {"cli.md"}
 
 
+def test_every_readme_command_calls_the_installed_wavewarp_alike_and_its_time_was_measured():
+    from docs_blocks import blocks
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    programs = [line.split()[0] for b in blocks(ROOT / "README.md") if b.lang in ("", "bash", "sh")
+                for part in b.code.splitlines() for line in part.split("&&") if re.search(r"\bwavewarp\s", line)]
+    assert len(programs) >= 5 and set(programs) == {".venv/bin/wavewarp"}, programs
+    claim = re.search(r"(\d+)-(\d+) s wall on the 2-core VM", " ".join(text.split()))
+    assert claim, "the quick start gives its time as measured"
+    results = (ROOT / "benchmarks" / "RESULTS.md").read_text(encoding="utf-8")
+    section = results.split("## The default run's time, as the README claims it", 1)[1].split("\n## ", 1)[0]
+    assert f"The README says {claim.group(1)}-{claim.group(2)} s" in section
+    walls = [float(w) for w in re.findall(r"^\| [^|]+ \| (\d+\.\d) s \|", section, re.M)]
+    assert walls and round(min(walls)) == int(claim.group(1)) and round(max(walls)) == int(claim.group(2))
+
+
 def test_the_ci_test_command_runs_the_suite_on_every_core_from_the_project_files():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     command = text.split("<!-- ci:test -->", 1)[1].split("```")[1].strip()
