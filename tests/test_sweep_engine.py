@@ -100,7 +100,7 @@ def rows(out: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def test_a_failed_point_has_one_row_however_often_it_is_run(tmp_path):
+def test_a_failed_point_has_one_row_however_often_it_is_run(tmp_path, capsys):
     spec = tmp_path / "fail.toml"
     spec.write_text(f'scenario = "{(DATA / "tiny.toml").as_posix()}"\nseeds = [1]\nmetrics = ["trials.reached:fraction"]\n'
                     '[axes]\n"synapse.a_syn" = [1.0, 1000.0]\n')
@@ -110,6 +110,9 @@ def test_a_failed_point_has_one_row_however_often_it_is_run(tmp_path):
         r = rows(out)
         assert sorted(x["synapse.a_syn"] for x in r) == ["1.0", "1000.0"], r
         assert {x["synapse.a_syn"]: x["status"] for x in r} == {"1.0": "ok", "1000.0": "failed"}
+    assert main(["sweep", str(spec), "--out", str(out), "--retries", "0"]) == 0
+    assert "1 points ok, 1 failed" in capsys.readouterr().out  # the summary counts the table's rows
+    assert len(rows(out)) == 2
 
 
 def test_a_table_of_an_earlier_version_with_a_point_twice_keeps_its_last_row(tmp_path):

@@ -88,7 +88,7 @@ class Table:
         rerun tried again): one row per point."""
         new = {k: cell_text(row.get(k)) for k in self.names}
         key = self._key(new)
-        self.rows = [r for r in self.rows if self._key(r) != key] + [new]
+        self.rows[:] = [r for r in self.rows if self._key(r) != key] + [new]  # in place: callers hold the list
         self._write()
 
     def _key(self, row: dict) -> tuple:
