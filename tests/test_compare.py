@@ -186,3 +186,13 @@ def test_bad_input_exits_2(tmp_path, capsys):
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 3 and all(line.startswith("wavewarp: ") for line in lines)
     assert not (tmp_path / "out" / "compare.json").exists()
+
+
+def test_the_table_says_which_reference_its_ratios_are_over_and_which_clock():
+    from wavewarp.compare import table
+
+    row = {"queries": 1, "reached": 1, "unreachable": 0, "median_ratio": 1.01, "worst_ratio": 1.02,
+           "median_plan_seconds": 0.3, "prepare_seconds": None}
+    head, columns, line = table({"wavewarp": row}).splitlines()
+    assert "over the exact geodesic" in head and "accuracy.path_ratio" in head and "wall" in head
+    assert "wall s/plan" in columns and line.split()[:5] == ["wavewarp", "1/1", "1.010", "1.020", "0.3000"]

@@ -165,13 +165,13 @@ def table(summary: dict[str, dict]) -> str:
     def fmt(x, spec):
         return "-" if x is None else format(x, spec)
 
-    lines = [f"ratio: path length over the {REFERENCE} (as a run's accuracy.path_ratio)",
-             f"{'method':<17} {'reached':>8} {'median ratio':>12} {'worst ratio':>11} {'s / plan':>9} "
-             f"{'s once':>7}"]
+    lines = [f"ratio: path length over the {REFERENCE} (as a run's accuracy.path_ratio); seconds are wall time",
+             f"{'method':<17} {'reached':>8} {'median ratio':>12} {'worst ratio':>11} {'wall s/plan':>11} "
+             f"{'wall s once':>11}"]
     for m, s in summary.items():
         lines.append(f"{m:<17} {s['reached']:>4}/{s['queries']:<3} {fmt(s['median_ratio'], '.3f'):>12} "
-                     f"{fmt(s['worst_ratio'], '.3f'):>11} {fmt(s['median_plan_seconds'], '.4f'):>9} "
-                     f"{fmt(s['prepare_seconds'], '.2f'):>7}")
+                     f"{fmt(s['worst_ratio'], '.3f'):>11} {fmt(s['median_plan_seconds'], '.4f'):>11} "
+                     f"{fmt(s['prepare_seconds'], '.2f'):>11}")
     return "\n".join(lines)
 
 
