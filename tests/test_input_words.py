@@ -11,6 +11,7 @@ import pytest
 from wavewarp.cli import main
 from wavewarp.world.scenario import ScenarioError, parse_scenario
 
+
 DATA = Path(__file__).parent / "data"
 TINY = (DATA / "tiny.toml").read_text()
 
@@ -26,6 +27,7 @@ def test_a_point_outside_the_arena_is_called_so(point, words):
     assert e.value.key == "starts[0].position" and words in str(e.value)
 
 
+@pytest.mark.slow  # explores a sheet
 def test_the_api_says_outside_the_arena_too():
     import wavewarp
 
@@ -40,6 +42,7 @@ def test_the_api_says_outside_the_arena_too():
     ("nosuch.npz", "--network: nosuch.npz: no such file"),
     ("junk.npz", "junk.npz is not a network saved by wavewarp (not an .npz file)"),
 ])
+@pytest.mark.slow  # the command line in child processes
 def test_a_bad_network_file_is_one_clean_line(tmp_path, command, network, words):
     (tmp_path / "junk.npz").write_text("not a network")
     r = subprocess.run([sys.executable, "-m", "wavewarp", command, str(DATA / "tiny.toml"), "--network", network,

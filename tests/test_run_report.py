@@ -14,6 +14,7 @@ from wavewarp.outputs.run_report import trial_lines, wave_line
 
 from test_replan import small_door
 
+
 DATA = Path(__file__).parent / "data"
 TRIAL = re.compile(r"^  start (\d+): reached T(\d+), path (\d+\.\d{3}), (\d+\.\d{3}) x the geodesic"
                    r"( of the world as it changed)?, in (\d+\.\d\d) s model time$", re.M)
@@ -46,6 +47,7 @@ def test_each_start_gets_its_outcome_target_ratio_and_model_time():
     assert "changed" not in lines[1]  # it had arrived before the change
 
 
+@pytest.mark.slow  # a whole run
 def test_a_run_prints_what_summary_json_holds(tmp_path):
     import json
 
@@ -89,6 +91,7 @@ def with_removal() -> str:
     return head + '[[changes]]\ntime = 600.0\nremove = "door"\n\n[cells]' + nav
 
 
+@pytest.mark.slow  # a whole run
 def test_a_run_says_each_change_and_refresh_when_it_happens(tmp_path, capsys):
     (tmp_path / "d.toml").write_text(with_removal())
     main(["run", str(tmp_path / "d.toml"), "--out", str(tmp_path / "out"), "--no-record"])
@@ -101,3 +104,14 @@ def test_a_run_says_each_change_and_refresh_when_it_happens(tmp_path, capsys):
     assert all(re.search(r"a new wave from the targets, \d+ ms model time, \d+\.\d\d s wall$", lines[k]) for k in said)
     summary_line = next(k for k, line in enumerate(lines) if "trials reached a target" in line)
     assert max(said) < summary_line  # said as they came, before the run's summary
+
+
+def test_several_environments_take_each_trials_ratio_from_its_own_environment():
+    from wavewarp.outputs.run_report import trial_ratios
+
+    trials = [dict(trial("reached", 0), environment=e) for e in ("A", "B", "B")]
+    s = {"trials": trials, "accuracy": {"path_ratio": [1.1]}, "changes": [], "wave": {},
+         "environments": [{"name": "A", "accuracy": {"path_ratio": [1.1]}},
+                          {"name": "B", "accuracy": {"path_ratio": [1.2, 1.3]}}]}
+    assert trial_ratios(s) == [1.1, 1.2, 1.3]
+    assert [line.split(":")[0] for line in trial_lines(s)] == ["start 0 (A)", "start 1 (B)", "start 2 (B)"]

@@ -14,6 +14,7 @@ import pytest
 from wavewarp.cli import main
 from wavewarp.sweep_ray import SESSION_FILE, ray_target, session_file
 
+
 DATA = Path(__file__).parent / "data"
 
 
@@ -100,6 +101,7 @@ def rows(out: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow  # three sweeps
 def test_a_failed_point_has_one_row_however_often_it_is_run(tmp_path, capsys):
     spec = tmp_path / "fail.toml"
     spec.write_text(f'scenario = "{(DATA / "tiny.toml").as_posix()}"\nseeds = [1]\nmetrics = ["trials.reached:fraction"]\n'
@@ -159,6 +161,7 @@ def test_results_parquet_is_written_through_the_atomic_writer(tmp_path, monkeypa
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="Ray is not installed (pip install '.[ray]')")
+@pytest.mark.slow  # a sweep on Ray
 def test_with_ray_installed_a_stale_session_folder_does_not_capture_a_sweep(tmp_path, monkeypatch):
     spec = tmp_path / "spec.toml"
     spec.write_text(f'scenario = "{(DATA / "tiny.toml").as_posix()}"\nseeds = [1]\nmetrics = ["wave.fired_fraction"]\n'
