@@ -74,6 +74,33 @@ def test_the_sweep_spec_example_loads(tmp_path):
     assert len(spec.points()) == 2 * 3 * 4 and spec.axis_names == ["navigate.drive", "stdp.amplitude_causal"]
 
 
+CHECK_RECORDING = """
+z, f = np.load("runs/t-maze/spikes.npz"), np.load("runs/t-maze/svf.npz")
+assert len(cell) > 1000 and np.array_equal(np.sort(cell), np.sort(z["cell"]))
+assert [int(np.sum(phase == k)) for k in range(3)] == np.bincount(z["phase"], minlength=3).tolist()
+assert list(z["phase_names"]) == list(PHASES)
+np.testing.assert_allclose(svf, f["vectors"], rtol=1e-6, atol=1e-9)
+print("recording matches")
+"""
+
+
+def test_the_recording_snippet_reads_the_spikes_and_the_svf_with_the_pinned_rerun(tmp_path):
+    """The snippet of docs/output-contract.md, run as a user would beside a run's folder, finds
+    every spike of spikes.npz and the SVF of svf.npz in recording.rrd."""
+    import rerun
+
+    pinned = re.search(r"^rerun-sdk==([\d.]+)", (ROOT / "constraints.txt").read_text(), re.M)
+    assert pinned and rerun.__version__ == pinned.group(1)  # the version the docs speak of
+    run = tmp_path / "runs" / "t-maze"
+    made = subprocess.run([sys.executable, "-m", "wavewarp", "run", str(ROOT / "tests" / "data" / "tiny.toml"),
+                           "--out", str(run), "--quiet"], capture_output=True, text=True, timeout=600)
+    assert made.returncode == 0, made.stderr
+    (tmp_path / "read.py").write_text(block("read-recording") + CHECK_RECORDING)
+    r = subprocess.run([sys.executable, "read.py"], capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "recording matches" in r.stdout and "spikes:" in r.stdout and "SVF of the wave" in r.stdout
+
+
 # ---- the README and where its sections went ------------------------------------------------------
 MOVED = {
     # each section of the README before the docs site: where it is now (page, heading), and a
@@ -150,6 +177,22 @@ def test_the_readme_is_short_and_its_first_screen_says_how_to_begin():
     assert len(re.findall(r"^!\[", "\n".join(lines), re.M)) == 1  # one picture
     linked = set(re.findall(r"\]\(docs/([\w-]+\.(?:md|ipynb))", "\n".join(lines)))
     assert {p.name for p in pages() if p.parent == DOCS} - {"results.md", "changelog.md"} <= linked | {"cli.md"}
+
+
+def test_every_readme_command_calls_the_installed_wavewarp_alike_and_its_time_was_measured():
+    from docs_blocks import blocks
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    programs = [line.split()[0] for b in blocks(ROOT / "README.md") if b.lang in ("", "bash", "sh")
+                for part in b.code.splitlines() for line in part.split("&&") if re.search(r"\bwavewarp\s", line)]
+    assert len(programs) >= 5 and set(programs) == {".venv/bin/wavewarp"}, programs
+    claim = re.search(r"(\d+)-(\d+) s wall on the 2-core VM", " ".join(text.split()))
+    assert claim, "the quick start gives its time as measured"
+    results = (ROOT / "benchmarks" / "RESULTS.md").read_text(encoding="utf-8")
+    section = results.split("## The default run's time, as the README claims it", 1)[1].split("\n## ", 1)[0]
+    assert f"The README says {claim.group(1)}-{claim.group(2)} s" in section
+    walls = [float(w) for w in re.findall(r"^\| [^|]+ \| (\d+\.\d) s \|", section, re.M)]
+    assert walls and round(min(walls)) == int(claim.group(1)) and round(max(walls)) == int(claim.group(2))
 
 
 def test_the_ci_test_command_runs_the_suite_on_every_core_from_the_project_files():

@@ -133,7 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="results.csv and figures go here")
     sw.add_argument("--engine", choices=("local", "ray"), default="local",
                     help="local: a process pool on this machine (default); ray: a Ray cluster (pip install '.[ray]')")
-    sw.add_argument("--address", default=None, help="with --engine ray: the cluster's address (default: a local Ray)")
+    sw.add_argument("--address", default=None,
+                    help="with --engine ray: the cluster to join (auto: the one `ray start` started here; default: "
+                         "RAY_ADDRESS if set, else a local Ray instance of the sweep's own)")
     sw.add_argument("--workers", type=int, default=1, help="worker processes of the local engine (default: 1)")
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
     sw.add_argument("--quiet", action="store_true", help="no progress output")
@@ -261,6 +263,31 @@ def _made(folder: Path) -> bool:
     except OSError as e:
         print(f"wavewarp: --out: cannot create {folder}: {e.strerror}", file=sys.stderr)
         return False
+
+
+NETWORK_ERRORS = (OSError, ValueError, KeyError, EOFError, __import__("zipfile").BadZipFile)
+"""What reading a --network file can raise: missing, unreadable, not an .npz, or one without a
+network's arrays (and a NetworkMismatch, a ValueError)."""
+
+
+def network_problem(path: Path, e: BaseException) -> str:
+    """A --network file's problem in one line, without Python's own wording ([Errno 2] ...)."""
+    if isinstance(e, FileNotFoundError):
+        return (f"{path}: no such file (a run writes DIR/network.npz; `wavewarp explore SCENARIO --out "
+                f"{path}` writes one)")
+    if isinstance(e, IsADirectoryError):
+        return f"{path} is a folder; name its network.npz"
+    if isinstance(e, OSError):
+        return f"cannot read {path}: {e.strerror or e}"
+    if isinstance(e, KeyError):
+        missing = str(e.args[0] if e.args else e).split(" is not a file in the archive")[0]
+        return f"{path} is not a network saved by wavewarp (it has no '{missing}')"
+    if isinstance(e, (EOFError, __import__("zipfile").BadZipFile)):
+        return f"{path} is not a network saved by wavewarp (not a whole .npz file)"
+    text = " ".join(str(e).split())
+    if "pickled" in text:
+        return f"{path} is not a network saved by wavewarp (not an .npz file)"
+    return text
 
 
 def parse_record_options(pairs: list[str], defaults) -> dict:
@@ -437,8 +464,8 @@ def cmd_compare(args) -> int:
     try:
         net, explore_s = compared_network(scenario, device, args.seed, args.network,
                                           Progress(enabled=False if args.quiet else None))
-    except (OSError, ValueError, KeyError) as e:  # only a --network file raises these
-        print(f"wavewarp: --network: {e}", file=sys.stderr)
+    except NETWORK_ERRORS as e:  # only a --network file raises these
+        print(f"wavewarp: --network: {network_problem(args.network, e)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         doc = run_compare(net, explore_s, args.out, args.pairs, net.seed,
@@ -478,7 +505,9 @@ def cmd_check(args) -> int:
           f"{len(sc.starts)} start(s), {sc.placed_cell_count} place cells")
     if sc.cell_note:
         print(f"{sc.name}: {sc.cell_note}")
-    for line in point_lines(sc):
+    from .outputs.run_report import scenario_change_lines
+
+    for line in point_lines(sc) + scenario_change_lines(sc):
         print(f"  {line}")
     return EXIT_OK
 
@@ -686,8 +715,8 @@ def cmd_run(args) -> int:
         try:
             check_network(args.network, scenario, scenario.seed if args.seed is None else args.seed)
             cells = saved_cells(args.network)
-        except (OSError, ValueError, KeyError) as e:
-            print(f"wavewarp: --network: {e}", file=sys.stderr)
+        except NETWORK_ERRORS as e:
+            print(f"wavewarp: --network: {network_problem(args.network, e)}", file=sys.stderr)
             return EXIT_BAD_INPUT
     out = args.out if args.out is not None else Path("runs") / scenario.name
     if not _made(out):
@@ -700,6 +729,10 @@ def cmd_run(args) -> int:
     try:
         planner = Planner(scenario, device=device, seed=args.seed, recorder=recorder, progress=progress, cells=cells,
                           spikes=args.spikes or options.spikes_npz)
+        if not args.quiet:
+            from .outputs.run_report import change_line
+
+            planner.on_change = lambda report: progress.write(f"{scenario.name}: {change_line(report)}")
         if args.network is not None:
             from .api import install_network
 
@@ -736,7 +769,7 @@ def cmd_run(args) -> int:
             network = NETWORK_NAME
         except ValueError as e:  # a network that cannot be saved yet: the run stands without it
             print(f"wavewarp: warning: no {NETWORK_NAME}: {e}", file=sys.stderr)
-    write_outputs(out, result, network)
+    summary = write_outputs(out, result, network)
     if planner.spikes is not None:
         from .outputs.run_dir import write_spikes
 
@@ -747,11 +780,13 @@ def cmd_run(args) -> int:
         render_run(scenario.arena, out, out / "figures", sources=result.wave.source_cells)
     reached = sum(t.outcome == "reached" for t in result.trials)
     if not args.quiet:
+        from .outputs.run_report import trial_lines, wall_line, wave_line
+
         print(f"{scenario.name}: {reached}/{len(result.trials)} trials reached a target; outputs in {out}")
-        several = len(result.plans) > 1
-        for k, t in enumerate(result.trials):
-            where = f" ({t.environment})" if several else ""
-            print(f"  start {k}{where}: {t.outcome:<11} path {t.trial.path_length:.3f} in {t.trial.time_ms / 1000:.2f} s")
+        print(f"  {wave_line(summary)}")
+        for line in trial_lines(summary):
+            print(f"  {line}")
+        print(f"  {wall_line(summary)}")
         if network is not None and args.network is None:
             print(f"plan again without exploring: wavewarp run SCENARIO --network {out / network}")
     report_health(result, reached)
