@@ -45,6 +45,7 @@ from .kernel_params import (
     stdp_params,
     transmission_params,
 )
+from .batch import current_member
 from .network import Network
 from .state import SheetState
 
@@ -425,6 +426,10 @@ class Stepper:
         return int(min(resident, max(1, -(-self.state.slot_count // FUSED_SLOTS_PER_BLOCK))))
 
     def _launch_fused(self) -> None:
+        member = current_member()
+        if member is not None:  # a batch member: its block runs in the batch's shared launch
+            member.batch.wait_launch(member, self)
+            return
         blocks = self.blocks_for_fused()
         if self.device.is_cuda and blocks > FUSED_BLOCKS_PER_SM * max(1, self.device.sm_count):
             raise ValueError(f"{blocks} blocks of run_steps cannot all be resident: the grid barrier would hang")

@@ -1,0 +1,198 @@
+"""A batch of independent networks whose fused blocks of steps advance together, in one launch.
+
+Each member is a callable that does what a single run does (build a planner, explore, send a
+wave, navigate), with its own `Network`, `SheetState`s and `Stepper`s. The members run in turn,
+one at a time, each in a thread of its own that is only a place to wait: a member runs its
+host code until a stepper of it is about to launch its fused block of steps, or until it is
+done, and then hands over to the next. Once every unfinished member waits at a launch, one
+`run_members` launch (kernels/batch.py) runs all their blocks, block b of the grid the block of
+member b, and each member goes on from there as after its own launch.
+
+Why a member keeps its whole host code, rather than the batch driving the phases: a member then
+runs the very code a single run does, in the same order, with the same blocks of steps; only
+where its launch goes differs. What a member reads back after a block (its clock, its spike
+log, its health, its stop) is its own, so its results equal those of the run alone by
+construction, and `tests/test_members.py` checks that they do, bit for bit. A member whose run
+fails (a blow-up, a swept or dead wave that its code raises on) ends with that error as its
+result; the others go on. Only one member's host code runs at any time, so the host side is as
+serial as one run after another and shares Warp's global state (the default device, the kernel
+cache) as one run does.
+
+What a member may differ in: seed, parameters, scenario, cell count and phase (one exploring
+while another sends its wave). What the members of one launch share: the device and the
+threads per block. Launches that are not fused blocks (eager steps, captured loops, the SVF and
+the set-up kernels) run from the member's own code, alone, as in a single run.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import threading
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import warp as wp
+
+from ..kernels.batch import Member, make_run_members
+
+_local = threading.local()
+
+_KERNELS: dict[int, wp.Kernel] = {}
+
+
+def run_members_kernel(block_dim: int) -> wp.Kernel:
+    """The `run_members` variant for blocks of `block_dim` threads (one module each, made once)."""
+    if block_dim not in _KERNELS:
+        _KERNELS[block_dim] = make_run_members(block_dim)
+    return _KERNELS[block_dim]
+
+
+def current_member() -> _Member | None:
+    """The batch member whose code runs in this thread (None: not in a batch)."""
+    return getattr(_local, "member", None)
+
+
+@dataclass
+class Outcome:
+    """What one member's callable gave: its value, or the exception it raised."""
+
+    value: Any = None
+    error: BaseException | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+class _Member:
+    def __init__(self, batch: Batch, index: int, task: Callable[[], Any]):
+        self.batch = batch
+        self.index = index
+        self.task = task
+        self.resume = threading.Semaphore(0)
+        self.stepper = None
+        """The stepper waiting at a fused launch (None: running, or finished)."""
+        self.finished = False
+        self.outcome = Outcome()
+        self.launches = 0
+        """Fused blocks of steps this member has run in shared launches."""
+
+
+def member_struct(stepper) -> Member:
+    """The `Member` of a stepper's fused launch: its `run_steps` arguments. It is made once per
+    phase and stop rule and kept on the stepper: a single launch packs the same list of
+    arguments afresh each time, and nothing changes a struct of that list in place within a
+    phase but the stop rule's fields of `Control` (`Stepper._set_stop`), which are in the key."""
+    key = (stepper._fused_inputs, stepper._stop_key)
+    cached = getattr(stepper, "_member_struct", None)
+    if cached is not None and cached[0] is key[0] and cached[1] == key[1]:
+        return cached[2]
+    names = list(Member.vars.keys())
+    args = key[0]
+    if len(args) != len(names):
+        raise ValueError(f"a stepper's fused launch takes {len(args)} arguments, a batch member {len(names)}")
+    m = Member()
+    for name, value in zip(names, args):
+        setattr(m, name, value)
+    stepper._member_struct = (key[0], key[1], m)
+    return m
+
+
+def pack_members(structs: list, device) -> wp.array:
+    """[B] Member on `device`: the structs' bytes, copied as they are (numpy's conversion of
+    the struct's ctypes layout would cost milliseconds a launch)."""
+    size = ctypes.sizeof(Member.ctype)
+    d = wp.get_device(device)
+    host = wp.empty(len(structs), dtype=Member, device="cpu", pinned=d.is_cuda)
+    for k, s in enumerate(structs):
+        ctypes.memmove(host.ptr + k * size, ctypes.addressof(s._ctype), size)
+    if not d.is_cuda:
+        return host
+    out = wp.empty(len(structs), dtype=Member, device=d)
+    wp.copy(out, host)
+    return out
+
+
+class Batch:
+    """Runs callables as the members of one batch (see the module's docstring)."""
+
+    def __init__(self):
+        self._back = threading.Semaphore(0)
+        self.launches = 0
+        """Shared launches made."""
+        self.members: list[_Member] = []
+        self._packed: dict[tuple, tuple] = {}
+        """(device, block_dim) -> (the structs, their packed array): remade when one changes."""
+
+    def run(self, tasks: Sequence[Callable[[], Any]],
+            on_done: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
+        """Run every task as a member; returns each one's Outcome, in order. `on_done(k, outcome)`
+        hears of each member as it finishes (a progress bar, a results table)."""
+        if current_member() is not None:
+            raise RuntimeError("a batch cannot run inside a member of another batch")
+        self.members = [_Member(self, k, t) for k, t in enumerate(tasks)]
+        threads = [threading.Thread(target=self._body, args=(m,), daemon=True, name=f"wavewarp-member-{m.index}")
+                   for m in self.members]
+        for t in threads:
+            t.start()
+        reported = set()
+        while True:
+            for m in self.members:
+                if not m.finished and m.stepper is None:
+                    m.resume.release()  # run it until it waits at a launch or is done
+                    self._back.acquire()
+                if m.finished and m.index not in reported:
+                    reported.add(m.index)
+                    if on_done is not None:
+                        on_done(m.index, m.outcome)
+            waiting = [m for m in self.members if not m.finished and m.stepper is not None]
+            if not waiting:
+                break
+            self._launch(waiting)
+            for m in waiting:
+                m.stepper = None
+        for t in threads:
+            t.join()
+        return [m.outcome for m in self.members]
+
+    def _body(self, m: _Member) -> None:
+        m.resume.acquire()
+        _local.member = m
+        try:
+            m.outcome = Outcome(value=m.task())
+        except BaseException as e:  # noqa: BLE001 - the member's failure is its result
+            m.outcome = Outcome(error=e)
+        finally:
+            m.finished = True
+            m.stepper = None
+            self._back.release()
+
+    def wait_launch(self, m: _Member, stepper) -> None:
+        """Called in member m's thread in place of its stepper's fused launch: returns once the
+        shared launch has run the block."""
+        m.stepper = stepper
+        self._back.release()
+        m.resume.acquire()
+
+    def _launch(self, waiting: list[_Member]) -> None:
+        groups: dict[tuple, list] = {}
+        for m in waiting:
+            s = m.stepper
+            groups.setdefault((s.device.alias, s.fused_block_dim), []).append(m)
+        for (device, block_dim), group in groups.items():
+            structs = [member_struct(m.stepper) for m in group]
+            known = self._packed.get((device, block_dim))
+            if known is None or len(known[0]) != len(structs) or any(a is not b for a, b in zip(known[0], structs)):
+                known = (structs, pack_members(structs, device))
+                self._packed[(device, block_dim)] = known
+            wp.launch_tiled(run_members_kernel(block_dim), dim=[len(group)], inputs=[known[1]],
+                            block_dim=block_dim, device=device)
+            for m in group:
+                m.launches += 1
+            self.launches += 1
+
+
+def run_batch(tasks: Sequence[Callable[[], Any]], on_done: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
+    """Run `tasks` as one batch of independent networks (see `Batch`)."""
+    return Batch().run(tasks, on_done)
