@@ -13,7 +13,8 @@ if not _os.path.isdir(_os.path.join(_os.path.dirname(__file__), "kernels")) and 
 ):
     __path__.append(_root)
 
-__all__ = ["Plan", "PlanningNetwork", "SpikeMonitor", "__version__", "build", "load"]
+__all__ = ["BatchError", "Plan", "PlanningNetwork", "SpikeMonitor", "__version__", "build", "build_many", "load",
+           "plan_many", "run_many"]
 
 
 def __getattr__(name: str):
@@ -22,6 +23,10 @@ def __getattr__(name: str):
         from . import api
 
         return getattr(api, name)
+    if name in ("BatchError", "build_many", "plan_many", "run_many"):
+        from . import many
+
+        return getattr(many, name)
     if name == "SpikeMonitor":
         from .model.spikes import SpikeMonitor
 
