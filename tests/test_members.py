@@ -66,11 +66,14 @@ def assert_same_run(a, b) -> None:
 
 
 @pytest.mark.parametrize("device", DEVICES)
-def test_members_of_other_seeds_sizes_and_parameters_get_what_they_get_alone(device):
+@pytest.mark.parametrize("cpu_threads", [1, 2], ids=["one-launch", "two-launches"])
+def test_members_of_other_seeds_sizes_and_parameters_get_what_they_get_alone(device, cpu_threads):
+    """On the CPU, every member in one launch, or the members split over two launches that
+    run at once (`Batch.cpu_threads`); on CUDA always one launch."""
     members = [tiny(), tiny(5, cells={"cell_count": 300}, navigate={"drive": 0.9 * load_scenario(TINY).params.navigate.drive}),
                tiny(7, cells={"cell_count": 400}, wave={"synaptic_gain": 0.8}, inhibition={"gain": 0.5})]
     alone = [whole_run(sc, seed, device)() for sc, seed in members]
-    batch = Batch()
+    batch = Batch(cpu_threads)
     outcomes = batch.run([whole_run(sc, seed, device) for sc, seed in members])
     shared(batch)
     counts = [len(a[1]["cell"]) for a in alone]
@@ -137,7 +140,8 @@ def sheet_run(n: int, amplitude, device: str, steps: int = 1500):
 
 
 @pytest.mark.parametrize("device", DEVICES)
-def test_inhibition_never_crosses_members(device):
+@pytest.mark.parametrize("cpu_threads", [1, 2], ids=["one-launch", "two-launches"])
+def test_inhibition_never_crosses_members(device, cpu_threads):
     """One member's sheet fires hard under its own strong inhibition; beside it, a sheet held
     just below threshold (any inhibition from elsewhere would pull its membranes down) and one
     firing sparsely (any inhibition from elsewhere would change its spikes) see none of it."""
@@ -145,7 +149,7 @@ def test_inhibition_never_crosses_members(device):
     quiet = sheet_run(60, 0.45, device)
     sparse = sheet_run(90, np.linspace(0.52, 0.8, 90), device)
     alone = [f() for f in (quiet, sparse)]
-    batch = Batch()
+    batch = Batch(cpu_threads)
     outcomes = batch.run([hard, quiet, sparse])
     shared(batch)
     assert all(o.ok for o in outcomes), [o.error for o in outcomes]

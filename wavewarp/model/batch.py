@@ -27,7 +27,9 @@ the set-up kernels) run from the member's own code, alone, as in a single run.
 from __future__ import annotations
 
 import ctypes
+import os
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -117,13 +119,22 @@ def pack_members(structs: list, device) -> wp.array:
 class Batch:
     """Runs callables as the members of one batch (see the module's docstring)."""
 
-    def __init__(self):
+    def __init__(self, cpu_threads: int | None = None):
+        """`cpu_threads`: on the CPU, the waiting members are split into this many launches that
+        run at once, one an OS thread (default: the cores this process may use). A CPU launch
+        runs its blocks one after another on one thread, so this is what lets a batch use more
+        than one core; on CUDA every member is in one launch."""
+        self.cpu_threads = max(1, int(cpu_threads if cpu_threads is not None else len(os.sched_getaffinity(0))
+                                      if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1))
         self._back = threading.Semaphore(0)
         self.launches = 0
-        """Shared launches made."""
+        """Kernel launches made (on CUDA one a round of the batch; on the CPU up to `cpu_threads`)."""
         self.members: list[_Member] = []
         self._packed: dict[tuple, tuple] = {}
-        """(device, block_dim) -> (the structs, their packed array): remade when one changes."""
+        """(device, block_dim, part) -> (the structs, their packed array): remade when one changes."""
+        self._loaded: set[tuple] = set()
+        """(device, block_dim) whose run_members module is loaded: launches at once only after."""
+        self._pool = None
 
     def run(self, tasks: Sequence[Callable[[], Any]],
             on_done: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
@@ -154,6 +165,9 @@ class Batch:
                 m.stepper = None
         for t in threads:
             t.join()
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
         return [m.outcome for m in self.members]
 
     def _body(self, m: _Member) -> None:
@@ -181,18 +195,40 @@ class Batch:
             s = m.stepper
             groups.setdefault((s.device.alias, s.fused_block_dim), []).append(m)
         for (device, block_dim), group in groups.items():
-            structs = [member_struct(m.stepper) for m in group]
-            known = self._packed.get((device, block_dim))
-            if known is None or len(known[0]) != len(structs) or any(a is not b for a, b in zip(known[0], structs)):
-                known = (structs, pack_members(structs, device))
-                self._packed[(device, block_dim)] = known
-            wp.launch_tiled(run_members_kernel(block_dim), dim=[len(group)], inputs=[known[1]],
-                            block_dim=block_dim, device=device)
+            kernel = run_members_kernel(block_dim)
+            parts = 1 if wp.get_device(device).is_cuda else min(self.cpu_threads, len(group))
+            bounds = [len(group) * k // parts for k in range(parts + 1)]
+            launches = []
+            for k in range(parts):
+                part = group[bounds[k]:bounds[k + 1]]
+                structs = [member_struct(m.stepper) for m in part]
+                known = self._packed.get((device, block_dim, k))
+                if known is None or len(known[0]) != len(structs) or any(a is not b for a, b in zip(known[0], structs)):
+                    known = (structs, pack_members(structs, device))
+                    self._packed[(device, block_dim, k)] = known
+                launches.append((len(part), known[1]))
+
+            def launch(count, members, kernel=kernel, device=device, block_dim=block_dim):
+                wp.launch_tiled(kernel, dim=[count], inputs=[members], block_dim=block_dim, device=device)
+            if len(launches) > 1 and (device, block_dim) in self._loaded:
+                # CPU launches release the GIL while they run, and no two members share an array
+                if self._pool is None:
+                    self._pool = ThreadPoolExecutor(max_workers=self.cpu_threads - 1,
+                                                    thread_name_prefix="wavewarp-launch")
+                futures = [self._pool.submit(launch, *a) for a in launches[1:]]
+                launch(*launches[0])
+                for f in futures:
+                    f.result()
+            else:  # the first launch loads the module, which must not happen twice at once
+                for a in launches:
+                    launch(*a)
+                self._loaded.add((device, block_dim))
             for m in group:
                 m.launches += 1
-            self.launches += 1
+            self.launches += len(launches)
 
 
-def run_batch(tasks: Sequence[Callable[[], Any]], on_done: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
+def run_batch(tasks: Sequence[Callable[[], Any]], on_done: Callable[[int, Outcome], None] | None = None,
+              cpu_threads: int | None = None) -> list[Outcome]:
     """Run `tasks` as one batch of independent networks (see `Batch`)."""
-    return Batch().run(tasks, on_done)
+    return Batch(cpu_threads).run(tasks, on_done)

@@ -1,0 +1,122 @@
+"""A batch of networks against the same networks one after another: wall time, and whether
+every member's plan is the one it makes alone.
+
+Each member is a whole plan (exploration, wave, navigation of every start) of the T-maze at its
+own seed, by default shrunk to a small sheet with a short exploration so that a CPU run takes a
+minute or two. The kernels are compiled (and the run_members module loaded) before either timing.
+
+  python benchmarks/batch_members.py --members 8 --cells 600 --coverage 1.5 --repeats 3 [--device cpu]
+  python benchmarks/batch_members.py --members 1,8,32,128 --full --device cuda --no-sequential
+
+Prints one JSON line per batch size: {"networks", "wall_s", "sequential_s", "equal", ...}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def members(n: int, cells: int | None, coverage: float | None, scenario: str = "t-maze", first_seed: int = 1) -> list:
+    from wavewarp.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    groups = {}
+    if cells:
+        groups["cells"] = {"cell_count": int(cells)}
+    if coverage:
+        groups["explore"] = {"coverage": float(coverage), "max_coverage": float(coverage)}
+    if groups:
+        sc = dataclasses.replace(sc, params=sc.params.replace(**groups))
+    return [{"scenario": sc, "seed": first_seed + k} for k in range(n)]
+
+
+def one_after_another(specs: list, device: str) -> tuple[float, list]:
+    import wavewarp
+
+    t = time.perf_counter()
+    plans = [wavewarp.build(s["scenario"], device=device, seed=s["seed"]).plan() for s in specs]
+    return time.perf_counter() - t, plans
+
+
+def batched(specs: list, device: str) -> tuple[float, list]:
+    import wavewarp
+
+    t = time.perf_counter()
+    plans = wavewarp.run_many(specs, device=device, return_exceptions=True)
+    return time.perf_counter() - t, plans
+
+
+def same_plans(a: list, b: list) -> bool:
+    for p, q in zip(a, b):
+        if isinstance(p, BaseException) or isinstance(q, BaseException):
+            return False
+        if not (np.array_equal(p.svf, q.svf) and np.array_equal(p.first_spike_ms, q.first_spike_ms, equal_nan=True)
+                and p.outcomes == q.outcomes and all(np.array_equal(x, y) for x, y in zip(p.trajectories, q.trajectories))):
+            return False
+    return True
+
+
+def measure(n: int, cells: int | None, coverage: float | None, device: str, sequential: bool = True,
+            repeats: int = 1) -> dict:
+    """The best of `repeats` of each way, taken in turns (a machine shared with other work
+    slows either at random)."""
+    specs = members(n, cells, coverage)
+    row = {"networks": n, "device": device, "cells": cells, "coverage": coverage, "repeats": repeats}
+    seq_times, batch_times = [], []
+    for _ in range(repeats):
+        if sequential:
+            t, alone = one_after_another(specs, device)
+            seq_times.append(t)
+        t, plans = batched(specs, device)
+        batch_times.append(t)
+    row["wall_s"] = min(batch_times)
+    row["wall_s_all"] = batch_times
+    row["failed"] = sum(isinstance(p, BaseException) for p in plans)
+    row["reached"] = sum(o == "reached" for p in plans if not isinstance(p, BaseException) for o in p.outcomes)
+    if sequential:
+        row["sequential_s"] = min(seq_times)
+        row["sequential_s_all"] = seq_times
+        row["equal"] = same_plans(alone, plans)
+        row["batch_over_sequential"] = row["wall_s"] / row["sequential_s"]
+    return row
+
+
+def warm_up(device: str) -> None:
+    """Compile every kernel both ways take (a tiny member alone and in a batch)."""
+    import wavewarp
+
+    tiny = members(1, 200, 0.3)
+    one_after_another(tiny, device)
+    wavewarp.run_many(tiny, device=device)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--members", default="8", help="batch sizes, comma-separated")
+    ap.add_argument("--cells", type=int, default=600)
+    ap.add_argument("--coverage", type=float, default=1.5)
+    ap.add_argument("--full", action="store_true", help="the T-maze as it is (3,969 cells, its own exploration)")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--no-sequential", action="store_true", help="time only the batch")
+    ap.add_argument("--repeats", type=int, default=1, help="take the best of this many runs of each way")
+    args = ap.parse_args()
+    from wavewarp.model.device import resolve_device
+
+    device = resolve_device(args.device)
+    cells, coverage = (None, None) if args.full else (args.cells, args.coverage)
+    warm_up(device)
+    for n in (int(v) for v in args.members.split(",")):
+        print(json.dumps(measure(n, cells, coverage, device, not args.no_sequential, args.repeats)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
