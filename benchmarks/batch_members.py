@@ -5,10 +5,11 @@ Each member is a whole plan (exploration, wave, navigation of every start) of th
 own seed, by default shrunk to a small sheet with a short exploration so that a CPU run takes a
 minute or two. The kernels are compiled (and the run_members module loaded) before either timing.
 
-  python benchmarks/batch_members.py --members 8 --cells 600 --coverage 1.5 --repeats 3 [--device cpu]
+  python benchmarks/batch_members.py --members 8 --cells 600 --coverage 1.5 --repeats 3 --threads 1,cores
   python benchmarks/batch_members.py --members 1,8,32,128 --full --device cuda --no-sequential
 
-Prints one JSON line per batch size: {"networks", "wall_s", "sequential_s", "equal", ...}.
+Prints one JSON line per batch size: {"networks", "wall_s" (the last batch way), "sequential_s",
+"batch_threads_1_s", "batch_threads_cores_s" and their "_cpu_s" (process CPU), "equal", ...}.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import resource
 import sys
 import time
 from pathlib import Path
@@ -47,12 +49,25 @@ def one_after_another(specs: list, device: str) -> tuple[float, list]:
     return time.perf_counter() - t, plans
 
 
-def batched(specs: list, device: str) -> tuple[float, list]:
+def batched(specs: list, device: str, cpu_threads: int | None = None) -> tuple[float, list]:
     import wavewarp
 
     t = time.perf_counter()
-    plans = wavewarp.run_many(specs, device=device, return_exceptions=True)
+    plans = wavewarp.run_many(specs, device=device, return_exceptions=True, cpu_threads=cpu_threads)
     return time.perf_counter() - t, plans
+
+
+def process_seconds() -> float:
+    """CPU time of this process so far (every thread, user and system)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def timed(f, *args) -> tuple[float, float, object]:
+    """(wall s, process CPU s, value) of f(*args)."""
+    c = process_seconds()
+    wall, value = f(*args)
+    return wall, process_seconds() - c, value
 
 
 def same_plans(a: list, b: list) -> bool:
@@ -66,27 +81,31 @@ def same_plans(a: list, b: list) -> bool:
 
 
 def measure(n: int, cells: int | None, coverage: float | None, device: str, sequential: bool = True,
-            repeats: int = 1) -> dict:
+            repeats: int = 1, threads: tuple = (None,)) -> dict:
     """The best of `repeats` of each way, taken in turns (a machine shared with other work
-    slows either at random)."""
+    slows either at random): one after another, and the batch at each of `threads` CPU
+    threads (None: one a core; on CUDA ignored). Wall and process CPU seconds each."""
     specs = members(n, cells, coverage)
     row = {"networks": n, "device": device, "cells": cells, "coverage": coverage, "repeats": repeats}
-    seq_times, batch_times = [], []
+    ways = ([("sequential", lambda: one_after_another(specs, device))] if sequential else []) + [
+        (f"batch_threads_{t or 'cores'}", lambda t=t: batched(specs, device, t)) for t in threads]
+    times = {name: [] for name, _ in ways}
+    results = {}
     for _ in range(repeats):
-        if sequential:
-            t, alone = one_after_another(specs, device)
-            seq_times.append(t)
-        t, plans = batched(specs, device)
-        batch_times.append(t)
-    row["wall_s"] = min(batch_times)
-    row["wall_s_all"] = batch_times
+        for name, f in ways:
+            wall, cpu, results[name] = timed(f)
+            times[name].append((round(wall, 3), round(cpu, 3)))
+    for name, seen in times.items():
+        row[f"{name}_s"] = min(w for w, _ in seen)
+        row[f"{name}_cpu_s"] = min(c for _, c in seen)
+        row[f"{name}_all"] = seen
+    first = ways[-1][0]
+    row["wall_s"] = row[f"{first}_s"]
+    plans = results[first]
     row["failed"] = sum(isinstance(p, BaseException) for p in plans)
     row["reached"] = sum(o == "reached" for p in plans if not isinstance(p, BaseException) for o in p.outcomes)
     if sequential:
-        row["sequential_s"] = min(seq_times)
-        row["sequential_s_all"] = seq_times
-        row["equal"] = same_plans(alone, plans)
-        row["batch_over_sequential"] = row["wall_s"] / row["sequential_s"]
+        row["equal"] = all(same_plans(results["sequential"], results[name]) for name, _ in ways[1:])
     return row
 
 
@@ -108,6 +127,7 @@ def main() -> None:
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--no-sequential", action="store_true", help="time only the batch")
     ap.add_argument("--repeats", type=int, default=1, help="take the best of this many runs of each way")
+    ap.add_argument("--threads", default="cores", help="CPU threads of the batch, comma-separated ('cores': one a core)")
     args = ap.parse_args()
     from wavewarp.model.device import resolve_device
 
@@ -115,7 +135,8 @@ def main() -> None:
     cells, coverage = (None, None) if args.full else (args.cells, args.coverage)
     warm_up(device)
     for n in (int(v) for v in args.members.split(",")):
-        print(json.dumps(measure(n, cells, coverage, device, not args.no_sequential, args.repeats)), flush=True)
+        threads = tuple(None if t == "cores" else int(t) for t in args.threads.split(","))
+        print(json.dumps(measure(n, cells, coverage, device, not args.no_sequential, args.repeats, threads)), flush=True)
 
 
 if __name__ == "__main__":

@@ -76,10 +76,11 @@ def _progress(total: int, show: bool) -> tuple[Callable[[int, Outcome], None] | 
     return done, bar
 
 
-def _run(tasks: list[Callable[[], Any]], return_exceptions: bool, progress: bool) -> list:
+def _run(tasks: list[Callable[[], Any]], return_exceptions: bool, progress: bool, cpu_threads: int | None,
+         device: str | None) -> list:
     on_done, bar = _progress(len(tasks), progress)
     try:
-        outcomes = run_batch(tasks, on_done)
+        outcomes = run_batch(tasks, on_done, cpu_threads, device)
     finally:
         if bar is not None:
             bar.close()
@@ -87,9 +88,10 @@ def _run(tasks: list[Callable[[], Any]], return_exceptions: bool, progress: bool
 
 
 def build_many(members: Sequence, device: str = "cpu", *, return_exceptions: bool = False,
-               progress: bool = False) -> list[PlanningNetwork]:
+               progress: bool = False, cpu_threads: int | None = None) -> list[PlanningNetwork]:
     """Place the cells of every member and explore, all members in one batch: one
-    PlanningNetwork each, as `wavewarp.build` of that member gives it."""
+    PlanningNetwork each, as `wavewarp.build` of that member gives it. `progress` shows a bar
+    of the members done; `cpu_threads` see `wavewarp.model.batch.Batch`."""
     chosen = [member_scenario(m) for m in members]
 
     def task(sc: Scenario, seed: int | None) -> Callable[[], PlanningNetwork]:
@@ -98,11 +100,11 @@ def build_many(members: Sequence, device: str = "cpu", *, return_exceptions: boo
             planner.explore()
             return PlanningNetwork(planner)
         return build
-    return _run([task(sc, seed) for sc, seed in chosen], return_exceptions, progress)
+    return _run([task(sc, seed) for sc, seed in chosen], return_exceptions, progress, cpu_threads, device)
 
 
 def plan_many(networks: Sequence[PlanningNetwork], requests: Sequence[dict | None] | None = None, *,
-              return_exceptions: bool = False, progress: bool = False) -> list[Plan]:
+              return_exceptions: bool = False, progress: bool = False, cpu_threads: int | None = None) -> list[Plan]:
     """`networks[k].plan(**requests[k])` for every k (default: each network's own plan), all
     in one batch. The networks must be distinct: a network's plan uses its sheet."""
     if len({id(n) for n in networks}) != len(networks):
@@ -110,11 +112,13 @@ def plan_many(networks: Sequence[PlanningNetwork], requests: Sequence[dict | Non
     asked = list(requests) if requests is not None else [None] * len(networks)
     if len(asked) != len(networks):
         raise ValueError(f"{len(asked)} requests for {len(networks)} networks")
-    return _run([lambda n=n, r=r: n.plan(**(r or {})) for n, r in zip(networks, asked)], return_exceptions, progress)
+    devices = {n.device for n in networks}
+    return _run([lambda n=n, r=r: n.plan(**(r or {})) for n, r in zip(networks, asked)], return_exceptions, progress,
+                cpu_threads, devices.pop() if len(devices) == 1 else None)
 
 
 def run_many(members: Sequence, device: str = "cpu", *, return_exceptions: bool = False,
-             progress: bool = False) -> list[Plan]:
+             progress: bool = False, cpu_threads: int | None = None) -> list[Plan]:
     """Explore and plan every member (what `wavewarp run` does for one scenario), all in one
     batch: each Plan as `build(...).plan()` of that member gives it (`plan.network` is its
     network)."""
@@ -126,4 +130,4 @@ def run_many(members: Sequence, device: str = "cpu", *, return_exceptions: bool 
             planner.explore()
             return PlanningNetwork(planner).plan()
         return run
-    return _run([task(sc, seed) for sc, seed in chosen], return_exceptions, progress)
+    return _run([task(sc, seed) for sc, seed in chosen], return_exceptions, progress, cpu_threads, device)

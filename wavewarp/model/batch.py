@@ -26,9 +26,11 @@ the set-up kernels) run from the member's own code, alone, as in a single run.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -116,14 +118,43 @@ def pack_members(structs: list, device) -> wp.array:
     return out
 
 
+M_ARENA_MAX = -8
+"""glibc's mallopt parameter for the most malloc arenas (malloc.h)."""
+
+
+@contextlib.contextmanager
+def one_malloc_arena():
+    """glibc gives each new thread a malloc arena of its own, which starts cold: every array a
+    member's host code allocates first faults its pages in (~0.3 s of system time over 8 small
+    T-maze members, 5 % of their run). The member threads never run at once, so they can share
+    the main arena without contending. For the length of the block, then the default again
+    (where the C library is not glibc, nothing changes)."""
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt
+        if not hasattr(libc, "gnu_get_libc_version"):
+            raise AttributeError
+    except (OSError, AttributeError):
+        yield
+        return
+    mallopt(M_ARENA_MAX, 1)
+    try:
+        yield
+    finally:
+        mallopt(M_ARENA_MAX, 0)  # 0: glibc's own limit (by the core count)
+
+
 class Batch:
     """Runs callables as the members of one batch (see the module's docstring)."""
 
-    def __init__(self, cpu_threads: int | None = None):
+    def __init__(self, cpu_threads: int | None = None, device: str | None = None):
         """`cpu_threads`: on the CPU, the waiting members are split into this many launches that
         run at once, one an OS thread (default: the cores this process may use). A CPU launch
         runs its blocks one after another on one thread, so this is what lets a batch use more
-        than one core; on CUDA every member is in one launch."""
+        than one core; on CUDA every member is in one launch. `device`: a CUDA device whose
+        context each member's thread makes current before its code runs (CUDA contexts are
+        current per OS thread; Warp's own calls name theirs, other CUDA code may not)."""
+        self.device = device
         self.cpu_threads = max(1, int(cpu_threads if cpu_threads is not None else len(os.sched_getaffinity(0))
                                       if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1))
         self._back = threading.Semaphore(0)
@@ -135,6 +166,8 @@ class Batch:
         self._loaded: set[tuple] = set()
         """(device, block_dim) whose run_members module is loaded: launches at once only after."""
         self._pool = None
+        self.launch_seconds = 0.0
+        """Wall time of the shared launches, to the end of their work on the device."""
 
     def run(self, tasks: Sequence[Callable[[], Any]],
             on_done: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
@@ -142,7 +175,12 @@ class Batch:
         hears of each member as it finishes (a progress bar, a results table)."""
         if current_member() is not None:
             raise RuntimeError("a batch cannot run inside a member of another batch")
+        self._on_done = on_done
         self.members = [_Member(self, k, t) for k, t in enumerate(tasks)]
+        with one_malloc_arena():
+            return self._run_members()
+
+    def _run_members(self) -> list[Outcome]:
         threads = [threading.Thread(target=self._body, args=(m,), daemon=True, name=f"wavewarp-member-{m.index}")
                    for m in self.members]
         for t in threads:
@@ -155,8 +193,8 @@ class Batch:
                     self._back.acquire()
                 if m.finished and m.index not in reported:
                     reported.add(m.index)
-                    if on_done is not None:
-                        on_done(m.index, m.outcome)
+                    if self._on_done is not None:
+                        self._on_done(m.index, m.outcome)
             waiting = [m for m in self.members if not m.finished and m.stepper is not None]
             if not waiting:
                 break
@@ -174,6 +212,8 @@ class Batch:
         m.resume.acquire()
         _local.member = m
         try:
+            if self.device is not None and wp.get_device(self.device).is_cuda:
+                wp.get_device(self.device).make_current()
             m.outcome = Outcome(value=m.task())
         except BaseException as e:  # noqa: BLE001 - the member's failure is its result
             m.outcome = Outcome(error=e)
@@ -195,6 +235,7 @@ class Batch:
             s = m.stepper
             groups.setdefault((s.device.alias, s.fused_block_dim), []).append(m)
         for (device, block_dim), group in groups.items():
+            started = time.perf_counter()
             kernel = run_members_kernel(block_dim)
             parts = 1 if wp.get_device(device).is_cuda else min(self.cpu_threads, len(group))
             bounds = [len(group) * k // parts for k in range(parts + 1)]
@@ -223,12 +264,15 @@ class Batch:
                 for a in launches:
                     launch(*a)
                 self._loaded.add((device, block_dim))
+            if wp.get_device(device).is_cuda:  # each member reads its clock next, which waits anyway
+                wp.synchronize_device(device)
+            self.launch_seconds += time.perf_counter() - started
             for m in group:
                 m.launches += 1
             self.launches += len(launches)
 
 
 def run_batch(tasks: Sequence[Callable[[], Any]], on_done: Callable[[int, Outcome], None] | None = None,
-              cpu_threads: int | None = None) -> list[Outcome]:
+              cpu_threads: int | None = None, device: str | None = None) -> list[Outcome]:
     """Run `tasks` as one batch of independent networks (see `Batch`)."""
-    return Batch(cpu_threads).run(tasks, on_done)
+    return Batch(cpu_threads, device).run(tasks, on_done)
