@@ -49,12 +49,22 @@ def one_after_another(specs: list, device: str) -> tuple[float, list]:
     return time.perf_counter() - t, plans
 
 
+LAST_BATCH: dict = {}
+"""The latest batch's launches and launch seconds (the device's share of its wall time)."""
+
+
 def batched(specs: list, device: str, cpu_threads: int | None = None) -> tuple[float, list]:
-    import wavewarp
+    """`wavewarp.run_many(specs)`, its Batch at hand for the launch statistics."""
+    from wavewarp.many import member_plan, member_scenario
+    from wavewarp.model.batch import Batch
 
     t = time.perf_counter()
-    plans = wavewarp.run_many(specs, device=device, return_exceptions=True, cpu_threads=cpu_threads)
-    return time.perf_counter() - t, plans
+    batch = Batch(cpu_threads, device)
+    outcomes = batch.run([member_plan(*member_scenario(s), device) for s in specs])
+    wall = time.perf_counter() - t
+    LAST_BATCH.update(launches=batch.launches, launch_s=round(batch.launch_seconds, 3),
+                      rounds=max((m.launches for m in batch.members), default=0))
+    return wall, [o.value if o.ok else o.error for o in outcomes]
 
 
 def process_seconds() -> float:
@@ -101,6 +111,7 @@ def measure(n: int, cells: int | None, coverage: float | None, device: str, sequ
         row[f"{name}_all"] = seen
     first = ways[-1][0]
     row["wall_s"] = row[f"{first}_s"]
+    row.update(LAST_BATCH)
     plans = results[first]
     row["failed"] = sum(isinstance(p, BaseException) for p in plans)
     row["reached"] = sum(o == "reached" for p in plans if not isinstance(p, BaseException) for o in p.outcomes)

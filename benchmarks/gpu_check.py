@@ -19,6 +19,10 @@ the JSON is rewritten after each, so a cut-off run keeps what it measured):
   big      the 10M-cell sheet: build (host seconds and peak memory), wave, peak device memory
   capacity `wavewarp experiment capacity` on CUDA at --capacity-cells and --capacity-environments
            (not run unless named), each (cells, k) line kept as it is printed
+  batch    T-maze plans (exploration, wave, five starts) at --batch-sizes seeds, each size as one
+           batch of networks (benchmarks/batch_members.py) in a child process with a time limit:
+           {"networks", "wall_s", "launch_s", ...} each; the first size also one plan after
+           another, for the ratio (not run unless named)
 Runs on a CPU-only machine too (the CUDA parts are skipped), so it can be debugged there.
 
   python benchmarks/gpu_check.py --out $OUT [--sections tests,compare,...] [--sizes 65536,262144,1048576]
@@ -404,8 +408,40 @@ def capacity(log: Log, cuda: bool, cells: str, environments: str, timeout: float
             "result": json.loads(table.read_text()) if table else None}
 
 
+def batch_sizes(log: Log, cuda: bool, sizes: str, timeout: float, device: str = "cuda") -> list[dict]:
+    """One batch of T-maze plans at each size (1, 8, 32, 128 seeds by default), each in a child
+    process stopped after `timeout` s; the smallest also runs one plan after another (its
+    `sequential_s`), so wall_s(n) / sequential_s(1) is the cost of n plans against one. A size
+    that fails or runs out of time is kept with its exit status and output's tail, and the larger
+    sizes are not tried."""
+    if not cuda:
+        return []
+    rows = []
+    for k, n in enumerate(int(v) for v in sizes.split(",")):
+        cmd = [sys.executable, "benchmarks/batch_members.py", "--members", str(n), "--full", "--device", device]
+        if k:
+            cmd.append("--no-sequential")
+        t = time.perf_counter()
+        try:
+            proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+            text, code = proc.stdout + proc.stderr, proc.returncode
+        except subprocess.TimeoutExpired as e:
+            text = (e.stdout.decode() if isinstance(e.stdout, bytes) else e.stdout or "") + f"\nstopped after {timeout:.0f} s"
+            code = None
+        found = [json.loads(line) for line in text.splitlines() if line.startswith("{")]
+        if code == 0 and found:
+            rows.append(found[-1])
+            log("batch:", json.dumps(found[-1]))
+            continue
+        rows.append({"networks": n, "wall_s": None, "returncode": code, "seconds": time.perf_counter() - t,
+                     "output_tail": text.strip().splitlines()[-8:]})
+        log("batch failed at", n, "networks:", *rows[-1]["output_tail"][-3:])
+        break
+    return rows
+
+
 SECTIONS = ("smoke", "tests", "compare", "fused", "runs", "query", "floor", "blocks", "scaling", "big")
-"""The default sections; `capacity` runs only when named."""
+"""The default sections; `capacity` and `batch` run only when named."""
 
 
 def main() -> None:
@@ -421,6 +457,8 @@ def main() -> None:
     ap.add_argument("--capacity-cells", default="16000")
     ap.add_argument("--capacity-environments", default="1..4")
     ap.add_argument("--capacity-timeout", type=float, default=400.0, help="seconds the capacity run may take")
+    ap.add_argument("--batch-sizes", default="1,8,32,128", help="networks in each batch of the `batch` section")
+    ap.add_argument("--batch-timeout", type=float, default=240.0, help="seconds one batch size may take")
     ap.add_argument("--budget", type=float, default=540.0, help="seconds after which no new section starts")
     ap.add_argument("--commit", default=None, help="the commit under test (where the copy has no git history)")
     ap.add_argument("--name", default=None, help="the JSON's file name (default YYYYMMDD-HHMM-<card>.json)")
@@ -462,10 +500,11 @@ def main() -> None:
         "big": lambda: big(log, dev, args.big),
         "capacity": lambda: capacity(log, cuda, args.capacity_cells, args.capacity_environments,
                                      args.capacity_timeout),
+        "batch": lambda: batch_sizes(log, cuda, args.batch_sizes, args.batch_timeout),
     }
     keys = {"smoke": "fused_smoke", "tests": "tests", "compare": "compare", "fused": "fused_vs_captured", "runs": "t_maze_runs",
             "query": "query", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big",
-            "capacity": "capacity"}
+            "capacity": "capacity", "batch": "batch"}
     for section in args.sections.split(","):
         if time.perf_counter() - began > args.budget:
             log(f"{section}: skipped, the budget of {args.budget:.0f} s is spent")

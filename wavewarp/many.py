@@ -117,17 +117,20 @@ def plan_many(networks: Sequence[PlanningNetwork], requests: Sequence[dict | Non
                 cpu_threads, devices.pop() if len(devices) == 1 else None)
 
 
+def member_plan(sc: Scenario, seed: int | None, device: str) -> Callable[[], Plan]:
+    """A member that explores `sc` at `seed` and plans, as `build(sc, device, seed).plan()`."""
+    def run() -> Plan:
+        planner = Planner(sc, device=device, seed=seed)
+        planner.explore()
+        return PlanningNetwork(planner).plan()
+    return run
+
+
 def run_many(members: Sequence, device: str = "cpu", *, return_exceptions: bool = False,
              progress: bool = False, cpu_threads: int | None = None) -> list[Plan]:
     """Explore and plan every member (what `wavewarp run` does for one scenario), all in one
     batch: each Plan as `build(...).plan()` of that member gives it (`plan.network` is its
     network)."""
     chosen = [member_scenario(m) for m in members]
-
-    def task(sc: Scenario, seed: int | None) -> Callable[[], Plan]:
-        def run() -> Plan:
-            planner = Planner(sc, device=device, seed=seed)
-            planner.explore()
-            return PlanningNetwork(planner).plan()
-        return run
-    return _run([task(sc, seed) for sc, seed in chosen], return_exceptions, progress, cpu_threads, device)
+    return _run([member_plan(sc, seed, device) for sc, seed in chosen], return_exceptions, progress, cpu_threads,
+                device)
