@@ -2,8 +2,8 @@
 
     nets = wavewarp.build_many([{"scenario": "t-maze", "seed": s} for s in range(8)])
     plans = wavewarp.plan_many(nets)                  # each net's plan(), in one batch
-    plans = wavewarp.run_many(["tiny.toml", {"scenario": "t-maze", "seed": 3,
-                                             "params": {"navigate": {"drive": 0.6}}}])
+    spec = {"scenario": "t-maze", "seed": 3, "params": {"navigate": {"drive": 0.6}}}
+    plans = wavewarp.run_many(["tiny.toml", spec])    # explore and plan, in one batch
 
 A member is a scenario (a Scenario, a .toml path or a built-in name) or a dict with `scenario`,
 `seed` (default: the scenario's) and `params` (overrides by group, as `ModelParameters.replace`
@@ -30,9 +30,10 @@ from .world.scenario import Scenario, load_scenario
 
 
 class BatchError(RuntimeError):
-    """Some members of a batch failed; `outcomes` holds every member's value or error."""
+    """Some members of a batch failed; `outcomes` holds every member's Outcome (its `value`, or
+    its `error`)."""
 
-    def __init__(self, outcomes: list[Outcome]):
+    def __init__(self, outcomes: list):
         self.outcomes = outcomes
         failed = [k for k, o in enumerate(outcomes) if not o.ok]
         first = outcomes[failed[0]].error
