@@ -138,3 +138,28 @@ def test_a_text_axis_is_summarised_as_categories(tmp_path):
     assert main(["sweep", str(spec), "--out", str(tmp_path / "out"), "--quiet"]) == 0
     assert {r["synapse.summation"] for r in rows(tmp_path / "out")} == {"supralinear", "linear"}
     assert (tmp_path / "out" / "sweep.png").exists()
+
+
+def test_the_batch_engine_gives_the_same_table(spec, full, tmp_path):
+    """Every point a member of a batch of networks in this process (--batch 7: three batches
+    of 7, 7 and 4 points): the local engine's table, value for value."""
+    assert main(["sweep", str(spec), "--out", str(tmp_path), "--engine", "batch", "--batch", "7", "--quiet"]) == 0
+    assert table(tmp_path) == table(full)
+
+
+def test_the_batch_engine_resumes_an_interrupted_sweep(spec, full, tmp_path):
+    """SIGINT while a batch runs: the batches that finished are kept, the one it stopped is
+    absent (its members stop at their next block of steps), and a rerun runs only the rest."""
+    proc = sweep_cli(spec, tmp_path, "--engine", "batch", "--batch", "4")
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if (tmp_path / "results.csv").exists() and len(rows(tmp_path)) >= 4:
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=120) == 130
+    kept = len(rows(tmp_path))
+    assert 4 <= kept < 18 and kept % 4 == 0 and all(r["status"] == "ok" for r in rows(tmp_path))
+    assert main(["sweep", str(spec), "--out", str(tmp_path), "--engine", "batch", "--quiet"]) == 0
+    assert len(rows(tmp_path)) == 18
+    assert table(tmp_path) == table(full)

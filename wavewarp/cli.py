@@ -131,8 +131,12 @@ def build_parser() -> argparse.ArgumentParser:
                         epilog=docs_epilog("sweep"))
     sw.add_argument("spec", type=Path, help="the sweep's TOML spec")
     sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="results.csv and figures go here")
-    sw.add_argument("--engine", choices=("local", "ray"), default="local",
-                    help="local: a process pool on this machine (default); ray: a Ray cluster (pip install '.[ray]')")
+    sw.add_argument("--engine", choices=("local", "ray", "batch"), default=None,
+                    help="local: a process pool on this machine (default on the CPU); ray: a Ray cluster (pip install "
+                         "'.[ray]'); batch: the points as batches of networks in this process, each batch's steps in "
+                         "shared launches (default where the spec's device is CUDA)")
+    sw.add_argument("--batch", type=int, default=None, metavar="N",
+                    help="with --engine batch: points in one batch (default: 16)")
     sw.add_argument("--address", default=None, help="with --engine ray: the cluster's address (default: a local Ray)")
     sw.add_argument("--workers", type=int, default=1, help="worker processes of the local engine (default: 1)")
     sw.add_argument("--retries", type=int, default=1, help="times a failed point is tried again (default: 1)")
@@ -299,8 +303,8 @@ def parse_record_options(pairs: list[str], defaults) -> dict:
 def cmd_sweep(args) -> int:
     from .sweep_spec import SweepError, load_spec
 
-    if args.workers < 1 or args.retries < 0:
-        print("wavewarp: sweep: --workers must be at least 1 and --retries not negative", file=sys.stderr)
+    if args.workers < 1 or args.retries < 0 or (args.batch is not None and args.batch < 1):
+        print("wavewarp: sweep: --workers and --batch must be at least 1 and --retries not negative", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         spec = load_spec(args.spec)
@@ -310,9 +314,10 @@ def cmd_sweep(args) -> int:
     from .sweep import missing_points, run_sweep, summarize, write_parquet
 
     echo = (lambda *a: None) if args.quiet else print
+    engine = args.engine or ("batch" if spec.device.startswith("cuda") else "local")
     try:
-        rows, interrupted = run_sweep(spec, args.out, args.engine, args.address, args.workers, args.retries,
-                                      progress=False if args.quiet else None, echo=echo)
+        rows, interrupted = run_sweep(spec, args.out, engine, args.address, args.workers, args.retries,
+                                      progress=False if args.quiet else None, echo=echo, batch=args.batch)
     except (RuntimeError, ValueError) as e:
         print(f"wavewarp: sweep: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,5 +1,6 @@
-"""`wavewarp sweep`: every point of a spec as one task, on a local process pool or on Ray, with
-results streamed into DIR/results.csv (and results.parquet where pyarrow is installed).
+"""`wavewarp sweep`: every point of a spec as one task, on a local process pool, on Ray, or as the
+members of batches of networks in this process (the batch engine, the default for a CUDA spec),
+with results streamed into DIR/results.csv (and results.parquet where pyarrow is installed).
 
 - Resumable: points already in the table with status ok are skipped. The table is rewritten
   whole for each finished point (a temporary file, fsync'd, then renamed over it), so however
@@ -15,7 +16,7 @@ results streamed into DIR/results.csv (and results.parquet where pyarrow is inst
   or navigation parameters share one explored network (DIR/networks/, keyed by scenario, seed
   and the parameters exploration depends on; two such points that start at the same moment
   may both explore, and the later save wins, unchanged).
-The same task function runs under both engines.
+The same task function runs under every engine.
 """
 
 from __future__ import annotations
@@ -240,8 +241,56 @@ class RayEngine:
             self.ray.shutdown()
 
 
+class _Point:
+    """A point handed to the batch engine, until its batch runs."""
+
+
+class BatchEngine:
+    """The points as the members of batches of networks in this process (wavewarp/model/batch.py):
+    the same task function as the other engines, each point's fused steps in shared launches
+    with the other points of its batch. `wait` runs every point submitted since the last batch
+    as one batch, to its end, and hands back their rows; a stop (SIGINT, SIGTERM) reaches every
+    member at its next block of steps, and the points it stopped are left out, for a rerun."""
+
+    def __init__(self, batch: int, device: str):
+        self.capacity = batch
+        """Points in one batch: the driver submits at most this many before it waits."""
+        self.device = device
+        self._queued: list = []
+
+    def submit(self, *args):
+        token = _Point()
+        self._queued.append((token, args))
+        return token
+
+    def wait(self, pending: set, timeout: float = 0.5):
+        from . import interrupt
+        from .model.batch import run_batch
+
+        todo = [(t, a) for t, a in self._queued if t in pending]
+        self._queued = [(t, a) for t, a in self._queued if t not in pending]
+        if not todo:
+            return []
+        outcomes = run_batch([lambda a=a: run_point(*a) for _, a in todo], device=self.device)
+        stopped = interrupt.requested()
+        out = []
+        for (token, _), o in zip(todo, outcomes):
+            row = o.value if o.ok else o.error
+            if stopped and (not o.ok or row.get("status") != "ok"):
+                continue  # ended by the stop, not by its own failure: absent from the table
+            out.append((token, row))
+        return out
+
+    def stop(self, pending: set) -> None:
+        self._queued = []
+
+    def close(self) -> None:
+        self._queued = []
+
+
 def run_sweep(spec: SweepSpec, out: Path, engine: str = "local", address: str | None = None, workers: int = 1,
-              retries: int = 1, progress: bool | None = None, echo=print) -> tuple[list[dict], bool]:
+              retries: int = 1, progress: bool | None = None, echo=print, batch: int | None = None
+              ) -> tuple[list[dict], bool]:
     """Every point not yet in the table; returns (rows, interrupted). SIGINT and SIGTERM stop it
     (wavewarp.interrupt): the points that finished are kept, the rest are left for a rerun."""
     from . import interrupt
@@ -253,16 +302,20 @@ def run_sweep(spec: SweepSpec, out: Path, engine: str = "local", address: str | 
     if not todo:
         return table.rows, False
     with interrupt.handling():
-        return table.rows, _run(spec, table, todo, out, engine, address, workers, retries, progress)
+        return table.rows, _run(spec, table, todo, out, engine, address, workers, retries, progress, batch)
 
 
-def _run(spec, table, todo, out, engine, address, workers, retries, progress) -> bool:
+def _run(spec, table, todo, out, engine, address, workers, retries, progress, batch=None) -> bool:
     """The points of `todo` into `table`; True when a signal stopped them."""
     from tqdm.auto import tqdm
 
     from . import interrupt
 
-    runner = LocalEngine(workers) if engine == "local" else RayEngine(address, spec.device)
+    if engine == "batch":
+        runner = BatchEngine(batch or 16, spec.device)
+    else:
+        runner = LocalEngine(workers) if engine == "local" else RayEngine(address, spec.device)
+    limit = getattr(runner, "capacity", max(1, workers) * 2)
     bar = tqdm(total=len(todo), desc="sweep", unit="point", disable=not (sys.stderr.isatty() if progress is None
                                                                         else progress))
     attempts: dict = {}
@@ -284,7 +337,7 @@ def _run(spec, table, todo, out, engine, address, workers, retries, progress) ->
 
     try:
         while (queue or pending) and not interrupt.requested():
-            while queue and len(pending) < max(1, workers) * 2:
+            while queue and len(pending) < limit:
                 p = queue.pop(0)
                 attempts[p] = attempts.get(p, 0) + 1
                 pending[runner.submit(spec, p, cache)] = p
