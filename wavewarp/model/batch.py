@@ -103,19 +103,20 @@ def member_struct(stepper) -> Member:
     return m
 
 
-def pack_members(structs: list, device) -> wp.array:
-    """[B] Member on `device`: the structs' bytes, copied as they are (numpy's conversion of
-    the struct's ctypes layout would cost milliseconds a launch)."""
+def pack_members(structs: list, device) -> tuple[wp.array, wp.array]:
+    """([B] Member on `device`, its host copy): the structs' bytes, copied as they are (numpy's
+    conversion of the struct's ctypes layout would cost milliseconds a launch). The caller keeps
+    the host copy as long as the device one: the copy to a CUDA device is asynchronous."""
     size = ctypes.sizeof(Member.ctype)
     d = wp.get_device(device)
     host = wp.empty(len(structs), dtype=Member, device="cpu", pinned=d.is_cuda)
     for k, s in enumerate(structs):
         ctypes.memmove(host.ptr + k * size, ctypes.addressof(s._ctype), size)
     if not d.is_cuda:
-        return host
+        return host, host
     out = wp.empty(len(structs), dtype=Member, device=d)
     wp.copy(out, host)
-    return out
+    return out, host
 
 
 M_ARENA_MAX = -8
@@ -162,7 +163,8 @@ class Batch:
         """Kernel launches made (on CUDA one a round of the batch; on the CPU up to `cpu_threads`)."""
         self.members: list[_Member] = []
         self._packed: dict[tuple, tuple] = {}
-        """(device, block_dim, part) -> (the structs, their packed array): remade when one changes."""
+        """(device, block_dim, part) -> (the structs, their packed array, its host copy): remade
+        when one changes."""
         self._loaded: set[tuple] = set()
         """(device, block_dim) whose run_members module is loaded: launches at once only after."""
         self._pool = None
@@ -245,7 +247,7 @@ class Batch:
                 structs = [member_struct(m.stepper) for m in part]
                 known = self._packed.get((device, block_dim, k))
                 if known is None or len(known[0]) != len(structs) or any(a is not b for a, b in zip(known[0], structs)):
-                    known = (structs, pack_members(structs, device))
+                    known = (structs, *pack_members(structs, device))
                     self._packed[(device, block_dim, k)] = known
                 launches.append((len(part), known[1]))
 
