@@ -53,7 +53,7 @@ LAST_BATCH: dict = {}
 """The latest batch's launches and launch seconds (the device's share of its wall time)."""
 
 
-def batched(specs: list, device: str, cpu_threads: int | None = None) -> tuple[float, list]:
+def batched(specs: list, device: str, cpu_threads: int | None = 1) -> tuple[float, list]:
     """`wavewarp.run_many(specs)`, its Batch at hand for the launch statistics."""
     from wavewarp.many import member_plan, member_scenario
     from wavewarp.model.batch import Batch
@@ -91,7 +91,7 @@ def same_plans(a: list, b: list) -> bool:
 
 
 def measure(n: int, cells: int | None, coverage: float | None, device: str, sequential: bool = True,
-            repeats: int = 1, threads: tuple = (None,)) -> dict:
+            repeats: int = 1, threads: tuple = (1,)) -> dict:
     """The best of `repeats` of each way, taken in turns (a machine shared with other work
     slows either at random): one after another, and the batch at each of `threads` CPU
     threads (None: one a core; on CUDA ignored). Wall and process CPU seconds each."""
@@ -138,7 +138,7 @@ def main() -> None:
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--no-sequential", action="store_true", help="time only the batch")
     ap.add_argument("--repeats", type=int, default=1, help="take the best of this many runs of each way")
-    ap.add_argument("--threads", default="cores", help="CPU threads of the batch, comma-separated ('cores': one a core)")
+    ap.add_argument("--threads", default="1", help="CPU threads of the batch, comma-separated ('cores': one a core)")
     args = ap.parse_args()
     from wavewarp.model.device import resolve_device
 

@@ -89,7 +89,7 @@ def _run(tasks: list[Callable[[], Any]], return_exceptions: bool, progress: bool
 
 
 def build_many(members: Sequence, device: str = "cpu", *, return_exceptions: bool = False,
-               progress: bool = False, cpu_threads: int | None = None) -> list[PlanningNetwork]:
+               progress: bool = False, cpu_threads: int | None = 1) -> list[PlanningNetwork]:
     """Place the cells of every member and explore, all members in one batch: one
     PlanningNetwork each, as `wavewarp.build` of that member gives it. `progress` shows a bar
     of the members done; `cpu_threads` see `wavewarp.model.batch.Batch`."""
@@ -105,7 +105,7 @@ def build_many(members: Sequence, device: str = "cpu", *, return_exceptions: boo
 
 
 def plan_many(networks: Sequence[PlanningNetwork], requests: Sequence[dict | None] | None = None, *,
-              return_exceptions: bool = False, progress: bool = False, cpu_threads: int | None = None) -> list[Plan]:
+              return_exceptions: bool = False, progress: bool = False, cpu_threads: int | None = 1) -> list[Plan]:
     """`networks[k].plan(**requests[k])` for every k (default: each network's own plan), all
     in one batch. The networks must be distinct: a network's plan uses its sheet."""
     if len({id(n) for n in networks}) != len(networks):
@@ -128,7 +128,7 @@ def member_plan(sc: Scenario, seed: int | None, device: str) -> Callable[[], Pla
 
 
 def run_many(members: Sequence, device: str = "cpu", *, return_exceptions: bool = False,
-             progress: bool = False, cpu_threads: int | None = None) -> list[Plan]:
+             progress: bool = False, cpu_threads: int | None = 1) -> list[Plan]:
     """Explore and plan every member (what `wavewarp run` does for one scenario), all in one
     batch: each Plan as `build(...).plan()` of that member gives it (`plan.network` is its
     network)."""

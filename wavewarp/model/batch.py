@@ -148,11 +148,13 @@ def one_malloc_arena():
 class Batch:
     """Runs callables as the members of one batch (see the module's docstring)."""
 
-    def __init__(self, cpu_threads: int | None = None, device: str | None = None):
+    def __init__(self, cpu_threads: int | None = 1, device: str | None = None):
         """`cpu_threads`: on the CPU, the waiting members are split into this many launches that
-        run at once, one an OS thread (default: the cores this process may use). A CPU launch
-        runs its blocks one after another on one thread, so this is what lets a batch use more
-        than one core; on CUDA every member is in one launch. `device`: a CUDA device whose
+        run at once, one an OS thread (None: one a core this process may use). A CPU launch runs
+        its blocks one after another on one thread, so this is what lets a batch use more than
+        one core. The default is one launch: on the 2-core VM of benchmarks/RESULTS.md, shared
+        with other work, two took 30 % longer than one (its two cores are not two cores' worth);
+        on CUDA every member is in one launch whatever this says. `device`: a CUDA device whose
         context each member's thread makes current before its code runs (CUDA contexts are
         current per OS thread; Warp's own calls name theirs, other CUDA code may not)."""
         self.device = device
@@ -275,6 +277,6 @@ class Batch:
 
 
 def run_batch(tasks: Sequence[Callable[[], Any]], on_done: Callable[[int, Outcome], None] | None = None,
-              cpu_threads: int | None = None, device: str | None = None) -> list[Outcome]:
+              cpu_threads: int | None = 1, device: str | None = None) -> list[Outcome]:
     """Run `tasks` as one batch of independent networks (see `Batch`)."""
     return Batch(cpu_threads, device).run(tasks, on_done)
