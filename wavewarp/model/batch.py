@@ -153,7 +153,7 @@ class Batch:
         run at once, one an OS thread (None: one a core this process may use). A CPU launch runs
         its blocks one after another on one thread, so this is what lets a batch use more than
         one core. The default is one launch: on the 2-core VM of benchmarks/RESULTS.md, shared
-        with other work, two took 30 % longer than one (its two cores are not two cores' worth);
+        with other work, two took 8-30 % longer than one (its two cores are not two cores' worth);
         on CUDA every member is in one launch whatever this says. `device`: a CUDA device whose
         context each member's thread makes current before its code runs (CUDA contexts are
         current per OS thread; Warp's own calls name theirs, other CUDA code may not)."""
