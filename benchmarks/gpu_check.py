@@ -408,25 +408,30 @@ def capacity(log: Log, cuda: bool, cells: str, environments: str, timeout: float
             "result": json.loads(table.read_text()) if table else None}
 
 
-def batch_sizes(log: Log, cuda: bool, sizes: str, timeout: float, device: str = "cuda") -> list[dict]:
+def batch_sizes(log: Log, cuda: bool, sizes: str, timeout: float, deadline: float, device: str = "cuda") -> list[dict]:
     """One batch of T-maze plans at each size (1, 8, 32, 128 seeds by default), each in a child
     process stopped after `timeout` s; the smallest also runs one plan after another (its
     `sequential_s`), so wall_s(n) / sequential_s(1) is the cost of n plans against one. A size
     that fails or runs out of time is kept with its exit status and output's tail, and the larger
-    sizes are not tried."""
+    sizes are not tried; none starts after `deadline` (a perf_counter time), and none runs past it."""
     if not cuda:
         return []
     rows = []
     for k, n in enumerate(int(v) for v in sizes.split(",")):
+        left = deadline - time.perf_counter()
+        if left < 30:
+            log(f"batch: {n} networks skipped, the budget is spent")
+            break
         cmd = [sys.executable, "benchmarks/batch_members.py", "--members", str(n), "--full", "--device", device]
         if k:
             cmd.append("--no-sequential")
         t = time.perf_counter()
         try:
-            proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+            proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=min(timeout, left))
             text, code = proc.stdout + proc.stderr, proc.returncode
         except subprocess.TimeoutExpired as e:
-            text = (e.stdout.decode() if isinstance(e.stdout, bytes) else e.stdout or "") + f"\nstopped after {timeout:.0f} s"
+            text = (e.stdout.decode() if isinstance(e.stdout, bytes) else e.stdout or "") + \
+                f"\nstopped after {min(timeout, left):.0f} s"
             code = None
         found = [json.loads(line) for line in text.splitlines() if line.startswith("{")]
         if code == 0 and found:
@@ -500,7 +505,7 @@ def main() -> None:
         "big": lambda: big(log, dev, args.big),
         "capacity": lambda: capacity(log, cuda, args.capacity_cells, args.capacity_environments,
                                      args.capacity_timeout),
-        "batch": lambda: batch_sizes(log, cuda, args.batch_sizes, args.batch_timeout),
+        "batch": lambda: batch_sizes(log, cuda, args.batch_sizes, args.batch_timeout, began + args.budget + 45),
     }
     keys = {"smoke": "fused_smoke", "tests": "tests", "compare": "compare", "fused": "fused_vs_captured", "runs": "t_maze_runs",
             "query": "query", "floor": "floor_us", "blocks": "block_sweep", "scaling": "results", "big": "big",
