@@ -22,6 +22,7 @@ from conftest import DEVICES
 from sheet_helpers import SpikeRecorder, constant_exciters, empty_synapses, make_params, make_sheet
 
 TINY = str(Path(__file__).parent / "data" / "tiny.toml")
+TWO_ROOMS = str(Path(__file__).parent / "data" / "two-rooms.toml")
 
 
 def tiny(seed: int | None = None, **groups) -> tuple:
@@ -67,20 +68,23 @@ def assert_same_run(a, b) -> None:
 
 @pytest.mark.parametrize("device", DEVICES)
 @pytest.mark.parametrize("cpu_threads", [1, 2], ids=["one-launch", "two-launches"])
-def test_members_of_other_seeds_sizes_and_parameters_get_what_they_get_alone(device, cpu_threads):
+def test_members_of_other_seeds_sizes_parameters_and_scenarios_get_what_they_get_alone(device, cpu_threads):
     """On the CPU, every member in one launch, or the members split over two launches that
     run at once (`Batch.cpu_threads`); on CUDA always one launch."""
-    members = [tiny(), tiny(5, cells={"cell_count": 300}, navigate={"drive": 0.9 * load_scenario(TINY).params.navigate.drive}),
-               tiny(7, cells={"cell_count": 400}, wave={"synaptic_gain": 0.8}, inhibition={"gain": 0.5})]
+    drive = load_scenario(TINY).params.navigate.drive
+    members = [tiny(), tiny(5, cells={"cell_count": 300}, navigate={"drive": 0.9 * drive}),
+               tiny(7, cells={"cell_count": 400}, wave={"synaptic_gain": 0.8}, inhibition={"gain": 0.12}),
+               (load_scenario(TWO_ROOMS), None)]  # another arena, one start unreachable
     alone = [whole_run(sc, seed, device)() for sc, seed in members]
     batch = Batch(cpu_threads)
     outcomes = batch.run([whole_run(sc, seed, device) for sc, seed in members])
     shared(batch)
     counts = [len(a[1]["cell"]) for a in alone]
-    assert len(set(counts)) == 3 and min(counts) > 1000  # guard: three different networks, all spiking
+    assert len(set(counts)) == 4 and min(counts) > 1000  # guard: four different networks, all spiking
     for a, o in zip(alone, outcomes):
         assert o.ok, o.error
         assert set(np.unique(a[1]["phase"])) == {0, 1, 2}  # guard: every phase spiked
+        assert any(t.outcome == "reached" for t in a[0].trials)
         assert_same_run(a, o.value)
 
 
