@@ -13,15 +13,17 @@ runs the very code a single run does, in the same order, with the same blocks of
 where its launch goes differs. What a member reads back after a block (its clock, its spike
 log, its health, its stop) is its own, so its results equal those of the run alone by
 construction, and `tests/test_members.py` checks that they do, bit for bit. A member whose run
-fails (a blow-up, a swept or dead wave that its code raises on) ends with that error as its
-result; the others go on. Only one member's host code runs at any time, so the host side is as
-serial as one run after another and shares Warp's global state (the default device, the kernel
-cache) as one run does.
+raises (a numerical blow-up, an interrupt) ends with that error as its result, and the others
+go on; a wave that sweeps or dies is in the member's own health, as alone. Only one member's
+host code runs at any time, so the host side is as serial as one run after another and shares
+Warp's global state (the default device, the kernel cache) as one run does.
 
 What a member may differ in: seed, parameters, scenario, cell count and phase (one exploring
 while another sends its wave). What the members of one launch share: the device and the
 threads per block. Launches that are not fused blocks (eager steps, captured loops, the SVF and
-the set-up kernels) run from the member's own code, alone, as in a single run.
+the set-up kernels) run from the member's own code, alone, as in a single run. On the CPU,
+where a launch runs its blocks one after another, `Batch(cpu_threads=N)` splits a round's
+members over N launches that run at once.
 """
 
 from __future__ import annotations
