@@ -19,7 +19,7 @@ from .coactivity import PairTable
 from .inhibition import Inhibition
 from .navigation import Agent, FreeSpace
 from .neuron import Drive, NeuronParams
-from .run_steps import run_steps_body
+from .run_steps import make_run_steps, run_steps_body
 from .state import ActiveSet, CellState, SpikeLog, Trials
 from .stdp import StdpParams
 from .step import Control
@@ -64,7 +64,12 @@ class Member:
 def make_run_members(block_dim: int):
     """`run_members` for blocks of `block_dim` threads, in a module of its own. A member's block
     needs no other block resident (its barrier is the block's own), so the grid may hold any
-    number of members."""
+    number of members. The module is compiled with the options of the single network's
+    `run_steps` module (floating-point contraction, fast math, determinism, ...): the same step
+    loop compiled otherwise could round otherwise, and a member would no longer get the spikes
+    it gets alone."""
+    single = make_run_steps(block_dim, 1)
+    options = {k: v for k, v in single.module.options.items() if k != "block_dim"}  # the launch sets it
 
     def run_members(members: wp.array(dtype=Member)):
         block, lane = wp.tid()
@@ -74,4 +79,5 @@ def make_run_members(block_dim: int):
                        m.window_steps, m.amount_by_lag, m.since, m.coactivity, m.inh, m.agent, m.space, m.barrier,
                        1, lane, wp.block_dim())
 
-    return wp.kernel(run_members, enable_backward=False, module="unique", name=f"run_members_{block_dim}")
+    return wp.kernel(run_members, enable_backward=False, module="unique", name=f"run_members_{block_dim}",
+                     module_options=options)
