@@ -36,3 +36,9 @@ def test_every_kernel_module_compiles_without_contraction():
 def test_the_fused_loop_in_its_own_module_compiles_without_contraction():
     for block_dim in (1, 256):
         assert fused_kernel(block_dim).module.options["fuse_fp"] is False
+
+
+def test_the_batch_of_networks_compiles_as_the_single_network_does():
+    from wavewarp.model.batch import run_members_kernel
+
+    assert run_members_kernel(64).module.options["fuse_fp"] is False
