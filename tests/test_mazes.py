@@ -1,6 +1,15 @@
 """The paper's two mazes, end to end on the real pipeline (spiking exploration, spiking wave,
 spike-driven navigation) with the default noise, scored against an independent geodesic
-reference."""
+reference.
+
+The two-bifurcation maze runs here at the default 4000 cells rather than its scenario's 6000
+(which it sets for the SVF's margin under issue 15's 10 deg): at its seed 4000 cells meet every
+bound of this module (SVF median 9.75 deg, 12.6 at walls, worst path 1.023) in about half the
+time; 3000 cells no longer do (SVF median 10.4 deg). The scenario as it is, 6000 cells, is the
+`long` twin, two-bifurcation-6000.
+"""
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -11,12 +20,17 @@ from wavewarp.reference.geodesic import geodesic_field
 from wavewarp.planner import Planner
 from wavewarp.world.scenario import load_scenario
 
-MAZES = ["t-maze", "two-bifurcation"]
+MAZES = ["t-maze", "two-bifurcation", pytest.param("two-bifurcation-6000", marks=pytest.mark.long)]
+CELLS = {"two-bifurcation": 4000}
+"""Cell counts that differ from the scenario's (see the module's docstring)."""
 
 
 @pytest.fixture(scope="module", params=MAZES)
 def run(request):
-    scenario = load_scenario(request.param)
+    scenario = load_scenario(request.param.removesuffix("-6000"))
+    if request.param in CELLS:
+        scenario = dataclasses.replace(scenario, params=scenario.params.replace(
+            cells={"cell_count": CELLS[request.param]}))
     planner = Planner(scenario, device="cpu")
     result = planner.run()
     field = geodesic_field(scenario.arena, scenario.target_positions)
