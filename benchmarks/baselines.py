@@ -38,7 +38,12 @@ One difference by design. Eq. 3 sums w_j(t) i_j(t) with the weight of the moment
 kernels/synapse.py), while Brian2's way, `S += w` at delivery, lets a changed weight act only
 from the synapse's next spike on. `correct_current=True` adds to this model what wavewarp does
 (a per-synapse trace of i_j, and `S_post += dw * i_j` wherever w changes), so that the two can
-be compared exactly. The bench times the model without it.
+be compared exactly. The bench times the model without it: where one process runs both
+(`brian2_waves`, the bench's C++ waves), the correction is a switch, each cell's constant
+`corrected`, so that one build serves both runs; the C++ binary is compiled once per sheet and
+run with the switch off (the model as Brian2 runs it: every added term is multiplied by 0, so
+every spike, weight and current is as without the correction's code) and then on, through
+Brian2's `device.run(run_args=...)`.
 
 Each run is its own process (Brian2's device is global state, and importing Brian2 into the
 bench's process would leave it a large heap for the garbage collector to walk during the timed
@@ -102,44 +107,60 @@ def brian2_wave(result, pre: np.ndarray, weights_before: np.ndarray, params, tar
     """Brian2 on the sheet of wavewarp's wave `result` (a `WaveResult`: its exciters and steps),
     with synapses `pre` at `weights_before` and wavewarp's `params`: (its
     `wave_agreement.WaveRecord`, `run_brian2`'s output)."""
+    return brian2_waves(result, pre, weights_before, params, target, runs=[(correct_current, repeats)],
+                        python=python)[0]
+
+
+def brian2_waves(result, pre: np.ndarray, weights_before: np.ndarray, params, target: str = "numpy", *,
+                 runs=((False, 1), (True, 1)), python: str | None = None) -> list[tuple]:
+    """`brian2_wave` for each (correct_current, repeats) of `runs`, in one process on one network
+    (C++: one build, each run the built binary with its switch, see the module's docstring)."""
     from wavewarp.phases.wave_agreement import exciter_arrays, spike_record
 
     n, dt = len(pre), params.neuron.dt
     amp, on, off = exciter_arrays(result, n, params.wave.exciter_current, dt)
-    out = run_brian2(wave_inputs(pre, weights_before, amp, on, off, result.steps), model_constants(params), target,
-                     correct_current=correct_current, repeats=repeats, python=python)
-    record = spike_record(out["spike_cell"], out["spike_step"], n, weights_before, out["weight_after"], out["ca"],
-                          out["u"], out["syn_sum"])
-    return record, out
+    outs = run_brian2(wave_inputs(pre, weights_before, amp, on, off, result.steps), model_constants(params), target,
+                      runs=runs, python=python)
+    return [(spike_record(out["spike_cell"], out["spike_step"], n, weights_before, out["weight_after"], out["ca"],
+                          out["u"], out["syn_sum"]), out) for out in outs]
 
 
 def run_brian2(inputs: dict, constants: dict, target: str = "numpy", *, correct_current: bool = False,
-               repeats: int = 1, python: str | None = None) -> dict:
+               repeats: int = 1, python: str | None = None, runs=None):
     """One wave in Brian2 with `target` in TARGETS, in its own process (`python`: the interpreter,
     default this one). Returns spike_cell and spike_step (every spike, steps after the wave's
     start), weight_after [N, m] (nA, NaN in empty slots), and at the end ca [N] (i_Ca, nA), u [N]
     (mV), syn_sum [N] (S, the sum_j w_j i_j each cell integrates next, nA) and inputs_active [N];
-    run_s (the best of `repeats`; the C++ binary's own timing) and compile_s (C++ only, else None)."""
+    run_s (the best of `repeats`; the C++ binary's own timing) and compile_s (C++ only, else None).
+    With `runs`, a list of (correct_current, repeats): a list of those, one a run, from one
+    process and one network (one C++ build)."""
     if target not in TARGETS:
         raise ValueError(f"unknown Brian2 target {target!r}; expected one of {TARGETS}")
+    single = runs is None
+    runs = [(bool(correct_current), int(repeats))] if single else [(bool(c), int(r)) for c, r in runs]
     with tempfile.TemporaryDirectory() as tmp:
         np.savez(Path(tmp) / "inputs.npz", **inputs)
-        job = {"constants": constants, "target": target, "correct_current": correct_current, "repeats": repeats}
+        job = {"constants": constants, "target": target, "runs": runs}
         (Path(tmp) / "job.json").write_text(json.dumps(job))
         proc = subprocess.run([python or sys.executable, str(Path(__file__).resolve()), tmp],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"Brian2 {target} failed:\n{proc.stderr[-3000:]}")
-        with np.load(Path(tmp) / "result.npz") as out:
-            result = {k: out[k] for k in out.files}
-    for key in ("run_s", "compile_s"):
-        v = float(result[key])
-        result[key] = None if math.isnan(v) else v
-    return result
+        results = []
+        for k in range(len(runs)):
+            with np.load(Path(tmp) / f"result{k}.npz") as out:
+                results.append({key: out[key] for key in out.files})
+    for result in results:
+        for key in ("run_s", "compile_s"):
+            v = float(result[key])
+            result[key] = None if math.isnan(v) else v
+    return results[0] if single else results
 
 
-def _build(b2, inputs: dict, c: dict, correct_current: bool):
-    """The network of the module's docstring on `inputs`, with the constants `c`."""
+def _build(b2, inputs: dict, c: dict, correct_current: bool | str):
+    """The network of the module's docstring on `inputs`, with the constants `c`; correct_current
+    "switch": with the correction's terms times each cell's `corrected` (0 unless set)."""
+    switch = correct_current == "switch"
     pre = inputs["pre"]
     n, m = pre.shape
     dt = c["dt"] * b2.ms
@@ -159,6 +180,7 @@ def _build(b2, inputs: dict, c: dict, correct_current: bool):
     exc : amp
     exc_on : integer (constant)
     exc_off : integer (constant)
+    {"corrected : 1 (constant)" if switch else ""}
     """
     g = b2.NeuronGroup(n, eqs, threshold="u >= %r*mV" % c["threshold"],
                        reset="u = %r*mV; ca += ca_inc" % c["u_reset"],
@@ -168,9 +190,11 @@ def _build(b2, inputs: dict, c: dict, correct_current: bool):
     g.exc_on = inputs["exciter_on"]
     g.exc_off = inputs["exciter_off"]
     trace = "dy/dt = -y / tau_syn : 1 (event-driven)" if correct_current else ""
-    # the current already flowing changes with w (wavewarp), or not (Brian2's way)
-    on_pre_delivery = "S_post += w_old + (w - w_old) * y" if correct_current else "S_post += w_old"
-    on_post_delivery = "S_post += (w - w_old) * y" if correct_current else ""
+    # the current already flowing changes with w (wavewarp), or not (Brian2's way), or as the
+    # target cell's switch says
+    factor = "corrected_post * " if switch else ""
+    on_pre_delivery = f"S_post += w_old + {factor}(w - w_old) * y" if correct_current else "S_post += w_old"
+    on_post_delivery = f"S_post += {factor}(w - w_old) * y" if correct_current else ""
     s = b2.Synapses(g, g, model=f"""
         w : amp
         slot : integer (constant)
@@ -207,51 +231,59 @@ def _build(b2, inputs: dict, c: dict, correct_current: bool):
 
 
 def _simulate(folder: str) -> None:
-    """The subprocess: reads inputs.npz and job.json in `folder`, writes result.npz there."""
+    """The subprocess: reads inputs.npz and job.json in `folder`, writes result{k}.npz there, one
+    for each of the job's runs."""
     import brian2 as b2
 
     job = json.loads((Path(folder) / "job.json").read_text())
-    c, target, repeats = job["constants"], job["target"], int(job["repeats"])
+    c, target, runs = job["constants"], job["target"], job["runs"]
     with np.load(Path(folder) / "inputs.npz") as f:
         inputs = {k: f[k] for k in f.files}
     steps = int(inputs["steps"])
+    flags = {bool(corrected) for corrected, _ in runs}
+    model = "switch" if len(flags) > 1 else flags.pop()
     b2.prefs.codegen.target = "cython" if target == "cython" else "numpy"
     standalone = Path(folder) / "standalone"
     if target == "cpp_standalone":
         b2.set_device("cpp_standalone", build_on_run=False, directory=str(standalone))
         b2.prefs.devices.cpp_standalone.openmp_threads = 0
     b2.defaultclock.dt = c["dt"] * b2.ms
-    net, g, s, mon = _build(b2, inputs, c, bool(job["correct_current"]))
+    net, g, s, mon = _build(b2, inputs, c, model)
     duration = steps * b2.defaultclock.dt
     compile_s = math.nan
-    times = []
     if target == "cpp_standalone":
         net.run(duration, namespace={})
         t0 = time.perf_counter()
         b2.device.build(directory=str(standalone), compile=True, run=False)
         compile_s = time.perf_counter() - t0
-        for _ in range(repeats):
-            b2.device.run(directory=str(standalone))
-            times.append(float(b2.device._last_run_time))  # the binary's own timing of the run
     else:
         net.store()
         net.run(b2.defaultclock.dt, namespace={})  # compiles the code objects
-        for _ in range(repeats):
-            net.restore()
-            t0 = time.perf_counter()
-            net.run(duration, namespace={})
-            times.append(time.perf_counter() - t0)
-        if int(round(float(net.t / b2.defaultclock.dt))) != steps:
-            raise RuntimeError(f"Brian2 ran {net.t} rather than {steps} steps")
-    n, m = inputs["pre"].shape
-    weight_after = np.full(n * m, np.nan)
-    weight_after[np.asarray(s.slot[:])] = np.asarray(s.w[:]) / float(b2.nA)
-    np.savez(Path(folder) / "result.npz",
-             spike_cell=np.asarray(mon.i[:], np.int64),
-             spike_step=np.round(np.asarray(mon.t[:]) / float(b2.defaultclock.dt)).astype(np.int64),
-             weight_after=weight_after.reshape(n, m), ca=np.asarray(g.ca[:]) / float(b2.nA),
-             u=np.asarray(g.u[:]) / float(b2.mV), inputs_active=np.asarray(g.inputs_active[:]),
-             syn_sum=np.asarray(g.S[:]) / float(b2.nA), run_s=min(times), compile_s=compile_s)
+    for k, (corrected, repeats) in enumerate(runs):
+        times = []
+        for _ in range(int(repeats)):
+            if target == "cpp_standalone":
+                run_args = {g.corrected: float(corrected)} if model == "switch" else None
+                b2.device.run(directory=str(standalone), run_args=run_args)
+                times.append(float(b2.device._last_run_time))  # the binary's own timing of the run
+            else:
+                net.restore()
+                if model == "switch":
+                    g.corrected = float(corrected)
+                t0 = time.perf_counter()
+                net.run(duration, namespace={})
+                times.append(time.perf_counter() - t0)
+                if int(round(float(net.t / b2.defaultclock.dt))) != steps:
+                    raise RuntimeError(f"Brian2 ran {net.t} rather than {steps} steps")
+        n, m = inputs["pre"].shape
+        weight_after = np.full(n * m, np.nan)
+        weight_after[np.asarray(s.slot[:])] = np.asarray(s.w[:]) / float(b2.nA)
+        np.savez(Path(folder) / f"result{k}.npz",
+                 spike_cell=np.asarray(mon.i[:], np.int64),
+                 spike_step=np.round(np.asarray(mon.t[:]) / float(b2.defaultclock.dt)).astype(np.int64),
+                 weight_after=weight_after.reshape(n, m), ca=np.asarray(g.ca[:]) / float(b2.nA),
+                 u=np.asarray(g.u[:]) / float(b2.mV), inputs_active=np.asarray(g.inputs_active[:]),
+                 syn_sum=np.asarray(g.S[:]) / float(b2.nA), run_s=min(times), compile_s=compile_s)
 
 
 if __name__ == "__main__":

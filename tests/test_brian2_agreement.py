@@ -25,7 +25,6 @@ import importlib.util
 import os
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,11 +105,12 @@ def case(request, brian2_python) -> Case:
     pre = knn_connectivity(sc.arena, cells, params.synapse.inputs_per_cell).pre
     res, rec = checked_wave(cells, pre, params, sc.target_positions, sc.seed)
 
-    def brian2(corrected: bool) -> WaveRecord:
-        return baselines.brian2_wave(res, pre, res.weights_before, params, "numpy", correct_current=corrected,
-                                     python=brian2_python)[0]
-    with ThreadPoolExecutor(2) as pool:  # two processes
-        records = dict(zip((False, True), pool.map(brian2, (False, True))))
+    # one Brian2 process and network for the sheet: the wave as Brian2 runs it, then with the
+    # current corrected, the correction's switch set between the runs (the bench's C++ waves share
+    # their build so); the difference-by-design test below sees the switch work
+    runs = baselines.brian2_waves(res, pre, res.weights_before, params, "numpy", runs=[(False, 1), (True, 1)],
+                                  python=brian2_python)
+    records = {corrected: record for corrected, (record, _) in zip((False, True), runs)}
     return Case(params, cells, pre, sc.target_positions, sc.seed, res, rec, records)
 
 

@@ -208,12 +208,12 @@ def load_baselines():
 def brian2_columns(base, row: BenchRow, data: dict, repeats: int = 3) -> None:
     """Brian2 on the sheet of `data` (bench_size's, with `agreement`): C++ standalone and cython
     timed, best of `repeats`; the C++ waves, as Brian2 runs the model and with the current
-    corrected as wavewarp does, compared with wavewarp's (`wave_agreement`)."""
+    corrected as wavewarp does, compared with wavewarp's (`wave_agreement`). Both C++ waves come
+    from one build of the sheet's project, its correction switched off and on at run time."""
     args = (data["result"], data["pre"], data["explored"], data["params"])
-    plain, cpp = base.brian2_wave(*args, "cpp_standalone", repeats=repeats)
+    (plain, cpp), (corrected, _) = base.brian2_waves(*args, "cpp_standalone", runs=[(False, repeats), (True, 1)])
     row.brian2_cpp_wave_s, row.brian2_cpp_compile_s = cpp["run_s"], cpp["compile_s"]
     row.brian2_cython_wave_s = base.brian2_wave(*args, "cython", repeats=repeats)[1]["run_s"]
-    corrected, _ = base.brian2_wave(*args, "cpp_standalone", correct_current=True)
     ag = compare_waves(data["record"], plain, data["positions"], data["pre"])
     exact = compare_waves(data["record"], corrected, data["positions"], data["pre"])
     row.brian2_same_first_spike_fraction = ag.same_first_spike_fraction
