@@ -1,6 +1,8 @@
 """Several targets (paper Fig. 4): one wave from all of them splits the sheet into basins,
 and rewards move the basins' boundaries."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -12,9 +14,19 @@ from wavewarp.world.scenario import load_scenario
 from wavewarp.phases.wave import WaveResult
 
 
-@pytest.fixture(scope="module", params=["three-targets", "rewards"])
+CELLS = {"rewards": 1500}
+"""Cell counts that differ from the scenario's: the rewards hall (2.0 x 0.4) at 1500 cells is still
+about 17 spacings across, and meets this module's bounds there (basins 0.977 against 0.95, every
+start to its best target, paths well inside 1.15 x the geodesic) in a fifth of the time. The
+scenario's own 4000 cells are the `long` twin, rewards-4000."""
+
+
+@pytest.fixture(scope="module", params=["three-targets", "rewards", pytest.param("rewards-4000", marks=pytest.mark.long)])
 def run(request):
-    scenario = load_scenario(request.param)
+    scenario = load_scenario(request.param.removesuffix("-4000"))
+    if request.param in CELLS:
+        scenario = dataclasses.replace(scenario, params=scenario.params.replace(
+            cells={"cell_count": CELLS[request.param]}))
     planner = Planner(scenario, device="cpu")
     return scenario, planner, planner.run()
 
