@@ -544,6 +544,7 @@ def main() -> None:
     ap.add_argument("--capacity-timeout", type=float, default=400.0, help="seconds the capacity run may take")
     ap.add_argument("--batch-sizes", default="1,8,32,128", help="networks in each batch of the `batch` section")
     ap.add_argument("--batch-timeout", type=float, default=240.0, help="seconds one batch size may take")
+    ap.add_argument("--tests-timeout", type=float, default=300.0, help="seconds the `tests` section's pytest may take")
     ap.add_argument("--budget", type=float, default=540.0, help="seconds after which no new section starts")
     ap.add_argument("--commit", default=None, help="the commit under test (where the copy has no git history)")
     ap.add_argument("--name", default=None, help="the JSON's file name (default YYYYMMDD-HHMM-<card>.json)")
@@ -574,7 +575,7 @@ def main() -> None:
     sizes = [int(x) for x in args.sizes.split(",")]
     work = {
         "smoke": lambda: fused_smoke(log, cuda),
-        "tests": lambda: run_tests(log, cuda),
+        "tests": lambda: run_tests(log, cuda, args.tests_timeout),
         "profile": lambda: profile(log, dev, args.profile_scenario, args.profile_cells, args.profile_steps or None),
         "compare": lambda: [compare(log, name, dev) for name in args.compare.split(",")] if cuda else [],
         "fused": lambda: [fused_against_captured(log, name, dev) for name in args.compare.split(",")],
