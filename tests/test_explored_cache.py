@@ -5,7 +5,10 @@ explored once by processes that ask at the same time."""
 import dataclasses
 import json
 import shutil
+import subprocess
+import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -122,12 +125,27 @@ def test_two_parameter_sets_are_two_entries_and_the_waves_parameters_are_not_par
 
 def test_a_key_is_explored_by_one_process_while_the_others_wait(tmp_path):
     cache = EC.ExploredCache(tmp_path)
-    order = []
+    script = ("import sys, time; from wavewarp.explored_cache import ExploredCache\n"
+              "with ExploredCache(sys.argv[1]).lock('k') as held: print('got', held, time.time(), flush=True)\n")
     with cache.lock("k"):
-        waiting = threading.Thread(target=lambda: (cache.lock("k").__enter__(), order.append("second")))
-        waiting.start()
-        waiting.join(timeout=0.5)
-        assert waiting.is_alive()  # held: the second waits
-        order.append("first")
-    waiting.join(timeout=5)
-    assert order == ["first", "second"]
+        other = subprocess.Popen([sys.executable, "-c", script, str(tmp_path)], stdout=subprocess.PIPE, text=True)
+        time.sleep(1.5)
+        assert other.poll() is None  # held here: the other process waits
+        released = time.time()
+    out, _ = other.communicate(timeout=60)
+    word, held, at = out.split()
+    assert (word, held) == ("got", "True") and float(at) >= released
+
+
+def test_a_second_thread_of_the_process_is_told_to_explore_without_the_cache(tmp_path):
+    """Threads do not wait for each other (the members of a batch share their launches, so a
+    waiting member would hold up the one exploring): the second is told the key is busy."""
+    cache = EC.ExploredCache(tmp_path)
+    seen = []
+    with cache.lock("k") as first:
+        other = threading.Thread(target=lambda: seen.append(cache.lock("k").__enter__()))
+        other.start()
+        other.join(timeout=5)
+        assert not other.is_alive() and first is True and seen == [False]
+    with cache.lock("k") as again:
+        assert again is True  # released with the first

@@ -13,7 +13,8 @@ behind in DIR and takes it from there the next time:
   left as exploring would have left it: the same spikes to its spike sinks, the same clock, the
   same plans after it, bit for bit (only the phase's wall time differs);
 - an entry is written whole and then renamed, under a lock per key, so processes that explore
-  the same key at once (test workers) wait for the first instead of exploring it twice.
+  the same key at once (test workers) wait for the first instead of exploring it twice (threads
+  of one process do not wait for each other: the later one explores without the cache).
 The kNN shortcut (`explore.connectivity = "knn"`) is cheap and never cached.
 """
 
@@ -24,6 +25,7 @@ import dataclasses
 import hashlib
 import io
 import os
+import threading
 from functools import lru_cache
 from pathlib import Path
 
@@ -145,6 +147,11 @@ class SpikeTap:
         return cat(self.cells), cat(self.steps)
 
 
+_HELD: set[str] = set()
+"""Keys whose lock a thread of this process holds."""
+_HELD_GUARD = threading.Lock()
+
+
 class ExploredCache:
     """Entries of explored networks in one folder, one file per key."""
 
@@ -156,16 +163,32 @@ class ExploredCache:
 
     @contextlib.contextmanager
     def lock(self, key: str):
-        """Held while a key is looked up and, on a miss, explored and stored."""
+        """Held while a key is looked up and, on a miss, explored and stored; yields True. Another
+        process waits for it; another thread of this process does not (yields False: explore
+        without the cache), since the holder may be waiting for that very thread (the members of
+        a batch of networks share their launches, wavewarp/model/batch.py)."""
         import fcntl
 
-        self.folder.mkdir(parents=True, exist_ok=True)
-        with open(self.folder / f"{key}.lock", "a") as f:
-            fcntl.flock(f, fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(f, fcntl.LOCK_UN)
+        with _HELD_GUARD:
+            if key in _HELD:
+                mine = False
+            else:
+                _HELD.add(key)
+                mine = True
+        if not mine:
+            yield False
+            return
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            with open(self.folder / f"{key}.lock", "a") as f:
+                fcntl.flock(f, fcntl.LOCK_EX)
+                try:
+                    yield True
+                finally:
+                    fcntl.flock(f, fcntl.LOCK_UN)
+        finally:
+            with _HELD_GUARD:
+                _HELD.discard(key)
 
     def load(self, key: str) -> Entry | None:
         path = self.path(key)

@@ -193,9 +193,11 @@ class Planner:
             ex, weights, note = *self._explore_now(knn), ""
         else:
             key = exploration_key(self)
-            with cache.lock(key):
-                entry = cache.load(key)
-                if entry is None:
+            with cache.lock(key) as held:
+                entry = cache.load(key) if held else None
+                if not held:  # another thread of this process explores it now, perhaps waiting for this one
+                    ex, weights, note = *self._explore_now(knn), ""
+                elif entry is None:
                     entry = self._explore_keeping_spikes()
                     cache.store(key, entry)
                     note = ", kept in the explored cache"
@@ -203,7 +205,8 @@ class Planner:
                     self.sheet.stepper.set_clock(entry.end_step)
                     replay_spikes(self.sheet.spike_sink, entry.spike_cells, entry.spike_steps)
                     note = ", from the explored cache"
-            ex, weights = entry.exploration, entry.weights
+                if entry is not None:
+                    ex, weights = entry.exploration, entry.weights
         if len(environments) > 1:
             self.sheet.use_environment(self.active)
         self.install(ex, weights)
