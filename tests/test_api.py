@@ -54,7 +54,9 @@ def test_load_refuses_a_scenario_of_another_arena(net, tmp_path):
 
 
 def test_plan_refuses_points_outside_free_space(net):
-    with pytest.raises(ValueError, match="free space"):
+    with pytest.raises(ValueError, match="free space"):  # within the arena's bounds, off its L
+        net.plan(targets=[[0.9, 0.7]])
+    with pytest.raises(ValueError, match="outside the arena"):  # beyond its bounds
         net.plan(targets=[[0.9, 0.9]])
 
 

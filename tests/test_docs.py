@@ -198,7 +198,8 @@ def test_every_readme_command_calls_the_installed_wavewarp_alike_and_its_time_wa
 def test_the_ci_test_command_runs_the_suite_on_every_core_from_the_project_files():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     command = text.split("<!-- ci:test -->", 1)[1].split("```")[1].strip()
-    assert "pip install '.[test]' -c constraints.txt" in command and command.endswith("pytest -q -n auto")
+    assert "pip install '.[test]' -c constraints.txt" in command
+    assert command.endswith("pytest -q -n auto --durations=15")  # every CI log shows where the time goes
 
 
 # ---- the command-line page -----------------------------------------------------------------------
