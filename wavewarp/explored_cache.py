@@ -126,27 +126,6 @@ class Entry:
     spike_steps: np.ndarray
 
 
-class SpikeTap:
-    """A spike sink that keeps every spike it hears and hands it on to the planner's own sink."""
-
-    wants_trials = False
-
-    def __init__(self, inner):
-        self.inner = inner
-        self.cells: list[np.ndarray] = []
-        self.steps: list[np.ndarray] = []
-
-    def __call__(self, cells, steps, trials=None) -> None:
-        self.cells.append(np.array(cells, np.int32))
-        self.steps.append(np.array(steps, np.int32))
-        if self.inner is not None:
-            self.inner(cells, steps)
-
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        cat = (lambda parts: np.concatenate(parts) if parts else np.zeros(0, np.int32))
-        return cat(self.cells), cat(self.steps)
-
-
 _HELD: set[str] = set()
 """Keys whose lock a thread of this process holds."""
 _HELD_GUARD = threading.Lock()

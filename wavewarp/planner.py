@@ -30,7 +30,7 @@ from .replanning import Replanning
 from .world.changes import World
 from . import interrupt
 from .errors import PlanningError
-from .explored_cache import Entry as CacheEntry, SpikeTap, cached_explorations, exploration_key, replay_spikes
+from .explored_cache import Entry as CacheEntry, cached_explorations, exploration_key, replay_spikes
 from .model.sheet import Sheet
 from .outputs.progress import Progress
 from .outputs.recorder import NullRecorder
@@ -234,14 +234,15 @@ class Planner:
         """A spiking exploration as an explored-cache entry: its spikes are kept on the way to
         the planner's own spike sinks, and the step its clock reached."""
         sink = self.sheet.spike_sink
-        tap = SpikeTap(sink)
-        self.sheet.spike_sink = tap
+        kept = SpikeCollector(self.params.neuron.dt)
+        self.sheet.spike_sink = SpikeFanout(sink, kept)
         try:
             ex, weights = self._explore_now(knn=False)
             self.sheet.drain()
         finally:
             self.sheet.spike_sink = sink
-        return CacheEntry(ex, weights, self.sheet.step_index, *tap.arrays())
+        cells, steps = kept.cells_and_steps()
+        return CacheEntry(ex, weights, self.sheet.step_index, cells, steps.astype(np.int32))
 
     def install(self, ex: Exploration, weights: np.ndarray) -> None:
         """Take an exploration's synapses and weights (made here, or saved); the scenario's costs
