@@ -50,9 +50,12 @@ def test_a_run_from_the_cache_writes_what_a_run_that_explores_writes(tmp_path, m
     monkeypatch.setenv(EC.ENV_VAR, str(tmp_path / "cache"))
     kept = run_tiny(tmp_path / "kept", "--no-record")  # explores, and keeps the entry
     assert len(list((tmp_path / "cache").glob("*.npz"))) == 1
+    def no_exploring(*args, **kw):
+        raise AssertionError("explored although the cache holds the network")
+
+    monkeypatch.setattr(Planner, "_explore_now", no_exploring)
     taken = run_tiny(tmp_path / "taken", "--no-record")  # takes it
     summaries = {d.name: json.loads((d / "summary.json").read_text()) for d in (fresh, kept, taken)}
-    assert summaries["taken"]["phase_seconds"]["explore"] < summaries["kept"]["phase_seconds"]["explore"]
     for run in (kept, taken):
         for name in ("spikes.npz", "svf.npz", "network.npz"):
             same_npz(fresh / name, run / name)
